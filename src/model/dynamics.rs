@@ -1,0 +1,190 @@
+//! Rigid-body dynamics of the serial chain, all in world-frame vectors.
+//!
+//! The equation of motion is (paper eq. 1, with the contact term)
+//! `M(q) q̈ + C(q, q̇) q̇ + G(q) = τ + Jᵀ F_ext`.
+
+use super::kinematics::{forward_kinematics, velocities};
+use super::{Data, Model};
+use nalgebra::{Matrix3, Vector3};
+
+fn cross_matrix(v: &Vector3<f64>) -> Matrix3<f64> {
+    Matrix3::new(0.0, -v.z, v.y, v.z, 0.0, -v.x, -v.y, v.x, 0.0)
+}
+
+/// Recursive Newton–Euler inverse dynamics with the model's gravity:
+/// `τ = M(q) q̈ + C(q, q̇) q̇ + G(q)`.
+///
+/// In: `q` (rad), `qd` (rad/s), `qdd` (rad/s²), each n. Out: `data.tau`
+/// (n, N·m), returned; also runs [`forward_kinematics`].
+pub fn rnea<'a>(model: &Model, data: &'a mut Data, q: &[f64], qd: &[f64], qdd: &[f64]) -> &'a nalgebra::DVector<f64> {
+    forward_kinematics(model, data, q);
+    rnea_after_fk(model, data, Some(qd), Some(qdd), model.gravity);
+    &data.tau
+}
+
+/// Velocity-product and gravity torques `C(q, q̇) q̇ + G(q)` (RNEA with
+/// `q̈ = 0`) into `data.tau` (n, N·m), returned.
+pub fn bias_torques<'a>(model: &Model, data: &'a mut Data, q: &[f64], qd: &[f64]) -> &'a nalgebra::DVector<f64> {
+    forward_kinematics(model, data, q);
+    rnea_after_fk(model, data, Some(qd), None, model.gravity);
+    &data.tau
+}
+
+/// Gravity torques `G(q)` (n, N·m) into `data.tau`, returned.
+pub fn gravity_torques<'a>(model: &Model, data: &'a mut Data, q: &[f64]) -> &'a nalgebra::DVector<f64> {
+    forward_kinematics(model, data, q);
+    rnea_after_fk(model, data, None, None, model.gravity);
+    &data.tau
+}
+
+/// RNEA over the poses already in `data`. `None` rates are zero.
+pub(crate) fn rnea_after_fk(model: &Model, data: &mut Data, qd: Option<&[f64]>, qdd: Option<&[f64]>, gravity: Vector3<f64>) {
+    let n = model.dof();
+    let mut w_prev = Vector3::zeros();
+    let mut alpha_prev = Vector3::zeros();
+    let mut a_prev = -gravity; // the fixed base accelerates at −g in the gravity-free picture
+    let mut o_prev = Vector3::zeros();
+    for i in 0..n {
+        let z = data.joint_axis[i];
+        let o = data.joint_origin[i];
+        let rate = qd.map_or(0.0, |v| v[i]);
+        let acc = qdd.map_or(0.0, |v| v[i]);
+        let d = o - o_prev;
+        let a_o = a_prev + alpha_prev.cross(&d) + w_prev.cross(&w_prev.cross(&d));
+        let w = w_prev + z * rate;
+        let alpha = alpha_prev + w_prev.cross(&z) * rate + z * acc;
+        let r = data.com[i] - o;
+        let a_c = a_o + alpha.cross(&r) + w.cross(&w.cross(&r));
+        let inertia = data.inertia_world[i];
+        data.force[i] = a_c * model.joints[i].inertia.mass;
+        data.moment[i] = inertia * alpha + w.cross(&(inertia * w));
+        data.omega[i] = w;
+        data.alpha[i] = alpha;
+        data.acc_origin[i] = a_o;
+        w_prev = w;
+        alpha_prev = alpha;
+        a_prev = a_o;
+        o_prev = o;
+    }
+    // Backward pass: force and moment (about o_i) transmitted through joint i.
+    let mut f_next = Vector3::zeros();
+    let mut m_next = Vector3::zeros();
+    let mut o_next = Vector3::zeros();
+    for i in (0..n).rev() {
+        let o = data.joint_origin[i];
+        let r = data.com[i] - o;
+        let f = data.force[i] + f_next;
+        let m = data.moment[i] + r.cross(&data.force[i]) + m_next + (o_next - o).cross(&f_next);
+        data.tau[i] = data.joint_axis[i].dot(&m);
+        f_next = f;
+        m_next = m;
+        o_next = o;
+    }
+}
+
+/// Composite-rigid-body algorithm: the joint-space mass matrix `M(q)`.
+///
+/// In: `q` (n, rad). Out: `data.mass_matrix` (n × n, kg·m², symmetric
+/// positive definite), returned; also runs [`forward_kinematics`].
+pub fn crba<'a>(model: &Model, data: &'a mut Data, q: &[f64]) -> &'a nalgebra::DMatrix<f64> {
+    forward_kinematics(model, data, q);
+    crba_after_fk(model, data);
+    &data.mass_matrix
+}
+
+/// [`crba`] over the poses already in `data`.
+pub(crate) fn crba_after_fk(model: &Model, data: &mut Data) {
+    let n = model.dof();
+    // Composite of bodies j..n: mass, first moment, inertia about the world origin.
+    let mut mass = 0.0;
+    let mut first = Vector3::zeros();
+    let mut inertia_o = Matrix3::zeros();
+    for j in (0..n).rev() {
+        let m = model.joints[j].inertia.mass;
+        let c = data.com[j];
+        mass += m;
+        first += c * m;
+        inertia_o += data.inertia_world[j] + (Matrix3::identity() * c.norm_squared() - c * c.transpose()) * m;
+        let cc = first / mass;
+        let inertia_c = inertia_o - (Matrix3::identity() * cc.norm_squared() - cc * cc.transpose()) * mass;
+        let zj = data.joint_axis[j];
+        // Unit acceleration about joint j moves the composite rigidly.
+        let lin = zj.cross(&(cc - data.joint_origin[j])) * mass;
+        let ang = inertia_c * zj;
+        for i in 0..=j {
+            let moment = ang + (cc - data.joint_origin[i]).cross(&lin);
+            let v = data.joint_axis[i].dot(&moment);
+            data.mass_matrix[(i, j)] = v;
+            data.mass_matrix[(j, i)] = v;
+        }
+    }
+}
+
+/// Per-body COM Jacobians (and, with `qd`, their time derivatives) into the
+/// scratch buffers of `data`; columns past `b` are zero.
+fn body_jacobians(data: &mut Data, b: usize, n: usize, with_rates: bool) {
+    let c = data.com[b];
+    for j in 0..n {
+        if j <= b {
+            let z = data.joint_axis[j];
+            let r = c - data.joint_origin[j];
+            data.jac_v.set_column(j, &z.cross(&r));
+            data.jac_w.set_column(j, &z);
+            if with_rates {
+                let z_dot = data.omega[j].cross(&z);
+                let r_dot = data.vel_com[b] - data.vel_origin[j];
+                data.jac_v_dot.set_column(j, &(z_dot.cross(&r) + z.cross(&r_dot)));
+                data.jac_w_dot.set_column(j, &z_dot);
+            }
+        } else {
+            data.jac_v.set_column(j, &Vector3::zeros());
+            data.jac_w.set_column(j, &Vector3::zeros());
+            data.jac_v_dot.set_column(j, &Vector3::zeros());
+            data.jac_w_dot.set_column(j, &Vector3::zeros());
+        }
+    }
+}
+
+/// The mass matrix assembled body by body, `M = Σ_b m_b J_vbᵀ J_vb + J_ωbᵀ I_b J_ωb`:
+/// an independent check on [`crba`] (as Pinocchio checks `aba` against `rnea`).
+/// In: `q` (n, rad). Out: `data.mass_matrix`, returned.
+pub fn mass_matrix_from_jacobians<'a>(model: &Model, data: &'a mut Data, q: &[f64]) -> &'a nalgebra::DMatrix<f64> {
+    forward_kinematics(model, data, q);
+    let n = model.dof();
+    data.mass_matrix.fill(0.0);
+    for b in 0..n {
+        body_jacobians(data, b, n, false);
+        let m = model.joints[b].inertia.mass;
+        let jv = &data.jac_v;
+        let jw = &data.jac_w;
+        data.mass_matrix += jv.transpose() * jv * m + jw.transpose() * data.inertia_world[b] * jw;
+    }
+    &data.mass_matrix
+}
+
+/// The Coriolis/centrifugal matrix `C(q, q̇)` in the Christoffel-consistent
+/// form, so that `C q̇` is the velocity-product torque and `Ṁ − 2C` is
+/// skew-symmetric (the property the paper's Lyapunov proof uses):
+///
+/// `C = Σ_b m_b J_vbᵀ J̇_vb + J_ωbᵀ I_b J̇_ωb + J_ωbᵀ [ω_b]× I_b J_ωb`.
+///
+/// In: `q` (rad), `qd` (rad/s), each n. Out: `data.coriolis` (n × n,
+/// N·m·s/rad), returned.
+pub fn coriolis_matrix<'a>(model: &Model, data: &'a mut Data, q: &[f64], qd: &[f64]) -> &'a nalgebra::DMatrix<f64> {
+    forward_kinematics(model, data, q);
+    velocities(model, data, qd);
+    let n = model.dof();
+    data.coriolis.fill(0.0);
+    for b in 0..n {
+        body_jacobians(data, b, n, true);
+        let m = model.joints[b].inertia.mass;
+        let inertia = data.inertia_world[b];
+        let w_cross_i = cross_matrix(&data.omega[b]) * inertia;
+        let jv = &data.jac_v;
+        let jw = &data.jac_w;
+        data.coriolis += jv.transpose() * &data.jac_v_dot * m
+            + jw.transpose() * inertia * &data.jac_w_dot
+            + jw.transpose() * w_cross_i * jw;
+    }
+    &data.coriolis
+}

@@ -1,0 +1,150 @@
+//! Forward kinematics and the end-effector point Jacobian.
+
+use super::Model;
+use nalgebra::{DMatrix, DVector, Isometry3, Matrix3, Matrix3xX, Point3, Vector3};
+
+/// Per-state buffers for one [`Model`] (MuJoCo's `mjData`). Sized once by
+/// [`Data::new`]; no algorithm allocates after that. `n` is the model's
+/// number of joints. All vectors are world-frame unless stated.
+#[derive(Debug, Clone)]
+pub struct Data {
+    /// World pose of each body frame (joint frame after its rotation), n.
+    pub body_pose: Vec<Isometry3<f64>>,
+    /// World position of each joint's origin `o_i`, m, n.
+    pub joint_origin: Vec<Vector3<f64>>,
+    /// World direction of each joint axis `z_i`, unit, n.
+    pub joint_axis: Vec<Vector3<f64>>,
+    /// World position of each body's centre of mass `c_i`, m, n.
+    pub com: Vec<Vector3<f64>>,
+    /// Each body's rotational inertia about its COM in world axes, kg·m², n.
+    pub inertia_world: Vec<Matrix3<f64>>,
+    /// End-effector point in the world, m (set by [`forward_kinematics`]).
+    pub ee_position: Vector3<f64>,
+    /// End-effector point Jacobian `∂x/∂q`, 3 × n, m/rad (set by [`ee_jacobian`]).
+    pub jacobian: Matrix3xX<f64>,
+    /// Joint-space mass matrix `M(q)`, n × n, kg·m² (set by `crba`).
+    pub mass_matrix: DMatrix<f64>,
+    /// Coriolis matrix `C(q, q̇)`, n × n, N·m·s (set by `coriolis_matrix`).
+    pub coriolis: DMatrix<f64>,
+    /// Generalised force output of `rnea` / `gravity_torques`, n, N·m.
+    pub tau: DVector<f64>,
+    // Scratch for the recursive algorithms, n each.
+    pub(crate) omega: Vec<Vector3<f64>>,
+    pub(crate) vel_origin: Vec<Vector3<f64>>,
+    pub(crate) vel_com: Vec<Vector3<f64>>,
+    pub(crate) alpha: Vec<Vector3<f64>>,
+    pub(crate) acc_origin: Vec<Vector3<f64>>,
+    pub(crate) force: Vec<Vector3<f64>>,
+    pub(crate) moment: Vec<Vector3<f64>>,
+    pub(crate) jac_v: Matrix3xX<f64>,
+    pub(crate) jac_w: Matrix3xX<f64>,
+    pub(crate) jac_v_dot: Matrix3xX<f64>,
+    pub(crate) jac_w_dot: Matrix3xX<f64>,
+}
+
+impl Data {
+    /// Buffers for `model`, all zero.
+    pub fn new(model: &Model) -> Self {
+        let n = model.dof();
+        let v = vec![Vector3::zeros(); n];
+        Self {
+            body_pose: vec![Isometry3::identity(); n],
+            joint_origin: v.clone(),
+            joint_axis: v.clone(),
+            com: v.clone(),
+            inertia_world: vec![Matrix3::zeros(); n],
+            ee_position: Vector3::zeros(),
+            jacobian: Matrix3xX::zeros(n),
+            mass_matrix: DMatrix::zeros(n, n),
+            coriolis: DMatrix::zeros(n, n),
+            tau: DVector::zeros(n),
+            omega: v.clone(),
+            vel_origin: v.clone(),
+            vel_com: v.clone(),
+            alpha: v.clone(),
+            acc_origin: v.clone(),
+            force: v.clone(),
+            moment: v,
+            jac_v: Matrix3xX::zeros(n),
+            jac_w: Matrix3xX::zeros(n),
+            jac_v_dot: Matrix3xX::zeros(n),
+            jac_w_dot: Matrix3xX::zeros(n),
+        }
+    }
+}
+
+/// Forward kinematics of every body and of the end-effector point.
+///
+/// In: `q` (n, rad). Out: `data.body_pose`, `joint_origin`, `joint_axis`,
+/// `com`, `inertia_world`, `ee_position`.
+pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64]) {
+    debug_assert_eq!(q.len(), model.dof());
+    let mut parent = Isometry3::identity();
+    for (i, joint) in model.joints.iter().enumerate() {
+        let frame = parent * joint.origin;
+        let axis_world = frame.rotation * joint.axis.into_inner();
+        let rot = nalgebra::UnitQuaternion::from_axis_angle(&joint.axis, q[i]);
+        let pose = frame * rot;
+        data.joint_origin[i] = frame.translation.vector;
+        data.joint_axis[i] = axis_world;
+        data.com[i] = (pose * Point3::from(joint.inertia.com)).coords;
+        let r = pose.rotation.to_rotation_matrix();
+        data.inertia_world[i] = r.matrix() * joint.inertia.inertia * r.matrix().transpose();
+        data.body_pose[i] = pose;
+        parent = pose;
+    }
+    data.ee_position = (data.body_pose[model.ee.body] * Point3::from(model.ee.offset)).coords;
+}
+
+/// The end-effector point Jacobian `J = ∂x/∂q` (3 × n, world frame).
+///
+/// In: `q` (n, rad). Out: `data.jacobian`, and everything
+/// [`forward_kinematics`] sets. Column `j` is `z_j × (x − o_j)` for joints
+/// at or before the end-effector body, zero after it.
+pub fn ee_jacobian(model: &Model, data: &mut Data, q: &[f64]) {
+    forward_kinematics(model, data, q);
+    jacobian_after_fk(model, data);
+}
+
+/// [`ee_jacobian`] over the poses already in `data`.
+pub(crate) fn jacobian_after_fk(model: &Model, data: &mut Data) {
+    let p = data.ee_position;
+    for j in 0..model.dof() {
+        let col = if j <= model.ee.body {
+            data.joint_axis[j].cross(&(p - data.joint_origin[j]))
+        } else {
+            Vector3::zeros()
+        };
+        data.jacobian.set_column(j, &col);
+    }
+}
+
+/// End-effector velocity `ẋ = J(q) q̇`, m/s. Runs [`ee_jacobian`].
+pub fn ee_velocity(model: &Model, data: &mut Data, q: &[f64], qd: &[f64]) -> Vector3<f64> {
+    ee_jacobian(model, data, q);
+    let mut v = Vector3::zeros();
+    for (j, &w) in qd.iter().enumerate() {
+        v += data.jacobian.column(j) * w;
+    }
+    v
+}
+
+/// Angular velocity of each body and linear velocity of each joint origin
+/// and COM. Needs [`forward_kinematics`] at the same `q` first.
+/// In: `qd` (n, rad/s). Out: `data.omega`, `vel_origin`, `vel_com`.
+pub(crate) fn velocities(model: &Model, data: &mut Data, qd: &[f64]) {
+    let mut w_prev = Vector3::zeros();
+    let mut v_prev = Vector3::zeros(); // velocity of the previous joint origin
+    let mut o_prev = Vector3::zeros();
+    for i in 0..model.dof() {
+        let o = data.joint_origin[i];
+        let v_o = v_prev + w_prev.cross(&(o - o_prev));
+        let w = w_prev + data.joint_axis[i] * qd[i];
+        data.omega[i] = w;
+        data.vel_origin[i] = v_o;
+        data.vel_com[i] = v_o + w.cross(&(data.com[i] - o));
+        w_prev = w;
+        v_prev = v_o;
+        o_prev = o;
+    }
+}

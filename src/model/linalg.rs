@@ -1,0 +1,68 @@
+//! Small dense linear algebra without allocation.
+
+use nalgebra::DMatrix;
+
+/// Solve `A x = b` for symmetric positive-definite `A` (n × n) by an
+/// in-place Cholesky factorisation; `a` is overwritten by its factor and
+/// `b` (n) by the solution. Returns `false` (and leaves garbage) if `A` is
+/// not positive definite.
+pub fn solve_spd_in_place(a: &mut DMatrix<f64>, b: &mut [f64]) -> bool {
+    let n = a.nrows();
+    debug_assert_eq!(a.ncols(), n);
+    debug_assert_eq!(b.len(), n);
+    for j in 0..n {
+        let mut d = a[(j, j)];
+        for k in 0..j {
+            d -= a[(j, k)] * a[(j, k)];
+        }
+        if !(d > 0.0) || !d.is_finite() {
+            return false;
+        }
+        let d = d.sqrt();
+        a[(j, j)] = d;
+        for i in (j + 1)..n {
+            let mut s = a[(i, j)];
+            for k in 0..j {
+                s -= a[(i, k)] * a[(j, k)];
+            }
+            a[(i, j)] = s / d;
+        }
+    }
+    // Forward: L y = b.
+    for i in 0..n {
+        let mut s = b[i];
+        for k in 0..i {
+            s -= a[(i, k)] * b[k];
+        }
+        b[i] = s / a[(i, i)];
+    }
+    // Backward: Lᵀ x = y.
+    for i in (0..n).rev() {
+        let mut s = b[i];
+        for k in (i + 1)..n {
+            s -= a[(k, i)] * b[k];
+        }
+        b[i] = s / a[(i, i)];
+    }
+    true
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn solves_spd_system_and_rejects_indefinite() {
+        let a0 = DMatrix::from_row_slice(3, 3, &[4.0, 1.0, 0.5, 1.0, 3.0, 0.2, 0.5, 0.2, 2.0]);
+        let x_true = [0.3, -1.2, 2.5];
+        let b0 = &a0 * nalgebra::DVector::from_row_slice(&x_true);
+        let mut a = a0.clone();
+        let mut b: Vec<f64> = b0.iter().copied().collect();
+        assert!(solve_spd_in_place(&mut a, &mut b));
+        for (x, t) in b.iter().zip(x_true) {
+            assert!((x - t).abs() < 1e-12);
+        }
+        let mut bad = DMatrix::from_row_slice(2, 2, &[1.0, 2.0, 2.0, 1.0]);
+        assert!(!solve_spd_in_place(&mut bad, &mut [1.0, 1.0]));
+    }
+}

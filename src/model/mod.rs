@@ -1,0 +1,199 @@
+//! The robot description: a serial chain of revolute joints read from URDF.
+//!
+//! A [`Model`] is built once from a URDF and never mutated (Pinocchio's
+//! `Model`, MuJoCo's `mjModel`). Everything that changes with the state lives
+//! in a [`Data`] buffer beside it, and the algorithms are plain functions over
+//! `(&Model, &mut Data, q, …)`:
+//!
+//! - [`forward_kinematics`], [`ee_jacobian`] (kinematics.rs),
+//! - [`rnea`], [`crba`], [`coriolis_matrix`], [`gravity_torques`] (dynamics.rs).
+//!
+//! Conventions: SI units throughout (m, kg, rad, N·m); all world-frame
+//! quantities are expressed in the URDF root link's frame, which is the world.
+
+mod dynamics;
+pub mod linalg;
+mod kinematics;
+mod urdf;
+
+pub use dynamics::{bias_torques, coriolis_matrix, crba, gravity_torques, mass_matrix_from_jacobians, rnea};
+pub(crate) use dynamics::{crba_after_fk, rnea_after_fk};
+pub(crate) use kinematics::jacobian_after_fk;
+pub use kinematics::{ee_jacobian, ee_velocity, forward_kinematics, Data};
+pub use urdf::ModelError;
+
+use nalgebra::{Isometry3, Matrix3, Unit, Vector3};
+
+/// Kind of a moving joint. Fixed joints are merged into their parent body and
+/// do not appear as [`Joint`]s.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum JointKind {
+    /// Rotation about `axis`, with position limits.
+    Revolute,
+    /// Rotation about `axis`, no position limits.
+    Continuous,
+}
+
+/// Rigid-body inertia of one body, expressed in that body's frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Inertia {
+    /// Mass, kg. Positive for every moving body.
+    pub mass: f64,
+    /// Centre of mass in the body frame, m.
+    pub com: Vector3<f64>,
+    /// Rotational inertia about the centre of mass, body-frame axes, kg·m².
+    pub inertia: Matrix3<f64>,
+}
+
+impl Inertia {
+    /// The zero inertia (no mass).
+    pub fn zero() -> Self {
+        Self {
+            mass: 0.0,
+            com: Vector3::zeros(),
+            inertia: Matrix3::zeros(),
+        }
+    }
+
+    /// This inertia plus `other`, where `other` is given in a frame placed at
+    /// `pose` relative to this body frame (parallel-axis theorem).
+    pub fn combined(&self, other: &Inertia, pose: &Isometry3<f64>) -> Inertia {
+        let r = pose.rotation.to_rotation_matrix();
+        let other_com = pose * nalgebra::Point3::from(other.com);
+        let other_inertia = r.matrix() * other.inertia * r.matrix().transpose();
+        let mass = self.mass + other.mass;
+        if mass <= 0.0 {
+            return Inertia::zero();
+        }
+        let com = (self.com * self.mass + other_com.coords * other.mass) / mass;
+        let shift = |m: f64, d: Vector3<f64>| m * (Matrix3::identity() * d.norm_squared() - d * d.transpose());
+        let inertia = self.inertia
+            + shift(self.mass, self.com - com)
+            + other_inertia
+            + shift(other.mass, other_com.coords - com);
+        Inertia { mass, com, inertia }
+    }
+}
+
+/// One moving joint and the rigid body it carries (its child link merged with
+/// every link attached to it by fixed joints).
+#[derive(Debug, Clone)]
+pub struct Joint {
+    /// The URDF joint name.
+    pub name: String,
+    /// Revolute or continuous.
+    pub kind: JointKind,
+    /// Pose of the joint frame in the previous body's frame (or in the world
+    /// for the first joint), with any fixed joints in between folded in.
+    pub origin: Isometry3<f64>,
+    /// Rotation axis in the joint frame, unit length.
+    pub axis: Unit<Vector3<f64>>,
+    /// Position limits `(lower, upper)`, rad; `None` for continuous joints.
+    pub limits: Option<(f64, f64)>,
+    /// Effort limit from the URDF `<limit effort>`, N·m; `None` if absent or 0.
+    pub effort_limit: Option<f64>,
+    /// Velocity limit from the URDF `<limit velocity>`, rad/s; `None` if absent or 0.
+    pub velocity_limit: Option<f64>,
+    /// Viscous damping from the URDF `<dynamics damping>`, N·m·s/rad (default 0).
+    pub damping: f64,
+    /// Inertia of the body this joint moves, in the body (joint) frame.
+    pub inertia: Inertia,
+}
+
+/// Geometry of a visual or collision element.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Geometry {
+    /// Box with full side lengths, m.
+    Box { size: Vector3<f64> },
+    /// Cylinder along its local z axis, m.
+    Cylinder { radius: f64, length: f64 },
+    /// Capsule along its local z axis (cylinder length, without the caps), m.
+    Capsule { radius: f64, length: f64 },
+    /// Sphere, m.
+    Sphere { radius: f64 },
+    /// Mesh file (resolved path) and scale.
+    Mesh { filename: String, scale: Vector3<f64> },
+}
+
+/// A visual element of a link, attached to a body of the model.
+#[derive(Debug, Clone)]
+pub struct Visual {
+    /// The URDF link it belongs to.
+    pub link: String,
+    /// Index of the body (joint) it moves with; `None`: fixed to the world.
+    pub body: Option<usize>,
+    /// Pose in the body frame (or world frame when `body` is `None`).
+    pub origin: Isometry3<f64>,
+    /// Shape.
+    pub geometry: Geometry,
+    /// RGBA colour, each 0–1; grey (0.7, 0.7, 0.7, 1) when the URDF gives none.
+    pub color: [f32; 4],
+}
+
+/// The end-effector point: the origin of the chain's tip link.
+#[derive(Debug, Clone)]
+pub struct EndEffector {
+    /// URDF name of the tip link.
+    pub link: String,
+    /// Body (joint index) it is attached to.
+    pub body: usize,
+    /// The point, in that body's frame, m.
+    pub offset: Vector3<f64>,
+    /// Radius of a sphere centred at the point in the tip link's collision
+    /// (or, failing that, visual) geometry, m; `None` if there is none.
+    pub sphere_radius: Option<f64>,
+}
+
+/// A serial-chain robot built once from URDF. Never mutated after
+/// construction; per-state quantities live in [`Data`].
+#[derive(Debug, Clone)]
+pub struct Model {
+    /// The URDF `<robot name>`.
+    pub name: String,
+    /// The root link (fixed to the world).
+    pub root_link: String,
+    /// The moving joints, root to tip; `n = joints.len()`.
+    pub joints: Vec<Joint>,
+    /// Every visual element of every link.
+    pub visuals: Vec<Visual>,
+    /// The end-effector point.
+    pub ee: EndEffector,
+    /// Gravity, world frame, m/s². Default `(0, 0, −9.81)`.
+    pub gravity: Vector3<f64>,
+}
+
+impl Model {
+    /// Number of moving joints `n`.
+    pub fn dof(&self) -> usize {
+        self.joints.len()
+    }
+
+    /// Joint names, root to tip.
+    pub fn joint_names(&self) -> Vec<String> {
+        self.joints.iter().map(|j| j.name.clone()).collect()
+    }
+
+    /// Read a model from URDF text. `base_dir` resolves relative mesh paths.
+    pub fn from_urdf_str(text: &str, base_dir: Option<&std::path::Path>) -> Result<Model, ModelError> {
+        urdf::build(text, base_dir)
+    }
+
+    /// Read a model from a URDF file.
+    pub fn from_urdf_file(path: impl AsRef<std::path::Path>) -> Result<Model, ModelError> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path).map_err(|e| ModelError::Io {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        })?;
+        urdf::build(&text, path.parent())
+    }
+
+    /// Per-joint actuator bound `A` from the URDF effort limits, N·m; joints
+    /// without one get `f64::INFINITY`.
+    pub fn effort_limits(&self) -> Vec<f64> {
+        self.joints
+            .iter()
+            .map(|j| j.effort_limit.unwrap_or(f64::INFINITY))
+            .collect()
+    }
+}

@@ -1,0 +1,254 @@
+//! The analytic plant: `M q̈ + C q̇ + G = sat_A(τ) + Jᵀ F_ext` (paper eq. 1
+//! with the contact term), `F_ext` from the surface law (48), integrated with
+//! a fixed-step explicit Runge–Kutta method over a fixed number of substeps
+//! per control period.
+
+use super::{Actuator, Observation, Plant, PlantConfig, PlantError, Surface};
+use crate::model::{self, linalg, Data, Model};
+use nalgebra::Vector3;
+use std::sync::Arc;
+
+/// Fixed-step integrator of the analytic plant.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Integrator {
+    /// Bogacki–Shampine 3rd order (MATLAB's `ode3`, the paper's solver). Default.
+    Ode3,
+    /// Classical 4th-order Runge–Kutta.
+    Rk4,
+}
+
+/// Settings of the analytic plant beyond [`PlantConfig`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AnalyticConfig {
+    /// Integrator (default [`Integrator::Ode3`]).
+    pub integrator: Integrator,
+    /// Integration substeps per control period, ≥ 1 (default 1).
+    pub substeps: usize,
+}
+
+impl Default for AnalyticConfig {
+    fn default() -> Self {
+        Self {
+            integrator: Integrator::Ode3,
+            substeps: 1,
+        }
+    }
+}
+
+/// The model's own dynamics, integrated. See the module doc.
+///
+/// In: torque command per control period (n, N·m). Out: [`Observation`] with
+/// the exact end-effector kinematics and the law-(48) force; `contact` is
+/// `x ≤ x0`.
+pub struct AnalyticPlant {
+    model: Arc<Model>,
+    data: Data,
+    cfg: PlantConfig,
+    acfg: AnalyticConfig,
+    actuator: Actuator,
+    /// State `[q; q̇]`, 2n.
+    state: Vec<f64>,
+    /// Stage derivatives and the stage state, 2n each.
+    k: [Vec<f64>; 4],
+    stage: Vec<f64>,
+    /// Applied torque (after saturation), n.
+    tau: Vec<f64>,
+    /// Right-hand side / acceleration scratch, n.
+    rhs: Vec<f64>,
+    obs: Observation,
+    steps: u64,
+}
+
+impl AnalyticPlant {
+    /// Build the plant at `cfg.q0, cfg.qd0`, t = 0.
+    pub fn new(model: Arc<Model>, cfg: PlantConfig, acfg: AnalyticConfig) -> Result<Self, PlantError> {
+        let n = model.dof();
+        cfg.validate(n)?;
+        if acfg.substeps == 0 {
+            return Err(PlantError::BadConfig {
+                key: "analytic.substeps",
+                value: "0".into(),
+                expected: "at least 1".into(),
+            });
+        }
+        let mut state = cfg.q0.clone();
+        state.extend_from_slice(&cfg.qd0);
+        let z = vec![0.0; 2 * n];
+        let mut plant = Self {
+            data: Data::new(&model),
+            actuator: Actuator {
+                limit: cfg.torque_limit.clone(),
+            },
+            state,
+            k: [z.clone(), z.clone(), z.clone(), z.clone()],
+            stage: z,
+            tau: vec![0.0; n],
+            rhs: vec![0.0; n],
+            obs: Observation::zeros(n),
+            steps: 0,
+            model,
+            cfg,
+            acfg,
+        };
+        plant.update_observation();
+        Ok(plant)
+    }
+
+    /// The model this plant integrates.
+    pub fn model(&self) -> &Arc<Model> {
+        &self.model
+    }
+
+    /// Total kinetic energy `½ q̇ᵀ M q̇` at the current state, J.
+    pub fn kinetic_energy(&mut self) -> f64 {
+        let n = self.model.dof();
+        let (q, qd) = self.state.split_at(n);
+        let m = model::crba(&self.model, &mut self.data, q);
+        let mut e = 0.0;
+        for i in 0..n {
+            for j in 0..n {
+                e += 0.5 * qd[i] * m[(i, j)] * qd[j];
+            }
+        }
+        e
+    }
+
+    fn update_observation(&mut self) {
+        let n = self.model.dof();
+        let (q, qd) = self.state.split_at(n);
+        let v = model::ee_velocity(&self.model, &mut self.data, q, qd);
+        let x = self.data.ee_position;
+        self.obs.t = self.steps as f64 * self.cfg.control_period;
+        self.obs.q.copy_from_slice(q);
+        self.obs.qd.copy_from_slice(qd);
+        self.obs.ee_position = x;
+        self.obs.ee_velocity = v;
+        let (f, contact, sx) = match &self.cfg.surface {
+            Some(s) => (s.force(x.x, v.x), x.x <= s.x0, s.x0),
+            None => (0.0, false, f64::INFINITY),
+        };
+        self.obs.force = Vector3::new(f, 0.0, 0.0);
+        self.obs.contact = contact;
+        self.obs.surface_x = sx;
+    }
+}
+
+/// `dy = [q̇; q̈]` at `y = [q; q̇]` under held torque `tau`.
+#[allow(clippy::too_many_arguments)]
+fn derivative(
+    model: &Model,
+    data: &mut Data,
+    surface: Option<&Surface>,
+    tau: &[f64],
+    y: &[f64],
+    rhs: &mut [f64],
+    dy: &mut [f64],
+) -> bool {
+    let n = model.dof();
+    let (q, qd) = y.split_at(n);
+    // External force along +x through the point Jacobian's first row.
+    model::forward_kinematics(model, data, q);
+    let fx = match surface {
+        Some(s) => {
+            model::jacobian_after_fk(model, data);
+            let xdot: f64 = (0..n).map(|i| data.jacobian[(0, i)] * qd[i]).sum();
+            s.force(data.ee_position.x, xdot)
+        }
+        None => 0.0,
+    };
+    if fx != 0.0 {
+        for i in 0..n {
+            rhs[i] = data.jacobian[(0, i)] * fx;
+        }
+    } else {
+        rhs.fill(0.0);
+    }
+    // Bias C q̇ + G by RNEA with q̈ = 0.
+    model::rnea_after_fk(model, data, Some(qd), None, model.gravity);
+    for i in 0..n {
+        rhs[i] += tau[i] - data.tau[i] - model.joints[i].damping * qd[i];
+    }
+    model::crba_after_fk(model, data);
+    if !linalg::solve_spd_in_place(&mut data.mass_matrix, rhs) {
+        return false;
+    }
+    dy[..n].copy_from_slice(qd);
+    dy[n..].copy_from_slice(rhs);
+    true
+}
+
+impl Plant for AnalyticPlant {
+    fn name(&self) -> &'static str {
+        "analytic"
+    }
+    fn dof(&self) -> usize {
+        self.model.dof()
+    }
+    fn control_period(&self) -> f64 {
+        self.cfg.control_period
+    }
+    fn observation(&self) -> &Observation {
+        &self.obs
+    }
+    fn applied_torque(&self) -> &[f64] {
+        &self.tau
+    }
+
+    fn step(&mut self, tau_cmd: &[f64]) -> Result<(), PlantError> {
+        self.actuator.saturate(tau_cmd, &mut self.tau);
+        let h = self.cfg.control_period / self.acfg.substeps as f64;
+        let surface = self.cfg.surface.as_ref();
+        let m = &*self.model;
+        let len = self.state.len();
+        for _ in 0..self.acfg.substeps {
+            let [k1, k2, k3, k4] = &mut self.k;
+            let ok = match self.acfg.integrator {
+                Integrator::Ode3 => {
+                    // Bogacki–Shampine: c = (0, 1/2, 3/4), b = (2/9, 1/3, 4/9).
+                    let mut ok = derivative(m, &mut self.data, surface, &self.tau, &self.state, &mut self.rhs, k1);
+                    for i in 0..len {
+                        self.stage[i] = self.state[i] + 0.5 * h * k1[i];
+                    }
+                    ok &= derivative(m, &mut self.data, surface, &self.tau, &self.stage, &mut self.rhs, k2);
+                    for i in 0..len {
+                        self.stage[i] = self.state[i] + 0.75 * h * k2[i];
+                    }
+                    ok &= derivative(m, &mut self.data, surface, &self.tau, &self.stage, &mut self.rhs, k3);
+                    for i in 0..len {
+                        self.state[i] += h * (2.0 / 9.0 * k1[i] + 1.0 / 3.0 * k2[i] + 4.0 / 9.0 * k3[i]);
+                    }
+                    ok
+                }
+                Integrator::Rk4 => {
+                    let mut ok = derivative(m, &mut self.data, surface, &self.tau, &self.state, &mut self.rhs, k1);
+                    for i in 0..len {
+                        self.stage[i] = self.state[i] + 0.5 * h * k1[i];
+                    }
+                    ok &= derivative(m, &mut self.data, surface, &self.tau, &self.stage, &mut self.rhs, k2);
+                    for i in 0..len {
+                        self.stage[i] = self.state[i] + 0.5 * h * k2[i];
+                    }
+                    ok &= derivative(m, &mut self.data, surface, &self.tau, &self.stage, &mut self.rhs, k3);
+                    for i in 0..len {
+                        self.stage[i] = self.state[i] + h * k3[i];
+                    }
+                    ok &= derivative(m, &mut self.data, surface, &self.tau, &self.stage, &mut self.rhs, k4);
+                    for i in 0..len {
+                        self.state[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+                    }
+                    ok
+                }
+            };
+            if !ok || self.state.iter().any(|v| !v.is_finite()) {
+                return Err(PlantError::Diverged {
+                    signal: "analytic plant state is not finite (or M(q) lost positive definiteness)".into(),
+                    t: self.obs.t,
+                });
+            }
+        }
+        self.steps += 1;
+        self.update_observation();
+        Ok(())
+    }
+}
