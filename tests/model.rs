@@ -1,0 +1,333 @@
+//! The URDF model against the closed form of the paper's 2-link rods, and
+//! the model's algorithms against each other.
+
+use adpsim::model::{self, Data, Model, ModelError};
+use nalgebra::DMatrix;
+
+fn two_link() -> Model {
+    Model::from_urdf_file(concat!(env!("CARGO_MANIFEST_DIR"), "/urdf/two_link_planar.urdf")).unwrap()
+}
+
+fn three_link() -> Model {
+    Model::from_urdf_file(concat!(env!("CARGO_MANIFEST_DIR"), "/urdf/three_link_planar.urdf")).unwrap()
+}
+
+/// A small deterministic generator for random states (splitmix64).
+struct Rng(u64);
+impl Rng {
+    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^= z >> 31;
+        lo + (hi - lo) * (z >> 11) as f64 / (1u64 << 53) as f64
+    }
+    fn vec(&mut self, n: usize, lo: f64, hi: f64) -> Vec<f64> {
+        (0..n).map(|_| self.uniform(lo, hi)).collect()
+    }
+}
+
+const L: f64 = 0.5;
+const MASS: f64 = 5.0;
+
+fn closed_form_m(q: &[f64]) -> DMatrix<f64> {
+    let lc = L / 2.0;
+    let i = MASS * L * L / 12.0;
+    let c2 = q[1].cos();
+    let m11 = MASS * lc * lc + i + MASS * (L * L + lc * lc + 2.0 * L * lc * c2) + i;
+    let m12 = MASS * (lc * lc + L * lc * c2) + i;
+    let m22 = MASS * lc * lc + i;
+    DMatrix::from_row_slice(2, 2, &[m11, m12, m12, m22])
+}
+
+fn closed_form_c(q: &[f64], qd: &[f64]) -> DMatrix<f64> {
+    let h = -MASS * L * (L / 2.0) * q[1].sin();
+    DMatrix::from_row_slice(2, 2, &[h * qd[1], h * (qd[0] + qd[1]), -h * qd[0], 0.0])
+}
+
+fn max_abs(m: &DMatrix<f64>) -> f64 {
+    m.iter().fold(0.0f64, |a, v| a.max(v.abs()))
+}
+
+#[test]
+fn two_link_reads_as_the_paper_arm() {
+    let m = two_link();
+    assert_eq!(m.dof(), 2);
+    assert_eq!(m.joint_names(), ["joint1", "joint2"]);
+    assert_eq!(m.effort_limits(), [6.0, 6.0]);
+    assert_eq!(m.ee.link, "ee_link");
+    assert_eq!(m.ee.sphere_radius, Some(0.02));
+    for j in &m.joints {
+        assert_eq!(j.inertia.mass, 5.0);
+        assert!((j.inertia.inertia[(2, 2)] - MASS * L * L / 12.0).abs() < 1e-15);
+    }
+}
+
+#[test]
+fn mass_coriolis_gravity_match_closed_form() {
+    let m = two_link();
+    let mut d = Data::new(&m);
+    let mut rng = Rng(7);
+    for _ in 0..200 {
+        let q = rng.vec(2, -3.0, 3.0);
+        let qd = rng.vec(2, -5.0, 5.0);
+        let mm = model::crba(&m, &mut d, &q).clone();
+        assert!(max_abs(&(&mm - closed_form_m(&q))) < 1e-10, "M at {q:?}");
+        let c = model::coriolis_matrix(&m, &mut d, &q, &qd).clone();
+        assert!(max_abs(&(&c - closed_form_c(&q, &qd))) < 1e-10, "C at {q:?} {qd:?}");
+        let g = model::gravity_torques(&m, &mut d, &q);
+        assert!(g.amax() < 1e-10, "G must vanish for vertical axes, got {g}");
+    }
+}
+
+#[test]
+fn forward_kinematics_at_paper_start() {
+    let m = two_link();
+    let mut d = Data::new(&m);
+    model::forward_kinematics(&m, &mut d, &[0.08211, 1.897]);
+    // The paper prints four decimals, truncated: (0.29978, 0.49990) here.
+    assert!((d.ee_position.x - 0.2997).abs() < 1e-4, "x = {}", d.ee_position.x);
+    assert!((d.ee_position.y - 0.4999).abs() < 1e-4, "y = {}", d.ee_position.y);
+    assert!(d.ee_position.z.abs() < 1e-12);
+    // And exactly the closed form x = l1 cos q1 + l2 cos(q1 + q2), y likewise.
+    let (q1, q2) = (0.08211f64, 1.897f64);
+    assert!((d.ee_position.x - (L * q1.cos() + L * (q1 + q2).cos())).abs() < 1e-12);
+    assert!((d.ee_position.y - (L * q1.sin() + L * (q1 + q2).sin())).abs() < 1e-12);
+}
+
+#[test]
+fn jacobian_matches_finite_differences() {
+    for m in [two_link(), three_link()] {
+        let n = m.dof();
+        let mut d = Data::new(&m);
+        let mut rng = Rng(11);
+        for _ in 0..50 {
+            let q = rng.vec(n, -3.0, 3.0);
+            model::ee_jacobian(&m, &mut d, &q);
+            let j = d.jacobian.clone();
+            for k in 0..n {
+                let h = 1e-6;
+                let mut qp = q.clone();
+                qp[k] += h;
+                let mut qm = q.clone();
+                qm[k] -= h;
+                model::forward_kinematics(&m, &mut d, &qp);
+                let xp = d.ee_position;
+                model::forward_kinematics(&m, &mut d, &qm);
+                let xm = d.ee_position;
+                let fd = (xp - xm) / (2.0 * h);
+                assert!((fd - j.column(k)).amax() < 1e-8, "column {k} at {q:?}");
+            }
+        }
+    }
+}
+
+/// `Ṁ − 2C` is skew-symmetric; Ṁ by central differences along q̇.
+#[test]
+fn m_dot_minus_two_c_is_skew() {
+    for m in [two_link(), three_link()] {
+        let n = m.dof();
+        let mut d = Data::new(&m);
+        let mut rng = Rng(3);
+        for _ in 0..50 {
+            let q = rng.vec(n, -3.0, 3.0);
+            let qd = rng.vec(n, -4.0, 4.0);
+            let h = 1e-6;
+            let qp: Vec<f64> = q.iter().zip(&qd).map(|(a, b)| a + h * b).collect();
+            let qm: Vec<f64> = q.iter().zip(&qd).map(|(a, b)| a - h * b).collect();
+            let mp = model::crba(&m, &mut d, &qp).clone();
+            let mm = model::crba(&m, &mut d, &qm).clone();
+            let mdot = (mp - mm) / (2.0 * h);
+            let c = model::coriolis_matrix(&m, &mut d, &q, &qd).clone();
+            let s = mdot - c * 2.0;
+            let sym = &s + s.transpose();
+            assert!(max_abs(&sym) < 1e-6, "Ṁ − 2C not skew at {q:?}: {sym}");
+            assert!(max_abs(&s) > 1e-3 || qd.iter().all(|v| v.abs() < 1e-3));
+        }
+    }
+}
+
+/// Three algorithms, one answer: CRBA vs the Jacobian-sum mass matrix,
+/// RNEA vs `M q̈ + C q̇ + G`.
+#[test]
+fn rnea_crba_and_coriolis_agree() {
+    for m in [two_link(), three_link()] {
+        let n = m.dof();
+        let mut d = Data::new(&m);
+        let mut rng = Rng(5);
+        for _ in 0..100 {
+            let q = rng.vec(n, -3.0, 3.0);
+            let qd = rng.vec(n, -4.0, 4.0);
+            let qdd = rng.vec(n, -10.0, 10.0);
+            let crba = model::crba(&m, &mut d, &q).clone();
+            let jac = model::mass_matrix_from_jacobians(&m, &mut d, &q).clone();
+            assert!(max_abs(&(&crba - &jac)) < 1e-12);
+            let c = model::coriolis_matrix(&m, &mut d, &q, &qd).clone();
+            let g = model::gravity_torques(&m, &mut d, &q).clone();
+            let tau = model::rnea(&m, &mut d, &q, &qd, &qdd).clone();
+            let expect = &crba * nalgebra::DVector::from_row_slice(&qdd) + c * nalgebra::DVector::from_row_slice(&qd) + g;
+            assert!((tau - expect).amax() < 1e-10);
+        }
+    }
+}
+
+/// A tilted arm feels gravity: RNEA's G(q) is the gradient of the potential.
+#[test]
+fn gravity_is_gradient_of_potential_when_axes_are_horizontal() {
+    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/urdf/three_link_planar.urdf"))
+        .unwrap()
+        .replace(r#"<axis xyz="0 0 1"/>"#, r#"<axis xyz="0 1 0"/>"#);
+    let m = Model::from_urdf_str(&text, None).unwrap();
+    let mut d = Data::new(&m);
+    let potential = |d: &mut Data, q: &[f64]| {
+        model::forward_kinematics(&m, d, q);
+        (0..m.dof()).map(|i| m.joints[i].inertia.mass * 9.81 * d.com[i].z).sum::<f64>()
+    };
+    let q = [0.3, -0.7, 1.1];
+    let g = model::gravity_torques(&m, &mut d, &q).clone();
+    assert!(g.amax() > 1.0, "gravity must act: {g}");
+    for k in 0..3 {
+        let h = 1e-6;
+        let mut qp = q;
+        qp[k] += h;
+        let mut qm = q;
+        qm[k] -= h;
+        let fd = (potential(&mut d, &qp) - potential(&mut d, &qm)) / (2.0 * h);
+        assert!((fd - g[k]).abs() < 1e-6, "joint {k}: {fd} vs {}", g[k]);
+    }
+}
+
+fn err(text: &str) -> ModelError {
+    Model::from_urdf_str(text, None).unwrap_err()
+}
+
+const GOOD_LINK: &str = r#"<link name="a"><inertial><mass value="1"/><inertia ixx="1" ixy="0" ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link>"#;
+
+fn joint(name: &str, kind: &str, parent: &str, child: &str) -> String {
+    format!(
+        r#"<joint name="{name}" type="{kind}"><parent link="{parent}"/><child link="{child}"/><axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="6" velocity="1"/></joint>"#
+    )
+}
+
+fn link(name: &str) -> String {
+    GOOD_LINK.replace(r#"name="a""#, &format!(r#"name="{name}""#))
+}
+
+#[test]
+fn malformed_urdfs_give_errors_naming_the_problem() {
+    // Not XML at all.
+    assert!(matches!(err("this is not xml <<<"), ModelError::Parse { .. }));
+    // Truncated document.
+    assert!(matches!(err(r#"<robot name="r"><link name="a">"#), ModelError::Parse { .. }));
+    // Empty robot.
+    assert!(matches!(err(r#"<robot name="r"></robot>"#), ModelError::Parse { .. } | ModelError::NoMovingJoint));
+    // Unsupported joint type.
+    let e = err(&format!(r#"<robot name="r">{}{}{}</robot>"#, link("a"), link("b"), joint("slide", "prismatic", "a", "b")));
+    assert_eq!(
+        e,
+        ModelError::UnsupportedJoint {
+            joint: "slide".into(),
+            kind: "prismatic".into()
+        }
+    );
+    assert!(e.to_string().contains("slide"));
+    // Branching tree.
+    let e = err(&format!(
+        r#"<robot name="r">{}{}{}{}{}</robot>"#,
+        link("a"),
+        link("b"),
+        link("c"),
+        joint("j1", "revolute", "a", "b"),
+        joint("j2", "revolute", "a", "c")
+    ));
+    assert!(matches!(e, ModelError::NotSerialChain { .. }), "{e}");
+    assert!(e.to_string().contains("j1") && e.to_string().contains("j2"));
+    // Unknown link.
+    let e = err(&format!(r#"<robot name="r">{}{}</robot>"#, link("a"), joint("j1", "revolute", "a", "ghost")));
+    assert!(matches!(e, ModelError::UnknownLink { ref link, .. } if link == "ghost"), "{e}");
+    // Moving link without inertial.
+    let e = err(&format!(
+        r#"<robot name="r">{}<link name="b"/>{}</robot>"#,
+        link("a"),
+        joint("j1", "revolute", "a", "b")
+    ));
+    assert_eq!(
+        e,
+        ModelError::MissingInertial {
+            link: "b".into(),
+            joint: "j1".into()
+        }
+    );
+    // Disconnected link.
+    let e = err(&format!(
+        r#"<robot name="r">{}{}{}{}</robot>"#,
+        link("a"),
+        link("b"),
+        link("c"),
+        joint("j1", "revolute", "a", "b")
+    ));
+    assert!(matches!(e, ModelError::NotSerialChain { .. }), "{e}");
+    // Zero axis.
+    let e = err(&format!(
+        r#"<robot name="r">{}{}{}</robot>"#,
+        link("a"),
+        link("b"),
+        joint("j1", "revolute", "a", "b").replace(r#"xyz="0 0 1""#, r#"xyz="0 0 0""#)
+    ));
+    assert!(matches!(e, ModelError::BadAxis { .. }), "{e}");
+    // Lower limit above upper.
+    let e = err(&format!(
+        r#"<robot name="r">{}{}{}</robot>"#,
+        link("a"),
+        link("b"),
+        joint("j1", "revolute", "a", "b").replace(r#"lower="-1""#, r#"lower="2""#)
+    ));
+    assert!(matches!(e, ModelError::BadLimits { .. }), "{e}");
+    // Negative mass / indefinite inertia.
+    let e = err(&format!(
+        r#"<robot name="r">{}{}{}</robot>"#,
+        link("a"),
+        link("b").replace(r#"izz="1""#, r#"izz="-5""#),
+        joint("j1", "revolute", "a", "b")
+    ));
+    assert!(matches!(e, ModelError::BadInertia { ref link } if link == "b"), "{e}");
+    // A number that is not a number.
+    let e = err(&format!(
+        r#"<robot name="r">{}{}{}</robot>"#,
+        link("a"),
+        link("b"),
+        joint("j1", "revolute", "a", "b").replace(r#"upper="1""#, r#"upper="abc""#)
+    ));
+    assert!(matches!(e, ModelError::Parse { .. }), "{e}");
+    // A loop: a → b → a.
+    let e = err(&format!(
+        r#"<robot name="r">{}{}{}{}</robot>"#,
+        link("a"),
+        link("b"),
+        joint("j1", "revolute", "a", "b"),
+        joint("j2", "revolute", "b", "a")
+    ));
+    assert!(matches!(e, ModelError::NotSerialChain { .. }), "{e}");
+    // Missing file.
+    assert!(matches!(Model::from_urdf_file("/no/such/robot.urdf"), Err(ModelError::Io { .. })));
+}
+
+#[test]
+fn fixed_joints_fold_mass_into_the_parent_body() {
+    // A 1 kg point mass on a fixed joint 0.5 m out on the last link of the 2-link arm.
+    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/urdf/two_link_planar.urdf"))
+        .unwrap()
+        .replace(
+            r#"<link name="ee_link">"#,
+            r#"<link name="ee_link"><inertial><mass value="1"/><inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial>"#,
+        );
+    let m = Model::from_urdf_str(&text, None).unwrap();
+    let body = &m.joints[1].inertia;
+    assert!((body.mass - 6.0).abs() < 1e-12);
+    assert!((body.com.x - (5.0 * 0.25 + 0.5) / 6.0).abs() < 1e-12);
+    // Izz about the new COM: rod + point, parallel axis.
+    let c = body.com.x;
+    let izz = MASS * L * L / 12.0 + MASS * (0.25 - c).powi(2) + 1.0 * (0.5 - c).powi(2);
+    assert!((body.inertia[(2, 2)] - izz).abs() < 1e-12);
+}
