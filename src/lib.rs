@@ -13,5 +13,7 @@
 pub mod control;
 pub mod model;
 pub mod plant;
+#[cfg(feature = "render")]
+pub mod render;
 pub mod scenario;
 pub mod sim;

@@ -1,1 +1,107 @@
-fn main(){}
+//! `adpsim`: the command line, a thin layer over the library's jobs.
+
+use adpsim::scenario::{jobs, resolve_urdf, Scenario};
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(name = "adpsim", version, about = "Simulation testbed for ADP-enhanced admittance control (Zhan, Huang, Yang 2021)")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Print what the model believes at one state, as JSON.
+    Inspect {
+        /// URDF file, or a built-in arm name (two_link_planar, three_link_planar).
+        urdf: String,
+        /// Joint angles, rad, comma-separated (default: the zero pose).
+        #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
+        q: Option<Vec<f64>>,
+        /// Joint rates, rad/s, comma-separated (default: zero).
+        #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
+        qd: Option<Vec<f64>>,
+    },
+    /// Open-loop torque profile on both plants, no contact; prints how far apart they are.
+    Demo {
+        /// Scenario file (default: the built-in paper scenario).
+        scenario: Option<PathBuf>,
+        /// Override a scenario value: section.key=value (repeatable).
+        #[arg(long = "set", value_name = "SECTION.KEY=VALUE")]
+        set: Vec<String>,
+        /// Simulated seconds (default 2).
+        #[arg(long, default_value_t = 2.0)]
+        duration: f64,
+        /// Output folder (default runs/demo/).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Print the default scenario (the paper's values) as TOML.
+    Scenario,
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
+    match cli.command {
+        Command::Inspect { urdf, q, qd } => {
+            let model = resolve_urdf(&urdf)?;
+            let report = jobs::inspect(&model, q, qd)?;
+            println!("{}", serde_json::to_string_pretty(&report)?);
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Demo {
+            scenario,
+            mut set,
+            duration,
+            out,
+        } => {
+            set.push(format!("timing.duration={duration}"));
+            let s = Scenario::load(scenario.as_deref(), &set)?;
+            let out = out.unwrap_or_else(|| PathBuf::from("runs/demo"));
+            let cmp = jobs::demo(&s, &out)?;
+            println!(
+                "open-loop demo: {:.1} s at {} ms control period, no contact",
+                cmp.duration_s,
+                cmp.control_period_s * 1e3
+            );
+            for p in &cmp.plants {
+                println!(
+                    "  {:<9} {} steps in {:.3} s wall ({:.0}x real time), q(T) = {:?}{}",
+                    p.plant,
+                    p.steps,
+                    p.wall_time_s,
+                    p.real_time_factor,
+                    p.q_final.iter().map(|v| format!("{v:.5}")).collect::<Vec<_>>(),
+                    p.stop_reason.as_ref().map(|r| format!(" STOPPED: {r}")).unwrap_or_default()
+                );
+            }
+            println!(
+                "  joint-angle difference rapier vs analytic: max {:.3e} rad, RMS {:.3e} rad",
+                cmp.max_joint_angle_difference_rad, cmp.rms_joint_angle_difference_rad
+            );
+            println!("  wrote {}", out.display());
+            Ok(if cmp.plants.iter().all(|p| p.completed) {
+                ExitCode::SUCCESS
+            } else {
+                ExitCode::FAILURE
+            })
+        }
+        Command::Scenario => {
+            print!("{}", Scenario::default().to_toml());
+            Ok(ExitCode::SUCCESS)
+        }
+    }
+}

@@ -7,9 +7,19 @@ use nalgebra::DMatrix;
 /// `b` (n) by the solution. Returns `false` (and leaves garbage) if `A` is
 /// not positive definite.
 pub fn solve_spd_in_place(a: &mut DMatrix<f64>, b: &mut [f64]) -> bool {
+    if !cholesky_in_place(a) {
+        return false;
+    }
+    cholesky_solve(a, b);
+    true
+}
+
+/// Overwrite the lower triangle of the SPD matrix `a` (n × n) with its
+/// Cholesky factor `L` (`A = L Lᵀ`). Returns `false` if `a` is not
+/// positive definite.
+pub fn cholesky_in_place(a: &mut DMatrix<f64>) -> bool {
     let n = a.nrows();
     debug_assert_eq!(a.ncols(), n);
-    debug_assert_eq!(b.len(), n);
     for j in 0..n {
         let mut d = a[(j, j)];
         for k in 0..j {
@@ -28,6 +38,13 @@ pub fn solve_spd_in_place(a: &mut DMatrix<f64>, b: &mut [f64]) -> bool {
             a[(i, j)] = s / d;
         }
     }
+    true
+}
+
+/// Solve `L Lᵀ x = b` in place, `l` from [`cholesky_in_place`], `b` (n).
+pub fn cholesky_solve(a: &DMatrix<f64>, b: &mut [f64]) {
+    let n = a.nrows();
+    debug_assert_eq!(b.len(), n);
     // Forward: L y = b.
     for i in 0..n {
         let mut s = b[i];
@@ -44,7 +61,6 @@ pub fn solve_spd_in_place(a: &mut DMatrix<f64>, b: &mut [f64]) -> bool {
         }
         b[i] = s / a[(i, i)];
     }
-    true
 }
 
 #[cfg(test)]

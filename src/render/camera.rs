@@ -1,0 +1,265 @@
+//! Camera: view and projection matrices, fitting a region into the frame, and
+//! projecting world points to pixels.
+
+use super::CameraKind;
+use nalgebra::{Isometry3, Matrix4, Point3, Vector3, Vector4};
+
+/// Vertical field of view of the perspective camera, rad (35°).
+const FOV_Y: f64 = 35.0 * std::f64::consts::PI / 180.0;
+/// Fraction of the half-frame the fitted region may fill (the rest is margin).
+const FILL: f64 = 0.94;
+/// Direction from the look-at point towards the perspective camera (not unit).
+const VIEW_DIR: [f64; 3] = [0.55, -1.0, 0.95];
+
+/// A fixed camera: world → clip-space transform and image size.
+///
+/// Clip space follows wgpu: `x, y ∈ [−1, 1]` (y up), depth `z ∈ [0, 1]`.
+/// Pixel coordinates have `(0, 0)` at the top-left corner of the image,
+/// `x` to the right, `y` down; the centre of pixel `(i, j)` is at
+/// `(i + 0.5, j + 0.5)`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Camera {
+    /// World → view (camera) transform, right-handed, camera looks down `−z`.
+    pub view: Matrix4<f64>,
+    /// View → clip projection (perspective or orthographic, depth 0–1).
+    pub proj: Matrix4<f64>,
+    /// Camera position, world, m (for orthographic: a point on the view axis
+    /// above the scene).
+    pub eye: Point3<f64>,
+    /// Image width, pixels.
+    pub width: u32,
+    /// Image height, pixels.
+    pub height: u32,
+}
+
+impl Camera {
+    /// A camera of `kind` for a `width × height` image that keeps every point
+    /// of `points` (world, m) inside the frame with a small margin.
+    pub fn fit(kind: CameraKind, points: &[Point3<f64>], width: u32, height: u32) -> Camera {
+        let aspect = width as f64 / height.max(1) as f64;
+        let (lo, hi) = bounds(points);
+        let center = Point3::from((lo.coords + hi.coords) * 0.5);
+        match kind {
+            CameraKind::TopDown => {
+                let half_x = (hi.x - lo.x).max(1e-3) * 0.5 / FILL;
+                let half_y = (hi.y - lo.y).max(1e-3) * 0.5 / FILL;
+                let half_w = half_x.max(half_y * aspect);
+                let half_h = half_w / aspect;
+                let eye = Point3::new(center.x, center.y, hi.z + 5.0);
+                let target = Point3::new(center.x, center.y, lo.z);
+                let view = Isometry3::look_at_rh(&eye, &target, &Vector3::y()).to_homogeneous();
+                let far = (hi.z - lo.z) + 10.0;
+                let proj = ortho_zo(-half_w, half_w, -half_h, half_h, 0.1, far);
+                Camera {
+                    view,
+                    proj,
+                    eye,
+                    width,
+                    height,
+                }
+            }
+            CameraKind::Perspective => {
+                let dir = Vector3::from(VIEW_DIR).normalize();
+                let mut target = center;
+                let mut cam = Self::perspective_at(target, dir, fit_distance(points, target, dir, width, height), width, height);
+                // Re-centre the projected region (perspective makes the far side
+                // smaller), then fit the distance again.
+                for _ in 0..3 {
+                    let (nlo, nhi) = ndc_bounds(&cam, points);
+                    let off = (nlo + nhi) * 0.5;
+                    let dist = (cam.eye - target).norm();
+                    let t = (FOV_Y * 0.5).tan();
+                    let inv = cam.view.try_inverse().unwrap_or_else(Matrix4::identity);
+                    let right = inv.fixed_view::<3, 1>(0, 0).into_owned();
+                    let up = inv.fixed_view::<3, 1>(0, 1).into_owned();
+                    target += right * (off.x * dist * t * aspect) + up * (off.y * dist * t);
+                    cam = Self::perspective_at(target, dir, fit_distance(points, target, dir, width, height), width, height);
+                }
+                cam
+            }
+        }
+    }
+
+    fn perspective_at(target: Point3<f64>, dir: Vector3<f64>, dist: f64, width: u32, height: u32) -> Camera {
+        let aspect = width as f64 / height.max(1) as f64;
+        let eye = target + dir * dist;
+        let view = Isometry3::look_at_rh(&eye, &target, &Vector3::z()).to_homogeneous();
+        let proj = perspective_zo(FOV_Y, aspect, 0.02, dist * 3.0 + 10.0);
+        Camera {
+            view,
+            proj,
+            eye,
+            width,
+            height,
+        }
+    }
+
+    /// World → clip transform `proj · view`.
+    pub fn view_proj(&self) -> Matrix4<f64> {
+        self.proj * self.view
+    }
+
+    /// Normalised device coordinates `(x, y, depth)` of a world point; `None`
+    /// if it is at or behind the camera plane.
+    pub fn ndc(&self, p: &Point3<f64>) -> Option<Vector3<f64>> {
+        let c = self.view_proj() * Vector4::new(p.x, p.y, p.z, 1.0);
+        if c.w <= 1e-12 {
+            return None;
+        }
+        Some(Vector3::new(c.x / c.w, c.y / c.w, c.z / c.w))
+    }
+
+    /// Pixel coordinates `[x, y]` (origin top-left, y down) of a world point
+    /// `p` (m); `None` if it is behind the camera. Points outside the image
+    /// give coordinates outside `[0, width] × [0, height]`.
+    pub fn project(&self, p: [f64; 3]) -> Option<[f64; 2]> {
+        let n = self.ndc(&Point3::from(p))?;
+        Some([
+            (n.x + 1.0) * 0.5 * self.width as f64,
+            (1.0 - n.y) * 0.5 * self.height as f64,
+        ])
+    }
+}
+
+fn bounds(points: &[Point3<f64>]) -> (Point3<f64>, Point3<f64>) {
+    let mut lo = Point3::new(f64::INFINITY, f64::INFINITY, f64::INFINITY);
+    let mut hi = Point3::new(f64::NEG_INFINITY, f64::NEG_INFINITY, f64::NEG_INFINITY);
+    for p in points {
+        for k in 0..3 {
+            lo[k] = lo[k].min(p[k]);
+            hi[k] = hi[k].max(p[k]);
+        }
+    }
+    if points.is_empty() {
+        return (Point3::new(-1.0, -1.0, -1.0), Point3::new(1.0, 1.0, 1.0));
+    }
+    (lo, hi)
+}
+
+fn ndc_bounds(cam: &Camera, points: &[Point3<f64>]) -> (Vector3<f64>, Vector3<f64>) {
+    let mut lo = Vector3::repeat(f64::INFINITY);
+    let mut hi = Vector3::repeat(f64::NEG_INFINITY);
+    for p in points {
+        if let Some(n) = cam.ndc(p) {
+            lo = lo.inf(&n);
+            hi = hi.sup(&n);
+        }
+    }
+    (lo, hi)
+}
+
+/// Smallest camera distance along `dir` from `target` at which every point
+/// lies inside the `FILL` part of the frame (bisection).
+fn fit_distance(points: &[Point3<f64>], target: Point3<f64>, dir: Vector3<f64>, width: u32, height: u32) -> f64 {
+    let fits = |d: f64| {
+        let cam = Camera::perspective_at(target, dir, d, width, height);
+        points.iter().all(|p| {
+            let v = cam.view * Vector4::new(p.x, p.y, p.z, 1.0);
+            if -v.z < 0.05 {
+                return false;
+            }
+            match cam.ndc(p) {
+                Some(n) => n.x.abs() <= FILL && n.y.abs() <= FILL,
+                None => false,
+            }
+        })
+    };
+    let (mut lo, mut hi) = (0.05, 1.0);
+    while !fits(hi) && hi < 1e4 {
+        lo = hi;
+        hi *= 2.0;
+    }
+    for _ in 0..50 {
+        let mid = 0.5 * (lo + hi);
+        if fits(mid) {
+            hi = mid;
+        } else {
+            lo = mid;
+        }
+    }
+    hi
+}
+
+/// Right-handed perspective projection with depth mapped to `[0, 1]`.
+fn perspective_zo(fovy: f64, aspect: f64, near: f64, far: f64) -> Matrix4<f64> {
+    let f = 1.0 / (fovy * 0.5).tan();
+    Matrix4::new(
+        f / aspect,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        f,
+        0.0,
+        0.0,
+        0.0,
+        0.0,
+        far / (near - far),
+        near * far / (near - far),
+        0.0,
+        0.0,
+        -1.0,
+        0.0,
+    )
+}
+
+/// Right-handed orthographic projection with depth mapped to `[0, 1]`.
+fn ortho_zo(l: f64, r: f64, b: f64, t: f64, n: f64, f: f64) -> Matrix4<f64> {
+    Matrix4::new(
+        2.0 / (r - l),
+        0.0,
+        0.0,
+        -(r + l) / (r - l),
+        0.0,
+        2.0 / (t - b),
+        0.0,
+        -(t + b) / (t - b),
+        0.0,
+        0.0,
+        1.0 / (n - f),
+        n / (n - f),
+        0.0,
+        0.0,
+        0.0,
+        1.0,
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn ring() -> Vec<Point3<f64>> {
+        (0..16)
+            .map(|i| {
+                let a = i as f64 / 16.0 * std::f64::consts::TAU;
+                Point3::new(a.cos(), a.sin(), 0.0)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn fitted_points_are_in_frame() {
+        for kind in [CameraKind::Perspective, CameraKind::TopDown] {
+            let pts = ring();
+            let cam = Camera::fit(kind, &pts, 320, 200);
+            for p in &pts {
+                let px = cam.project([p.x, p.y, p.z]).unwrap();
+                assert!(px[0] > 0.0 && px[0] < 320.0 && px[1] > 0.0 && px[1] < 200.0, "{kind:?} {p} -> {px:?}");
+                let d = cam.ndc(p).unwrap().z;
+                assert!((0.0..=1.0).contains(&d), "depth {d}");
+            }
+        }
+    }
+
+    #[test]
+    fn top_down_axes() {
+        let cam = Camera::fit(CameraKind::TopDown, &ring(), 200, 200);
+        let c = cam.project([0.0, 0.0, 0.0]).unwrap();
+        let px = cam.project([0.5, 0.0, 0.0]).unwrap();
+        let py = cam.project([0.0, 0.5, 0.0]).unwrap();
+        assert!((c[0] - 100.0).abs() < 1e-6 && (c[1] - 100.0).abs() < 1e-6);
+        assert!(px[0] > c[0] && (px[1] - c[1]).abs() < 1e-9, "+x is right");
+        assert!(py[1] < c[1] && (py[0] - c[0]).abs() < 1e-9, "+y is up");
+    }
+}

@@ -1,0 +1,342 @@
+//! What is drawn: the model's visuals posed by forward kinematics, the plate,
+//! markers, force arrow and ground, as a list of mesh instances.
+
+use super::mesh::{self, MeshData};
+use super::{FrameState, RenderConfig, RenderError};
+use crate::model::{forward_kinematics, Data, Geometry, Model};
+use nalgebra::{Isometry3, Matrix3, Matrix4, Point3, Translation3, UnitQuaternion, Vector3};
+use std::path::Path;
+
+/// Mesh slots of the built-in primitives; loaded mesh files follow.
+pub(crate) const CUBE: usize = 0;
+pub(crate) const CYLINDER: usize = 1;
+pub(crate) const SPHERE: usize = 2;
+pub(crate) const CONE: usize = 3;
+pub(crate) const DISK: usize = 4;
+
+/// Colour of the desired-point marker `x_d` (green).
+pub(crate) const X_D_COLOR: [f32; 4] = [0.1, 0.75, 0.2, 1.0];
+/// Colour of the modified-reference marker `x_r` (magenta).
+pub(crate) const X_R_COLOR: [f32; 4] = [0.85, 0.15, 0.85, 1.0];
+/// Colour of the force arrow (yellow).
+pub(crate) const FORCE_COLOR: [f32; 4] = [0.95, 0.8, 0.05, 1.0];
+const GROUND_COLOR: [f32; 4] = [0.84, 0.85, 0.87, 1.0];
+/// Grid line spacing on the ground, m.
+const GRID_SPACING: f32 = 0.1;
+
+/// Per-instance data as the vertex shader reads it (144 bytes).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub(crate) struct InstanceRaw {
+    /// Model matrix, column-major.
+    pub model: [[f32; 4]; 4],
+    /// Normal matrix (inverse transpose of the model's 3×3), columns padded to 4.
+    pub normal: [[f32; 4]; 3],
+    /// RGBA colour.
+    pub color: [f32; 4],
+    /// `x`: material (0 Lambert, 1 ground grid); `y`: grid spacing, m.
+    pub params: [f32; 4],
+}
+
+/// One instance to draw.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Item {
+    pub mesh: usize,
+    pub translucent: bool,
+    pub inst: InstanceRaw,
+}
+
+#[derive(Debug, Clone)]
+struct Part {
+    mesh: usize,
+    /// Transform in the visual's frame, scale included.
+    local: Matrix4<f64>,
+}
+
+#[derive(Debug, Clone)]
+struct PreparedVisual {
+    body: Option<usize>,
+    origin: Isometry3<f64>,
+    color: [f32; 4],
+    parts: Vec<Part>,
+}
+
+/// The scene of one model, ready to be posed frame by frame.
+pub(crate) struct Scene {
+    visuals: Vec<PreparedVisual>,
+    data: Data,
+    dof: usize,
+    /// Centre of the workspace disc (first joint origin), world, m.
+    pub base: Point3<f64>,
+    /// Reach of the arm, m.
+    pub reach: f64,
+    /// Height of the ground grid, m.
+    pub ground_z: f64,
+    cfg: RenderConfig,
+    /// Problems met while preparing (missing mesh files, …).
+    pub warnings: Vec<String>,
+}
+
+fn scale_translate(t: Vector3<f64>, s: Vector3<f64>) -> Matrix4<f64> {
+    Matrix4::new_translation(&t) * Matrix4::new_nonuniform_scaling(&s)
+}
+
+impl Scene {
+    /// Prepare the scene. Mesh files are loaded into `meshes` (after the
+    /// built-in primitives, which the caller has already put there).
+    pub fn new(model: &Model, cfg: &RenderConfig, meshes: &mut Vec<MeshData>) -> Scene {
+        let mut warnings = Vec::new();
+        let mut visuals = Vec::new();
+        for v in &model.visuals {
+            let parts = match &v.geometry {
+                Geometry::Box { size } => vec![Part {
+                    mesh: CUBE,
+                    local: scale_translate(Vector3::zeros(), *size),
+                }],
+                Geometry::Cylinder { radius, length } => vec![Part {
+                    mesh: CYLINDER,
+                    local: scale_translate(Vector3::zeros(), Vector3::new(*radius, *radius, *length)),
+                }],
+                Geometry::Capsule { radius, length } => {
+                    let r = Vector3::repeat(*radius);
+                    vec![
+                        Part {
+                            mesh: CYLINDER,
+                            local: scale_translate(Vector3::zeros(), Vector3::new(*radius, *radius, *length)),
+                        },
+                        Part {
+                            mesh: SPHERE,
+                            local: scale_translate(Vector3::new(0.0, 0.0, 0.5 * length), r),
+                        },
+                        Part {
+                            mesh: SPHERE,
+                            local: scale_translate(Vector3::new(0.0, 0.0, -0.5 * length), r),
+                        },
+                    ]
+                }
+                Geometry::Sphere { radius } => vec![Part {
+                    mesh: SPHERE,
+                    local: scale_translate(Vector3::zeros(), Vector3::repeat(*radius)),
+                }],
+                Geometry::Mesh { filename, scale } => {
+                    let path = filename.strip_prefix("file://").unwrap_or(filename);
+                    if path.contains("://") {
+                        warnings.push(format!(
+                            "link '{}': mesh '{filename}' is not a file path (package:// is not resolved); not drawn",
+                            v.link
+                        ));
+                        continue;
+                    }
+                    match mesh::load_mesh_file(Path::new(path)) {
+                        Ok(m) => {
+                            meshes.push(m);
+                            vec![Part {
+                                mesh: meshes.len() - 1,
+                                local: scale_translate(Vector3::zeros(), *scale),
+                            }]
+                        }
+                        Err(e) => {
+                            warnings.push(format!("link '{}': mesh '{path}': {e}; not drawn", v.link));
+                            continue;
+                        }
+                    }
+                }
+            };
+            visuals.push(PreparedVisual {
+                body: v.body,
+                origin: v.origin,
+                color: v.color,
+                parts,
+            });
+        }
+
+        let base = model
+            .joints
+            .first()
+            .map(|j| Point3::from(j.origin.translation.vector))
+            .unwrap_or_else(Point3::origin);
+        let reach: f64 = model.joints.iter().skip(1).map(|j| j.origin.translation.vector.norm()).sum::<f64>()
+            + model.ee.offset.norm();
+        let reach = reach.max(0.2);
+
+        let mut scene = Scene {
+            visuals,
+            data: Data::new(model),
+            dof: model.dof(),
+            base,
+            reach,
+            ground_z: 0.0,
+            cfg: cfg.clone(),
+            warnings,
+        };
+        // Ground: just below the lowest point of the model at q = 0.
+        let mut items = Vec::new();
+        let zero = vec![0.0; model.dof()];
+        scene.pose_visuals(model, &zero, &mut items);
+        let mut min_z = f64::INFINITY;
+        for it in &items {
+            let m = &meshes[it.mesh];
+            let mm = Matrix4::from_fn(|r, c| it.inst.model[c][r] as f64);
+            for v in &m.vertices {
+                let p = mm.transform_point(&Point3::new(v.pos[0] as f64, v.pos[1] as f64, v.pos[2] as f64));
+                min_z = min_z.min(p.z);
+            }
+        }
+        if !min_z.is_finite() {
+            min_z = base.z;
+        }
+        scene.ground_z = min_z - 0.01;
+        scene
+    }
+
+    /// Points the camera must keep in frame: the workspace disc (or the
+    /// configured region) at arm and ground height, and the plate.
+    pub fn fit_points(&self) -> Vec<Point3<f64>> {
+        let center = self.cfg.view_center.map(Point3::from).unwrap_or(self.base);
+        let radius = self.cfg.view_radius.unwrap_or(self.reach);
+        let mut pts = Vec::new();
+        let zs = if self.cfg.view_radius.is_some() {
+            vec![center.z - 0.25 * radius, center.z + 0.25 * radius]
+        } else {
+            vec![self.ground_z, center.z + 0.1]
+        };
+        for k in 0..48 {
+            let a = k as f64 / 48.0 * std::f64::consts::TAU;
+            for &z in &zs {
+                pts.push(Point3::new(center.x + radius * a.cos(), center.y + radius * a.sin(), z));
+            }
+        }
+        if self.cfg.view_center.is_none() && self.cfg.view_radius.is_none() {
+            let [y0, y1] = self.cfg.surface_y;
+            let [z0, z1] = self.cfg.surface_z;
+            for x in [-self.cfg.surface_thickness - 0.05, 0.05] {
+                for y in [y0, y1] {
+                    for z in [z0, z1] {
+                        pts.push(Point3::new(x, y, z));
+                    }
+                }
+            }
+        }
+        pts
+    }
+
+    fn pose_visuals(&mut self, model: &Model, q: &[f64], out: &mut Vec<Item>) {
+        forward_kinematics(model, &mut self.data, q);
+        for v in &self.visuals {
+            let pose = match v.body {
+                Some(b) => self.data.body_pose[b] * v.origin,
+                None => v.origin,
+            };
+            let pm = pose.to_homogeneous();
+            for p in &v.parts {
+                out.push(item(p.mesh, pm * p.local, v.color, 0.0));
+            }
+        }
+    }
+
+    /// All instances of one frame, appended to `out` (cleared first).
+    /// Returns the end-effector position, m.
+    pub fn build(&mut self, model: &Model, frame: &FrameState, out: &mut Vec<Item>) -> Result<Vector3<f64>, RenderError> {
+        if frame.q.len() != self.dof {
+            return Err(RenderError::Frame(format!(
+                "q has {} entries, the model has {} joints",
+                frame.q.len(),
+                self.dof
+            )));
+        }
+        if let Some(i) = frame.q.iter().position(|v| !v.is_finite()) {
+            return Err(RenderError::Frame(format!("q[{i}] is not finite")));
+        }
+        out.clear();
+        // Ground.
+        let gr = self.reach * 1.1;
+        out.push(item(
+            DISK,
+            scale_translate(Vector3::new(self.base.x, self.base.y, self.ground_z), Vector3::new(gr, gr, 1.0)),
+            GROUND_COLOR,
+            1.0,
+        ));
+        self.pose_visuals(model, &frame.q, out);
+        let ee = self.data.ee_position;
+
+        if let Some(xs) = frame.surface_x.filter(|x| x.is_finite()) {
+            let t = self.cfg.surface_thickness.max(1e-4);
+            let [y0, y1] = self.cfg.surface_y;
+            let [z0, z1] = self.cfg.surface_z;
+            let c = Vector3::new(xs - 0.5 * t, 0.5 * (y0 + y1), 0.5 * (z0 + z1));
+            let s = Vector3::new(t, (y1 - y0).abs().max(1e-4), (z1 - z0).abs().max(1e-4));
+            let mut it = item(CUBE, scale_translate(c, s), self.cfg.surface_color, 0.0);
+            it.translucent = self.cfg.surface_color[3] < 1.0;
+            out.push(it);
+        }
+        for (p, color) in [(frame.x_d, X_D_COLOR), (frame.x_r, X_R_COLOR)] {
+            if let Some(p) = p.filter(|p| p.iter().all(|v| v.is_finite())) {
+                push_cross(out, Vector3::from(p), color);
+            }
+        }
+        let f = Vector3::from(frame.force);
+        let len = (f.norm() * self.cfg.force_scale).min(self.cfg.force_max_length);
+        if f.iter().all(|v| v.is_finite()) && len > 1e-3 {
+            push_arrow(out, ee, f.normalize(), len, FORCE_COLOR);
+        }
+        Ok(ee)
+    }
+}
+
+fn item(mesh: usize, m: Matrix4<f64>, color: [f32; 4], material: f32) -> Item {
+    let m3: Matrix3<f64> = m.fixed_view::<3, 3>(0, 0).into_owned();
+    let nm = m3.try_inverse().map(|i| i.transpose()).unwrap_or_else(Matrix3::identity);
+    let mut model = [[0.0f32; 4]; 4];
+    for (c, col) in model.iter_mut().enumerate() {
+        for (r, v) in col.iter_mut().enumerate() {
+            *v = m[(r, c)] as f32;
+        }
+    }
+    let mut normal = [[0.0f32; 4]; 3];
+    for (c, col) in normal.iter_mut().enumerate() {
+        for (r, v) in col.iter_mut().take(3).enumerate() {
+            *v = nm[(r, c)] as f32;
+        }
+    }
+    Item {
+        mesh,
+        translucent: false,
+        inst: InstanceRaw {
+            model,
+            normal,
+            color,
+            params: [material, GRID_SPACING, 0.0, 0.0],
+        },
+    }
+}
+
+fn push_cross(out: &mut Vec<Item>, p: Vector3<f64>, color: [f32; 4]) {
+    let (l, w) = (0.07, 0.007);
+    for s in [Vector3::new(l, w, w), Vector3::new(w, l, w), Vector3::new(w, w, l)] {
+        out.push(item(CUBE, scale_translate(p, s), color, 0.0));
+    }
+    out.push(item(SPHERE, scale_translate(p, Vector3::repeat(0.011)), color, 0.0));
+}
+
+fn push_arrow(out: &mut Vec<Item>, from: Vector3<f64>, dir: Vector3<f64>, len: f64, color: [f32; 4]) {
+    let rot = UnitQuaternion::rotation_between(&Vector3::z(), &dir)
+        .unwrap_or_else(|| UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI));
+    let frame = Isometry3::from_parts(Translation3::from(from), rot).to_homogeneous();
+    let head = (0.5 * len).min(0.045);
+    let shaft = len - head;
+    let (r_shaft, r_head) = (0.006, 0.016);
+    if shaft > 0.0 {
+        out.push(item(
+            CYLINDER,
+            frame * scale_translate(Vector3::new(0.0, 0.0, 0.5 * shaft), Vector3::new(r_shaft, r_shaft, shaft)),
+            color,
+            0.0,
+        ));
+    }
+    out.push(item(
+        CONE,
+        frame * scale_translate(Vector3::new(0.0, 0.0, shaft), Vector3::new(r_head, r_head, head)),
+        color,
+        0.0,
+    ));
+}

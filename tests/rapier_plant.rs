@@ -1,0 +1,502 @@
+//! The Rapier plant against the model and the analytic plant, and its force
+//! sensor against the surface law (48). Run with `--nocapture` to see the
+//! measured figures.
+
+use adpsim::model::{self, Data, Model};
+use adpsim::plant::{
+    AnalyticConfig, AnalyticPlant, Integrator, Observation, Plant, PlantConfig, PlantError, RapierConfig,
+    RapierPlant, Surface,
+};
+use std::sync::Arc;
+
+fn two_link() -> Arc<Model> {
+    Arc::new(Model::from_urdf_file(concat!(env!("CARGO_MANIFEST_DIR"), "/urdf/two_link_planar.urdf")).unwrap())
+}
+
+const Q0: [f64; 2] = [0.08211, 1.897];
+const L: f64 = 0.5;
+
+fn config(model: &Model, q0: &[f64], qd0: &[f64], surface: Option<Surface>) -> PlantConfig {
+    PlantConfig {
+        control_period: 1e-3,
+        torque_limit: model.effort_limits(),
+        surface,
+        q0: q0.to_vec(),
+        qd0: qd0.to_vec(),
+    }
+}
+
+/// A small deterministic generator for random states (splitmix64).
+struct Rng(u64);
+impl Rng {
+    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^= z >> 31;
+        lo + (hi - lo) * (z >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+/// Closed-form inverse kinematics of the 2-link rods, elbow `q2 > 0` (the
+/// paper's branch).
+fn ik(x: f64, y: f64) -> [f64; 2] {
+    let c2 = ((x * x + y * y - 2.0 * L * L) / (2.0 * L * L)).clamp(-1.0, 1.0);
+    let q2 = c2.acos();
+    let q1 = y.atan2(x) - (L * q2.sin()).atan2(L + L * q2.cos());
+    [q1, q2]
+}
+
+/// Joint rates for an end-effector velocity `(vx, vy)` at `q`.
+fn ik_rate(q: [f64; 2], vx: f64, vy: f64) -> [f64; 2] {
+    let (s1, c1) = q[0].sin_cos();
+    let (s12, c12) = (q[0] + q[1]).sin_cos();
+    let j = [[-L * s1 - L * s12, -L * s12], [L * c1 + L * c12, L * c12]];
+    let det = j[0][0] * j[1][1] - j[0][1] * j[1][0];
+    [(j[1][1] * vx - j[0][1] * vy) / det, (-j[1][0] * vx + j[0][0] * vy) / det]
+}
+
+/// Joint-space PD: `τ = Kp (q_ref − q) + Kd (q̇_ref − q̇)` (the plant clamps).
+fn pd(obs: &Observation, q_ref: [f64; 2], qd_ref: [f64; 2], kp: f64, kd: f64) -> [f64; 2] {
+    [
+        kp * (q_ref[0] - obs.q[0]) + kd * (qd_ref[0] - obs.qd[0]),
+        kp * (q_ref[1] - obs.q[1]) + kd * (qd_ref[1] - obs.qd[1]),
+    ]
+}
+
+fn kinetic_energy(model: &Model, data: &mut Data, q: &[f64], qd: &[f64]) -> f64 {
+    let m = model::crba(model, data, q);
+    let mut e = 0.0;
+    for i in 0..q.len() {
+        for j in 0..q.len() {
+            e += 0.5 * qd[i] * m[(i, j)] * qd[j];
+        }
+    }
+    e
+}
+
+/// The open-loop torque profile of test 2: sums of sinusoids, |τ| ≤ 5 N·m.
+fn torque_profile(t: f64) -> [f64; 2] {
+    use std::f64::consts::TAU;
+    [
+        3.0 * (TAU * 0.7 * t).sin() + 2.0 * (TAU * 1.9 * t + 0.3).sin(),
+        2.5 * (TAU * 1.1 * t + 1.0).sin() + 2.0 * (TAU * 2.3 * t).cos(),
+    ]
+}
+
+/// Max joint-angle difference, rad, between Rapier and RK4 over 2 s of the profile.
+fn open_loop_max_diff(rcfg: RapierConfig) -> f64 {
+    let model = two_link();
+    let cfg = config(&model, &Q0, &[0.0, 0.0], None);
+    let mut rapier = RapierPlant::new(model.clone(), cfg.clone(), rcfg).unwrap();
+    let acfg = AnalyticConfig {
+        integrator: Integrator::Rk4,
+        substeps: 4,
+    };
+    let mut analytic = AnalyticPlant::new(model, cfg, acfg).unwrap();
+    let mut max_diff = 0.0f64;
+    for k in 0..2000 {
+        let tau = torque_profile(k as f64 * 1e-3);
+        rapier.step(&tau).unwrap();
+        analytic.step(&tau).unwrap();
+        let (a, b) = (rapier.observation(), analytic.observation());
+        assert_eq!(a.t, b.t);
+        for i in 0..2 {
+            max_diff = max_diff.max((a.q[i] - b.q[i]).abs());
+        }
+    }
+    max_diff
+}
+
+// 1. Body poses after construction match our FK.
+#[test]
+fn body_poses_match_forward_kinematics() {
+    let model = two_link();
+    let mut data = Data::new(&model);
+    let mut rng = Rng(7);
+    for _ in 0..5 {
+        let q = [rng.uniform(-3.0, 3.0), rng.uniform(-3.0, 3.0)];
+        let qd = [rng.uniform(-2.0, 2.0), rng.uniform(-2.0, 2.0)];
+        let plant = RapierPlant::new(model.clone(), config(&model, &q, &qd, None), RapierConfig::default()).unwrap();
+        let v = model::ee_velocity(&model, &mut data, &q, &qd);
+        let poses = plant.body_poses();
+        for (i, pose) in poses.iter().enumerate() {
+            let want = data.body_pose[i];
+            let dp = (pose.translation.vector - want.translation.vector).norm();
+            let dr = pose.rotation.angle_to(&want.rotation);
+            assert!(dp < 1e-9 && dr < 1e-9, "body {i} at q = {q:?}: Δp = {dp:e} m, Δθ = {dr:e} rad");
+        }
+        let obs = plant.observation();
+        assert_eq!(obs.t, 0.0);
+        assert!((obs.q[0] - q[0]).abs() < 1e-12 && (obs.q[1] - q[1]).abs() < 1e-12, "{:?} vs {q:?}", obs.q);
+        assert_eq!(obs.qd, qd.to_vec());
+        assert!((obs.ee_position - data.ee_position).norm() < 1e-9);
+        assert!((obs.ee_velocity - v).norm() < 1e-9, "{} vs {v}", obs.ee_velocity);
+        assert_eq!(obs.surface_x, f64::INFINITY);
+        assert!(!obs.contact && obs.force == nalgebra::Vector3::zeros());
+    }
+}
+
+#[test]
+fn surface_needs_an_end_effector_sphere() {
+    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/urdf/two_link_planar.urdf")).unwrap();
+    let start = text.find("<collision>").unwrap();
+    let end = text.find("</collision>").unwrap() + "</collision>".len();
+    let mut stripped = text[..start].to_string() + &text[end..];
+    // Drop the visual sphere too.
+    stripped = stripped.replace("<geometry><sphere radius=\"0.02\"/></geometry>", "<geometry><box size=\"0.02 0.02 0.02\"/></geometry>");
+    let model = Arc::new(Model::from_urdf_str(&stripped, None).unwrap());
+    assert_eq!(model.ee.sphere_radius, None);
+    // Free space is fine without one.
+    assert!(RapierPlant::new(model.clone(), config(&model, &Q0, &[0.0; 2], None), RapierConfig::default()).is_ok());
+    let err = RapierPlant::new(
+        model.clone(),
+        config(&model, &Q0, &[0.0; 2], Some(Surface::default())),
+        RapierConfig::default(),
+    )
+    .err()
+    .expect("a surface without an end-effector sphere must be refused");
+    assert!(matches!(err, PlantError::BadConfig { key: "surface", .. }), "{err}");
+    let zero = RapierConfig {
+        substeps: 0,
+        ..RapierConfig::default()
+    };
+    assert!(RapierPlant::new(model.clone(), config(&model, &Q0, &[0.0; 2], None), zero).is_err());
+}
+
+// 2. Open loop against the analytic plant (RK4).
+#[test]
+fn open_loop_matches_the_analytic_plant() {
+    let d = open_loop_max_diff(RapierConfig::default());
+    eprintln!("open loop, 2 s, substeps 1, 4 iterations: max |Δq| = {d:.3e} rad");
+    assert!(d < 1.5e-3, "max joint-angle difference {d:e} rad");
+}
+
+/// The sweep behind the figures in the report (slow: `--ignored`).
+#[test]
+#[ignore]
+fn open_loop_sweep() {
+    for (substeps, iters) in [(1, 1), (1, 2), (1, 4), (1, 8), (2, 1), (2, 4), (4, 1), (4, 4), (8, 1)] {
+        let d = open_loop_max_diff(RapierConfig {
+            substeps,
+            solver_iterations: iters,
+            ..RapierConfig::default()
+        });
+        eprintln!("substeps {substeps}, iterations {iters}: max |Δq| = {d:.3e} rad");
+    }
+}
+
+// 3. Energy conservation with zero torque.
+#[test]
+fn free_motion_conserves_kinetic_energy() {
+    let model = two_link();
+    let mut data = Data::new(&model);
+    let qd0 = [1.0, -1.5];
+    let mut plant = RapierPlant::new(model.clone(), config(&model, &Q0, &qd0, None), RapierConfig::default()).unwrap();
+    let e0 = kinetic_energy(&model, &mut data, &Q0, &qd0);
+    let mut worst = 0.0f64;
+    for _ in 0..5000 {
+        plant.step(&[0.0, 0.0]).unwrap();
+        let o = plant.observation();
+        let e = kinetic_energy(&model, &mut data, &o.q, &o.qd);
+        worst = worst.max((e - e0).abs() / e0);
+    }
+    eprintln!("free motion 5 s: E0 = {e0:.6} J, max |ΔE|/E0 = {:.4} %", 100.0 * worst);
+    assert!(worst < 5e-3, "kinetic energy drift {:.3} %", 100.0 * worst);
+}
+
+struct Hold {
+    force: f64,
+    x: f64,
+    surface_x: f64,
+    contact_steps: usize,
+    zero_force_steps: usize,
+    steps: usize,
+}
+
+/// Hold the end effector at depth `d` inside `x0` with a joint PD loop; after
+/// 2 s, average over the next 0.5 s.
+fn hold(surface: Surface, depth: f64) -> (Hold, RapierPlant) {
+    let model = two_link();
+    let q_start = ik(surface.x0 + 0.01, 0.5);
+    let q_ref = ik(surface.x0 - depth, 0.5);
+    let mut plant = RapierPlant::new(
+        model.clone(),
+        config(&model, &q_start, &[0.0; 2], Some(surface)),
+        RapierConfig::default(),
+    )
+    .unwrap();
+    assert_eq!(plant.observation().surface_x, surface.x0);
+    for _ in 0..2000 {
+        let tau = pd(plant.observation(), q_ref, [0.0; 2], 400.0, 40.0);
+        plant.step(&tau).unwrap();
+    }
+    let mut h = Hold {
+        force: 0.0,
+        x: 0.0,
+        surface_x: 0.0,
+        contact_steps: 0,
+        zero_force_steps: 0,
+        steps: 500,
+    };
+    for _ in 0..h.steps {
+        let tau = pd(plant.observation(), q_ref, [0.0; 2], 400.0, 40.0);
+        plant.step(&tau).unwrap();
+        let o = plant.observation();
+        h.force += o.force.x / h.steps as f64;
+        h.x += o.ee_position.x / h.steps as f64;
+        h.surface_x += o.surface_x / h.steps as f64;
+        h.contact_steps += o.contact as usize;
+        h.zero_force_steps += (o.force.x == 0.0) as usize;
+        assert!(o.force.y.abs() < 1e-9 * o.force.x.abs().max(1.0) && o.force.z.abs() < 1e-9);
+    }
+    (h, plant)
+}
+
+// 4. The plate settles where F / G_E says.
+#[test]
+fn static_push_reads_the_spring_force() {
+    for stiffness in [1.0, 200.0] {
+        let surface = Surface {
+            x0: 0.0367,
+            stiffness,
+            damping: 0.1,
+        };
+        let (h, plant) = hold(surface, 0.01);
+        let depth = surface.x0 - h.x;
+        let expected = stiffness * depth;
+        let ratio = h.force / expected;
+        let moved = surface.x0 - h.surface_x;
+        eprintln!(
+            "static push G_E = {stiffness}: depth {depth:.5} m, F = {:.6} N, F/(G_E·depth) = {ratio:.5}, \
+             plate moved {moved:.6} m vs F/G_E = {:.6} m, penetration {:.2e} m, drop-outs {}",
+            h.force,
+            h.force / stiffness,
+            h.surface_x - h.x,
+            plant.sensor_dropouts()
+        );
+        assert!(depth > 0.005, "the end effector did not press in: depth {depth}");
+        assert!((ratio - 1.0).abs() < 0.02, "F/(G_E·depth) = {ratio}");
+        assert!((moved / (h.force / stiffness) - 1.0).abs() < 0.02, "plate moved {moved} m");
+        assert_eq!(h.contact_steps, h.steps);
+    }
+}
+
+// 5. Pushing in at constant speed adds C_E·v.
+#[test]
+fn pushing_in_adds_the_damping_force() {
+    let surface = Surface {
+        x0: 0.0367,
+        stiffness: 50.0,
+        damping: 5.0,
+    };
+    let v = 0.02;
+    let model = two_link();
+    let x_start = surface.x0 - 0.005;
+    let q_start = ik(x_start, 0.5);
+    let mut plant = RapierPlant::new(
+        model.clone(),
+        config(&model, &q_start, &[0.0; 2], Some(surface)),
+        RapierConfig::default(),
+    )
+    .unwrap();
+    // Settle at 5 mm, then move in at v for 1 s; average over its last 0.5 s.
+    let (kp, kd) = (2000.0, 80.0);
+    let mut sum_excess = 0.0;
+    let mut sum_v = 0.0;
+    let mut samples = 0;
+    for k in 0..2500 {
+        let t = k as f64 * 1e-3;
+        let (xr, vr) = if t < 1.0 { (x_start, 0.0) } else { (x_start - v * (t - 1.0), -v) };
+        let q_ref = ik(xr, 0.5);
+        let qd_ref = ik_rate(q_ref, vr, 0.0);
+        let tau = pd(plant.observation(), q_ref, qd_ref, kp, kd);
+        plant.step(&tau).unwrap();
+        let o = plant.observation();
+        if t >= 1.5 && t < 2.0 {
+            sum_excess += o.force.x - surface.stiffness * (surface.x0 - o.ee_position.x);
+            sum_v += -o.ee_velocity.x;
+            samples += 1;
+        }
+        if t >= 1.0 && t < 2.0 {
+            assert!(o.contact, "contact lost at t = {t}");
+        }
+    }
+    let excess = sum_excess / samples as f64;
+    let speed = sum_v / samples as f64;
+    let ratio = excess / (surface.damping * speed);
+    eprintln!(
+        "push at {v} m/s: measured speed {speed:.5} m/s, F − G_E·depth = {excess:.5} N, C_E·v = {:.5} N, ratio {ratio:.4}, drop-outs {}",
+        surface.damping * speed,
+        plant.sensor_dropouts()
+    );
+    assert!((speed / v - 1.0).abs() < 0.05, "tracking speed {speed}");
+    assert!((ratio - 1.0).abs() < 0.1, "(F − G_E·depth)/(C_E·v) = {ratio}");
+}
+
+// 6. The actuator clamps at A = 6 N·m.
+#[test]
+fn torque_is_clamped_to_the_effort_limit() {
+    let model = two_link();
+    let cfg = config(&model, &Q0, &[0.0; 2], None);
+    let mut big = RapierPlant::new(model.clone(), cfg.clone(), RapierConfig::default()).unwrap();
+    let mut six = RapierPlant::new(model.clone(), cfg.clone(), RapierConfig::default()).unwrap();
+    let mut five = RapierPlant::new(model, cfg, RapierConfig::default()).unwrap();
+    for _ in 0..500 {
+        big.step(&[100.0, -100.0]).unwrap();
+        six.step(&[6.0, -6.0]).unwrap();
+        five.step(&[5.0, -5.0]).unwrap();
+    }
+    assert_eq!(big.applied_torque(), [6.0, -6.0]);
+    assert_eq!(big.observation(), six.observation());
+    assert_ne!(six.observation().q, five.observation().q);
+    assert!(six.observation().q[0] - Q0[0] > 0.1, "the arm barely moved: {:?}", six.observation().q);
+}
+
+// 7. Force-sensor drop-outs: none while pressing, holding or hitting the
+// plate; the counter does count the one true release of a free plate.
+#[test]
+fn force_sensor_has_no_dropouts_in_contact() {
+    for stiffness in [1.0, 200.0] {
+        let surface = Surface {
+            x0: 0.0367,
+            stiffness,
+            damping: 0.1,
+        };
+        let (h, plant) = hold(surface, 0.01);
+        eprintln!(
+            "press and hold G_E = {stiffness}: {} drop-outs over 2.5 s, {} zero-force steps in the last 0.5 s",
+            plant.sensor_dropouts(),
+            h.zero_force_steps
+        );
+        assert_eq!(plant.sensor_dropouts(), 0);
+        assert_eq!(h.zero_force_steps, 0);
+        assert_eq!(h.contact_steps, h.steps);
+    }
+    // Hit the plate at 0.2 m/s with zero torque: on a spring plate the arm
+    // is pushed back off (contact starts and ends once, no drop-out); a free
+    // plate (G_E = C_E = 0) flies off after the impact: one true release.
+    for (stiffness, damping, want_dropouts) in [(200.0, 0.1, 0), (0.0, 0.0, 1)] {
+        let surface = Surface {
+            x0: 0.0367,
+            stiffness,
+            damping,
+        };
+        let model = two_link();
+        let q_start = ik(surface.x0 + 0.02, 0.5);
+        let qd0 = ik_rate(q_start, -0.2, 0.0);
+        let mut plant = RapierPlant::new(
+            model.clone(),
+            config(&model, &q_start, &qd0, Some(surface)),
+            RapierConfig::default(),
+        )
+        .unwrap();
+        let mut switches = 0;
+        let mut was = false;
+        let mut impact_force = 0.0f64;
+        for _ in 0..1000 {
+            plant.step(&[0.0, 0.0]).unwrap();
+            let o = plant.observation();
+            switches += (o.contact != was) as usize;
+            was = o.contact;
+            impact_force = impact_force.max(o.force.x);
+        }
+        let o = plant.observation();
+        eprintln!(
+            "impact at 0.2 m/s, G_E = {stiffness}: {} drop-outs, {switches} contact switches, peak force {impact_force:.3} N, \
+             final gap {:.4} m",
+            plant.sensor_dropouts(),
+            o.surface_x - o.ee_position.x
+        );
+        assert_eq!(plant.sensor_dropouts(), want_dropouts);
+        assert_eq!(switches, 2, "contact should start and end once");
+        // The impact impulse accelerates the 10 g plate to the ball's speed:
+        // m v / dt ≈ 1.9 N over the first 1 ms step.
+        assert!((impact_force - 0.01 * 0.194 / 1e-3).abs() < 0.2, "peak force {impact_force}");
+        assert!(o.surface_x < o.ee_position.x, "the ball and the plate should have parted");
+    }
+}
+
+fn contact_run() -> Vec<Observation> {
+    let surface = Surface {
+        x0: 0.0367,
+        stiffness: 50.0,
+        damping: 5.0,
+    };
+    let model = two_link();
+    let q_start = ik(surface.x0 + 0.01, 0.5);
+    let q_ref = ik(surface.x0 - 0.01, 0.5);
+    let mut plant = RapierPlant::new(
+        model.clone(),
+        config(&model, &q_start, &[0.3, -0.2], Some(surface)),
+        RapierConfig {
+            substeps: 2,
+            ..RapierConfig::default()
+        },
+    )
+    .unwrap();
+    let mut out = Vec::with_capacity(1000);
+    for k in 0..1000 {
+        let mut tau = pd(plant.observation(), q_ref, [0.0; 2], 400.0, 40.0);
+        tau[0] += (k as f64 * 0.01).sin();
+        plant.step(&tau).unwrap();
+        out.push(plant.observation().clone());
+    }
+    out
+}
+
+// 8. Determinism.
+#[test]
+fn same_inputs_give_bit_identical_trajectories() {
+    let a = contact_run();
+    let b = contact_run();
+    assert!(a.iter().any(|o| o.contact), "the run never touched the plate");
+    for (k, (x, y)) in a.iter().zip(&b).enumerate() {
+        assert_eq!(x, y, "step {k}");
+        for (u, v) in x.q.iter().zip(&y.q) {
+            assert_eq!(u.to_bits(), v.to_bits());
+        }
+        assert_eq!(x.force.x.to_bits(), y.force.x.to_bits());
+    }
+}
+
+// 9. Cost per control step (reported, not asserted).
+#[test]
+fn cost_per_control_step() {
+    let model = two_link();
+    let steps = 2000;
+    let free = {
+        let mut plant = RapierPlant::new(model.clone(), config(&model, &Q0, &[0.0; 2], None), RapierConfig::default()).unwrap();
+        let t0 = std::time::Instant::now();
+        for k in 0..steps {
+            plant.step(&torque_profile(k as f64 * 1e-3)).unwrap();
+        }
+        t0.elapsed().as_secs_f64() / steps as f64
+    };
+    let surface = Surface {
+        x0: 0.0367,
+        stiffness: 200.0,
+        damping: 0.1,
+    };
+    let q_ref = ik(surface.x0 - 0.01, 0.5);
+    let mut plant = RapierPlant::new(
+        model.clone(),
+        config(&model, &q_ref, &[0.0; 2], Some(surface)),
+        RapierConfig::default(),
+    )
+    .unwrap();
+    let t0 = std::time::Instant::now();
+    for _ in 0..steps {
+        let tau = pd(plant.observation(), q_ref, [0.0; 2], 400.0, 40.0);
+        plant.step(&tau).unwrap();
+    }
+    let contact = t0.elapsed().as_secs_f64() / steps as f64;
+    assert!(plant.observation().contact);
+    eprintln!(
+        "cost per control step (1 substep, 4 iterations): free {:.1} µs, in contact {:.1} µs",
+        free * 1e6,
+        contact * 1e6
+    );
+}
+

@@ -1,0 +1,1 @@
+//! Render tests (placeholder).
