@@ -105,16 +105,19 @@ pub fn solve_care(a: &DMatrix<f64>, b: &DMatrix<f64>, q: &DMatrix<f64>, r: &DMat
     })?;
     let mut k = stabilising_gain(a, b)?;
     let mut p_prev: Option<DMatrix<f64>> = None;
+    let mut prev_change = f64::INFINITY;
     const MAX: usize = 200;
     for it in 1..=MAX {
         let ak = a - b * &k;
         let qk = q + k.transpose() * r * &k;
         let p = lyapunov(&ak, &qk).ok_or(AreError::SingularLyapunov { iteration: it })?;
         k = &rinv * b.transpose() * &p;
-        let done = p_prev
-            .as_ref()
-            .map(|pp| (&p - pp).amax() <= 1e-14 * p.amax().max(1.0))
-            .unwrap_or(false);
+        // Newton converges quadratically, then stalls at round-off: stop at
+        // a tiny change, or when the change stops shrinking once small.
+        let scale = p.amax().max(1.0);
+        let change = p_prev.as_ref().map(|pp| (&p - pp).amax()).unwrap_or(f64::INFINITY);
+        let done = change <= 1e-14 * scale || (change >= prev_change && change < 1e-9 * scale);
+        prev_change = change;
         if done {
             let res = residual(a, b, q, r, &p);
             return Ok(AreSolution {
