@@ -1,6 +1,6 @@
 //! `adpsim`: the command line, a thin layer over the library's jobs.
 
-use adpsim::scenario::{jobs, resolve_urdf, Scenario};
+use adpsim::scenario::{jobs, resolve_urdf, GainChoice, PlantKind, Scenario};
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -36,6 +36,26 @@ enum Command {
         #[arg(long, default_value_t = 2.0)]
         duration: f64,
         /// Output folder (default runs/demo/).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Run one scenario on one plant; writes timeseries.csv, weights.csv, summary.json and plots.
+    Run {
+        /// Scenario file (default: the built-in paper scenario).
+        scenario: Option<PathBuf>,
+        /// Which plant.
+        #[arg(long, value_enum, default_value = "rapier")]
+        plant: PlantKind,
+        /// Which gain K_e the trajectory modifier uses (overrides admittance.gain).
+        #[arg(long, value_enum)]
+        ke: Option<GainChoice>,
+        /// Override a scenario value: section.key=value (repeatable).
+        #[arg(long = "set", value_name = "SECTION.KEY=VALUE")]
+        set: Vec<String>,
+        /// Write every k-th control step to timeseries.csv (overrides output.log_every).
+        #[arg(long)]
+        log_every: Option<usize>,
+        /// Output folder (default runs/<name>/).
         #[arg(long)]
         out: Option<PathBuf>,
     },
@@ -98,6 +118,27 @@ fn run(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
             } else {
                 ExitCode::FAILURE
             })
+        }
+        Command::Run {
+            scenario,
+            plant,
+            ke,
+            mut set,
+            log_every,
+            out,
+        } => {
+            if let Some(k) = ke {
+                set.push(format!("admittance.gain=\"{}\"", k.as_str()));
+            }
+            if let Some(k) = log_every {
+                set.push(format!("output.log_every={k}"));
+            }
+            let s = Scenario::load(scenario.as_deref(), &set)?;
+            let out = out.unwrap_or_else(|| PathBuf::from("runs").join(&s.name));
+            let summary = jobs::run(&s, plant, &out)?;
+            print!("{}", jobs::describe(&summary));
+            println!("  wrote {}", out.display());
+            Ok(if summary.completed { ExitCode::SUCCESS } else { ExitCode::FAILURE })
         }
         Command::Scenario => {
             print!("{}", Scenario::default().to_toml());

@@ -9,7 +9,9 @@
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct CriticConfig {
-    /// Torque bound `A`, N·m (default 6).
+    /// Torque bound `A`, N·m (default 6). Not a scenario key: the scenario
+    /// sets it to `robot.torque_limit`, the actuator's bound.
+    #[serde(skip)]
     pub torque_bound: f64,
     /// Per-axis node coordinates; the centres are their n-fold grid
     /// (default `[−1.5, −0.5, −0.1, 0, 0.1, 0.5, 1.5]`: 49 nodes for n = 2).

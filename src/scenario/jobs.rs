@@ -1,6 +1,6 @@
 //! The jobs behind the command-line commands, as library functions.
 
-use super::{PlantKind, Scenario, ScenarioError};
+use super::{task, PlantKind, Scenario, ScenarioError};
 use crate::control::SinusoidTorque;
 use crate::model::{self, Data, Model};
 use crate::sim::{self, RunOptions, RunResult};
@@ -165,4 +165,84 @@ pub fn demo(scenario: &Scenario, out: &Path) -> Result<DemoComparison, Box<dyn s
         writeln!(w)
     })?;
     Ok(cmp)
+}
+
+/// Write a weight log (`[t, ŵ_1 … ŵ_l]` rows) as `weights.csv`.
+pub fn write_weights(path: &Path, weights: &[f64], nodes: usize) -> std::io::Result<()> {
+    sim::write_atomic(path, |w| {
+        let mut header = vec!["t".to_string()];
+        header.extend((0..nodes).map(|j| format!("w{j}")));
+        writeln!(w, "{}", header.join(","))?;
+        if nodes > 0 {
+            for row in weights.chunks_exact(nodes + 1) {
+                let line: Vec<String> = row.iter().map(|v| v.to_string()).collect();
+                writeln!(w, "{}", line.join(","))?;
+            }
+        }
+        Ok(())
+    })
+}
+
+/// Write any serialisable value as pretty JSON, atomically.
+pub fn write_json<T: Serialize>(path: &Path, value: &T) -> std::io::Result<()> {
+    sim::write_atomic(path, |w| {
+        serde_json::to_writer_pretty(&mut *w, value)?;
+        writeln!(w)
+    })
+}
+
+/// `adpsim run`: the scenario on one plant, outputs into `out`.
+pub fn run(s: &Scenario, kind: PlantKind, out: &Path) -> Result<task::Summary, Box<dyn std::error::Error>> {
+    let model = s.load_model()?;
+    let (k, learned) = task::resolve_gain(s, kind, &model)?;
+    let run = task::run_task(s, kind, &model, k, learned)?;
+    std::fs::create_dir_all(out)?;
+    let mut record = run.result.record.clone();
+    let every = s.output.log_every;
+    if every > 1 {
+        let w = record.names.len();
+        record.values = record.values.chunks_exact(w).step_by(every).flatten().copied().collect();
+    }
+    record.write_csv(&out.join("timeseries.csv"))?;
+    write_weights(&out.join("weights.csv"), &run.weights, run.nodes)?;
+    write_json(&out.join("summary.json"), &run.summary)?;
+    Ok(run.summary)
+}
+
+/// A short human summary of a run.
+pub fn describe(s: &task::Summary) -> String {
+    let mut o = String::new();
+    let f = |v: Option<f64>| v.map(|v| format!("{v:.3} s")).unwrap_or_else(|| "never".into());
+    o += &format!(
+        "{} on {}: {} steps of {} ms{}\n",
+        s.scenario,
+        s.plant,
+        s.steps,
+        s.control_period_s * 1e3,
+        if s.completed { String::new() } else { format!(", STOPPED: {}", s.stop_reason.clone().unwrap_or_default()) }
+    );
+    o += &format!("  K_e = [{:.5}, {:.5}] (K_e^opt = [{:.5}, {:.5}])\n", s.ke[0], s.ke[1], s.ke_opt[0], s.ke_opt[1]);
+    o += &format!(
+        "  first contact {}, {} contact transitions, peak force {:.4} N\n",
+        f(s.contact_onset_s),
+        s.contact_transitions,
+        s.peak_force_n
+    );
+    o += &format!(
+        "  steady penetration {:.5} m (law predicts {:.5} m)\n",
+        s.steady_penetration_m,
+        s.predicted_penetration_m.unwrap_or(f64::NAN)
+    );
+    o += &format!(
+        "  tracking RMS in contact x {:.2e} m, y {:.2e} m; max |tau| {:?} N·m; saturated {:.1} %\n",
+        s.tracking_rms_m[0],
+        s.tracking_rms_m[1],
+        s.max_abs_torque.iter().map(|v| (v * 1000.0).round() / 1000.0).collect::<Vec<_>>(),
+        s.saturated_fraction * 100.0
+    );
+    o += &format!(
+        "  cost (9) {:.5}, cost (19) {:.3}; |w(T)| {:.4}, |w(T) - w(T-1s)| {:.2e}; wall {:.3} s\n",
+        s.cost_admittance, s.cost_critic, s.weights_norm_final, s.weights_rate_final, s.wall_time_s
+    );
+    o
 }

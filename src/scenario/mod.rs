@@ -6,10 +6,12 @@
 
 mod error;
 pub mod jobs;
+pub mod task;
 
 pub use error::ScenarioError;
 
-use crate::control::SineTerm;
+use crate::control::critic::CriticConfig;
+use crate::control::{ProbeTerm, ReferenceConfig, SineTerm};
 use crate::model::Model;
 use crate::plant::{
     AnalyticConfig, AnalyticPlant, Integrator, Plant, PlantConfig, RapierConfig, RapierPlant, Surface,
@@ -159,6 +161,176 @@ impl Default for OpenLoopSection {
     }
 }
 
+/// Which gain `K_e` the trajectory modifier uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum GainChoice {
+    /// `K_e^opt` from the ARE with the true `C_E, G_E` (the paper's comparison gain).
+    Opt,
+    /// `K_e^pro` learnt in a probing episode, absolute coordinates `ξ = [x, x_d]` (the paper's literal scheme).
+    Pro,
+    /// `K_e^pro` learnt in contact coordinates `ξ = [x − x̂0, x_d]`.
+    ProContact,
+    /// `admittance.manual_gain`.
+    Manual,
+}
+
+impl GainChoice {
+    /// The scenario spelling.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            GainChoice::Opt => "opt",
+            GainChoice::Pro => "pro",
+            GainChoice::ProContact => "pro-contact",
+            GainChoice::Manual => "manual",
+        }
+    }
+}
+
+/// `[admittance]`: the trajectory modifier (spec §3).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct AdmittanceSection {
+    /// Tracking weight `Q_E1` of cost (9). Default 1.
+    pub q_e1: f64,
+    /// Force weight `R_E` of cost (9). Default 1.
+    pub r_e: f64,
+    /// Which `K_e` to use: `opt`, `pro`, `pro-contact`, `manual`. Default `opt`.
+    pub gain: GainChoice,
+    /// The gain used when `gain = "manual"`, `[K_e1, K_e2]`. Default `K_e^opt` of the paper.
+    pub manual_gain: [f64; 2],
+    /// Low-pass time constant on the modification `x_r − x_d`, s. Default 0.05.
+    pub filter_time_constant: f64,
+    /// Feed the modification's derivative into `ẋ_r`. Default true.
+    pub modification_feedforward: bool,
+    /// Keep `x_r` this far inside the arm's reach (m). Default 0.01.
+    pub workspace_margin: f64,
+}
+
+impl Default for AdmittanceSection {
+    fn default() -> Self {
+        Self {
+            q_e1: 1.0,
+            r_e: 1.0,
+            gain: GainChoice::Opt,
+            manual_gain: [-0.41421, 0.68296],
+            filter_time_constant: 0.05,
+            modification_feedforward: true,
+            workspace_margin: 0.01,
+        }
+    }
+}
+
+/// Coordinates in which `K_e^pro` is learnt.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Coordinates {
+    /// `ξ = [x, x_d]`, the paper's literal scheme.
+    Absolute,
+    /// `ξ = [x − x̂0, x_d]`, `x̂0` the position at first contact.
+    Contact,
+}
+
+/// `[learning]`: the probing episode and the policy iteration (12)–(14).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LearningSection {
+    /// Length of the probing episode, s. Default 20.
+    pub duration: f64,
+    /// Data interval `t_{k+1} − t_k`, s. Default 0.01.
+    pub sample_period: f64,
+    /// Integrate each interval by the trapezoid rule over every control
+    /// step inside it (true) or over its two end samples only (false, the
+    /// literal reading). Default true.
+    pub fine_integration: bool,
+    /// Stop when `‖p̂^(k) − p̂^(k−1)‖ < eps`. Default 1e−8.
+    pub eps: f64,
+    /// Iteration limit. Default 50.
+    pub max_iterations: usize,
+    /// Sinusoids added to the x reference during probing (m, Hz, rad).
+    /// Default three of 3, 2 and 1.5 mm.
+    pub probe: Vec<ProbeTerm>,
+}
+
+impl Default for LearningSection {
+    fn default() -> Self {
+        Self {
+            duration: 20.0,
+            sample_period: 0.01,
+            fine_integration: true,
+            eps: 1e-8,
+            max_iterations: 50,
+            probe: vec![
+                ProbeTerm { amplitude: 0.003, frequency: 0.7, phase: 0.0 },
+                ProbeTerm { amplitude: 0.002, frequency: 1.9, phase: 0.4 },
+                ProbeTerm { amplitude: 0.0015, frequency: 3.3, phase: 1.1 },
+            ],
+        }
+    }
+}
+
+/// `[clik]`: closed-loop inverse kinematics (spec §4).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ClikSection {
+    /// `K_f`, 1/s. Default 30.
+    pub kf: f64,
+    /// `ρ` of the damped pseudo-inverse. Default 1e−6.
+    pub rho: f64,
+    /// Filter time constant on `q̈_r`, s. Default 0.05.
+    pub accel_filter: f64,
+}
+
+impl Default for ClikSection {
+    fn default() -> Self {
+        Self { kf: 30.0, rho: 1e-6, accel_filter: 0.05 }
+    }
+}
+
+/// Which controller drives the arm.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ControllerKind {
+    /// The paper's scheme: optimal admittance + CLIK + saturated ADP critic.
+    Adp,
+    /// `[open_loop]` torque profile.
+    OpenLoop,
+}
+
+/// `[controller]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ControllerSection {
+    /// `adp` (default) or `open_loop`.
+    pub kind: ControllerKind,
+    /// `Λ = λ I` of the sliding variable, 1/s. Default 10 (spec §1 [choice]).
+    pub lambda: f64,
+}
+
+impl Default for ControllerSection {
+    fn default() -> Self {
+        Self { kind: ControllerKind::Adp, lambda: 10.0 }
+    }
+}
+
+/// `[output]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct OutputSection {
+    /// Write every k-th control step to `timeseries.csv`. Default 1.
+    pub log_every: usize,
+    /// Record the critic weights every this many steps (`weights.csv`). Default 10.
+    pub weight_log_every: usize,
+    /// Write the PNG plots. Default true.
+    pub plots: bool,
+}
+
+impl Default for OutputSection {
+    fn default() -> Self {
+        Self { log_every: 1, weight_log_every: 10, plots: true }
+    }
+}
+
 /// Which plant to build.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
@@ -196,8 +368,22 @@ pub struct Scenario {
     pub analytic: AnalyticSection,
     /// Rapier plant settings.
     pub rapier: RapierSection,
+    /// Desired trajectory (Sec. 4.1).
+    pub reference: ReferenceConfig,
+    /// Trajectory modifier.
+    pub admittance: AdmittanceSection,
+    /// Probing episode and policy iteration.
+    pub learning: LearningSection,
+    /// CLIK.
+    pub clik: ClikSection,
+    /// The ADP critic (spec §5).
+    pub critic: CriticConfig,
+    /// Which controller.
+    pub controller: ControllerSection,
     /// Open-loop profile.
     pub open_loop: OpenLoopSection,
+    /// What to write.
+    pub output: OutputSection,
 }
 
 impl Default for Scenario {
@@ -209,7 +395,14 @@ impl Default for Scenario {
             surface: SurfaceSection::default(),
             analytic: AnalyticSection::default(),
             rapier: RapierSection::default(),
+            reference: ReferenceConfig::default(),
+            admittance: AdmittanceSection::default(),
+            learning: LearningSection::default(),
+            clik: ClikSection::default(),
+            critic: CriticConfig::default(),
+            controller: ControllerSection::default(),
             open_loop: OpenLoopSection::default(),
+            output: OutputSection::default(),
         }
     }
 }
@@ -271,6 +464,45 @@ impl Scenario {
         error::check_count("rapier.substeps", self.rapier.substeps, 1, 10_000)?;
         error::check_count("rapier.solver_iterations", self.rapier.solver_iterations, 1, 1_000)?;
         check("rapier.plate_mass", self.rapier.plate_mass, |v| v > 0.0, "> 0 kg")?;
+        check("reference.x_start", self.reference.x_start, |_| true, "a finite position, m")?;
+        check("reference.u_d", self.reference.u_d, |v| v < 0.0, "< 0 1/s (a decaying reference)")?;
+        check("reference.y", self.reference.y, |_| true, "a finite position, m")?;
+        check("admittance.q_e1", self.admittance.q_e1, |v| v >= 0.0, "≥ 0")?;
+        check("admittance.r_e", self.admittance.r_e, |v| v > 0.0, "> 0")?;
+        check("admittance.manual_gain[0]", self.admittance.manual_gain[0], |v| v != 0.0, "finite and ≠ 0")?;
+        check("admittance.manual_gain[1]", self.admittance.manual_gain[1], |_| true, "finite")?;
+        check("admittance.filter_time_constant", self.admittance.filter_time_constant, |v| v >= 0.0, "≥ 0 s")?;
+        check("admittance.workspace_margin", self.admittance.workspace_margin, |v| v >= 0.0, "≥ 0 m")?;
+        check("learning.duration", self.learning.duration, |v| v > 0.0 && v <= 3600.0, "0 < value ≤ 3600 s")?;
+        check("learning.sample_period", self.learning.sample_period, |v| v >= self.timing.control_period, "≥ timing.control_period, s")?;
+        check("learning.eps", self.learning.eps, |v| v > 0.0, "> 0")?;
+        error::check_count("learning.max_iterations", self.learning.max_iterations, 1, 10_000)?;
+        for (i, t) in self.learning.probe.iter().enumerate() {
+            check(&format!("learning.probe[{i}].amplitude"), t.amplitude, |_| true, "finite, m")?;
+            check(&format!("learning.probe[{i}].frequency"), t.frequency, |v| v >= 0.0, "≥ 0 Hz")?;
+            check(&format!("learning.probe[{i}].phase"), t.phase, |_| true, "finite, rad")?;
+        }
+        check("clik.kf", self.clik.kf, |v| v > 0.0, "> 0 1/s")?;
+        check("clik.rho", self.clik.rho, |v| v >= 0.0, "≥ 0")?;
+        check("clik.accel_filter", self.clik.accel_filter, |v| v >= 0.0, "≥ 0 s")?;
+        let c = &self.critic;
+        check("critic.eta", c.eta, |v| v > 0.0, "> 0")?;
+        check("critic.alpha_h", c.alpha_h, |v| v >= 0.0, "≥ 0")?;
+        check("critic.q", c.q, |v| v >= 0.0, "≥ 0")?;
+        check("critic.r", c.r, |v| v > 0.0, "> 0")?;
+        check("critic.f1", c.f1, |_| true, "finite")?;
+        check("critic.f2", c.f2, |_| true, "finite")?;
+        check("critic.w0", c.w0, |_| true, "finite")?;
+        if c.centres.is_empty() || c.centres.iter().any(|v| !v.is_finite()) {
+            return Err(ScenarioError::OutOfRange {
+                key: "critic.centres".into(),
+                value: format!("{:?}", c.centres),
+                expected: "a non-empty list of finite numbers".into(),
+            });
+        }
+        check("controller.lambda", self.controller.lambda, |v| v > 0.0, "> 0 1/s")?;
+        error::check_count("output.log_every", self.output.log_every, 1, 1_000_000)?;
+        error::check_count("output.weight_log_every", self.output.weight_log_every, 0, 1_000_000)?;
         for (i, t) in self.open_loop.terms.iter().enumerate() {
             check(&format!("open_loop.terms[{i}].amplitude"), t.amplitude, |_| true, "finite, N·m")?;
             check(&format!("open_loop.terms[{i}].frequency"), t.frequency, |v| v >= 0.0, "≥ 0 Hz")?;
