@@ -13,6 +13,7 @@
 pub mod control;
 pub mod model;
 pub mod plant;
+pub mod plot;
 #[cfg(feature = "render")]
 pub mod render;
 pub mod scenario;

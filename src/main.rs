@@ -59,6 +59,31 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Run the same scenario on both plants and compare them.
+    Compare {
+        /// Scenario file (default: the built-in paper scenario).
+        scenario: Option<PathBuf>,
+        /// Override a scenario value: section.key=value (repeatable).
+        #[arg(long = "set", value_name = "SECTION.KEY=VALUE")]
+        set: Vec<String>,
+        /// Output folder (default runs/<name>-compare/).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// The main job: learn K_e^pro, run the task with K_e^opt and K_e^pro, write the paper's figures and report.md.
+    Reproduce {
+        /// Scenario file (default: the built-in paper scenario).
+        scenario: Option<PathBuf>,
+        /// Override a scenario value: section.key=value (repeatable).
+        #[arg(long = "set", value_name = "SECTION.KEY=VALUE")]
+        set: Vec<String>,
+        /// Which plant (default: the physics engine).
+        #[arg(long, value_enum, default_value = "rapier")]
+        plant: PlantKind,
+        /// Output folder (default runs/reproduce/).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Print the default scenario (the paper's values) as TOML.
     Scenario,
 }
@@ -139,6 +164,31 @@ fn run(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
             print!("{}", jobs::describe(&summary));
             println!("  wrote {}", out.display());
             Ok(if summary.completed { ExitCode::SUCCESS } else { ExitCode::FAILURE })
+        }
+        Command::Compare { scenario, set, out } => {
+            let s = Scenario::load(scenario.as_deref(), &set)?;
+            let out = out.unwrap_or_else(|| PathBuf::from("runs").join(format!("{}-compare", s.name)));
+            let cmp = jobs::compare(&s, &out)?;
+            for p in &cmp.plants {
+                print!("{}", jobs::describe(p));
+            }
+            println!(
+                "joint-angle difference rapier vs analytic: max {:.3e} rad, RMS {:.3e} rad",
+                cmp.max_joint_angle_difference_rad, cmp.rms_joint_angle_difference_rad
+            );
+            println!("  wrote {}", out.display());
+            Ok(if cmp.plants.iter().all(|p| p.completed) { ExitCode::SUCCESS } else { ExitCode::FAILURE })
+        }
+        Command::Reproduce { scenario, set, plant, out } => {
+            let s = Scenario::load(scenario.as_deref(), &set)?;
+            let out = out.unwrap_or_else(|| PathBuf::from("runs/reproduce"));
+            let rep = adpsim::scenario::reproduce::reproduce(&s, plant, &out)?;
+            println!("reproduction of Sec. 4.2 on the {} plant ({:.1} s wall):", rep.plant, rep.wall_time_s);
+            for c in &rep.claims {
+                println!("  [{}] {}: {}", if c.holds { "holds" } else { "FAILS" }, c.claim, c.measured);
+            }
+            println!("  wrote {} (report.md, fig4_tracking.png, fig5_control.png, fig6_gains.png)", out.display());
+            Ok(ExitCode::SUCCESS)
         }
         Command::Scenario => {
             print!("{}", Scenario::default().to_toml());

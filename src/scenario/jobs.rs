@@ -196,16 +196,7 @@ pub fn run(s: &Scenario, kind: PlantKind, out: &Path) -> Result<task::Summary, B
     let model = s.load_model()?;
     let (k, learned) = task::resolve_gain(s, kind, &model)?;
     let run = task::run_task(s, kind, &model, k, learned)?;
-    std::fs::create_dir_all(out)?;
-    let mut record = run.result.record.clone();
-    let every = s.output.log_every;
-    if every > 1 {
-        let w = record.names.len();
-        record.values = record.values.chunks_exact(w).step_by(every).flatten().copied().collect();
-    }
-    record.write_csv(&out.join("timeseries.csv"))?;
-    write_weights(&out.join("weights.csv"), &run.weights, run.nodes)?;
-    write_json(&out.join("summary.json"), &run.summary)?;
+    write_task_outputs(s, &run, out)?;
     Ok(run.summary)
 }
 
@@ -245,4 +236,76 @@ pub fn describe(s: &task::Summary) -> String {
         s.cost_admittance, s.cost_critic, s.weights_norm_final, s.weights_rate_final, s.wall_time_s
     );
     o
+}
+
+/// Write a task run's files (timeseries, weights, summary, Figs. 4–5) into `out`.
+pub fn write_task_outputs(s: &Scenario, run: &task::TaskRun, out: &Path) -> Result<(), Box<dyn std::error::Error>> {
+    std::fs::create_dir_all(out)?;
+    let mut record = run.result.record.clone();
+    let every = s.output.log_every;
+    if every > 1 {
+        let w = record.names.len();
+        record.values = record.values.chunks_exact(w).step_by(every).flatten().copied().collect();
+    }
+    record.write_csv(&out.join("timeseries.csv"))?;
+    write_weights(&out.join("weights.csv"), &run.weights, run.nodes)?;
+    write_json(&out.join("summary.json"), &run.summary)?;
+    if s.output.plots && run.nodes > 0 {
+        let rec = &run.result.record;
+        crate::plot::fig4_tracking(&out.join("fig4_tracking.png"), rec, &run.summary.plant)?;
+        crate::plot::fig5_control(
+            &out.join("fig5_control.png"),
+            rec,
+            &run.weights,
+            run.nodes,
+            s.robot.torque_limit,
+            s.robot.q0.len(),
+        )?;
+    }
+    Ok(())
+}
+
+/// `comparison.json` of `adpsim compare`.
+#[derive(Debug, Clone, Serialize)]
+pub struct Comparison {
+    /// The gain both plants used.
+    pub ke: [f64; 2],
+    /// Largest `|q_rapier − q_analytic|` over all steps and joints, rad.
+    pub max_joint_angle_difference_rad: f64,
+    /// RMS of the same, rad.
+    pub rms_joint_angle_difference_rad: f64,
+    /// Each plant's summary, analytic first.
+    pub plants: Vec<task::Summary>,
+}
+
+/// `adpsim compare`: the same scenario (and gain) on both plants.
+pub fn compare(s: &Scenario, out: &Path) -> Result<Comparison, Box<dyn std::error::Error>> {
+    let model = s.load_model()?;
+    // A learnt gain is learnt once, on the physics engine, and used on both.
+    let (k, learned) = task::resolve_gain(s, PlantKind::Rapier, &model)?;
+    let runs: Vec<(PlantKind, task::TaskRun)> = [PlantKind::Analytic, PlantKind::Rapier]
+        .into_iter()
+        .map(|kind| task::run_task(s, kind, &model, k, learned.clone()).map(|r| (kind, r)))
+        .collect::<Result<_, _>>()?;
+    std::fs::create_dir_all(out)?;
+    for (kind, run) in &runs {
+        write_task_outputs(s, run, &out.join(kind.as_str()))?;
+    }
+    let (max, rms) = joint_difference(&runs[0].1.result, &runs[1].1.result, model.dof());
+    let cmp = Comparison {
+        ke: k,
+        max_joint_angle_difference_rad: max,
+        rms_joint_angle_difference_rad: rms,
+        plants: runs.iter().map(|(_, r)| r.summary.clone()).collect(),
+    };
+    write_json(&out.join("comparison.json"), &cmp)?;
+    if s.output.plots {
+        crate::plot::comparison(
+            &out.join("comparison.png"),
+            ("analytic", &runs[0].1.result.record),
+            ("rapier", &runs[1].1.result.record),
+            model.dof(),
+        )?;
+    }
+    Ok(cmp)
 }

@@ -6,6 +6,7 @@
 
 mod error;
 pub mod jobs;
+pub mod reproduce;
 pub mod task;
 
 pub use error::ScenarioError;

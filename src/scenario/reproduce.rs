@@ -1,0 +1,295 @@
+//! `adpsim reproduce`: the paper's Sec. 4.2 on the physics engine, with a
+//! report of each claim beside what was measured.
+
+use super::jobs::{write_json, write_task_outputs};
+use super::task::{self, LearnedGain, Summary, TaskRun};
+use super::{Coordinates, PlantKind, Scenario};
+use serde::Serialize;
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// One row of the report's claim table.
+#[derive(Debug, Clone, Serialize)]
+pub struct Claim {
+    /// Where the paper says it.
+    pub source: String,
+    /// What the paper claims.
+    pub claim: String,
+    /// What we measured.
+    pub measured: String,
+    /// The test applied.
+    pub criterion: String,
+    /// Whether it holds.
+    pub holds: bool,
+}
+
+/// Everything `reproduce` measured (`reproduce.json`).
+#[derive(Debug, Clone, Serialize)]
+pub struct Reproduction {
+    /// Plant used.
+    pub plant: String,
+    /// `K_e^opt`.
+    pub ke_opt: [f64; 2],
+    /// What the probing episode learnt in each coordinate choice (or why it failed).
+    pub learned: Vec<Result<LearnedGain, String>>,
+    /// Each task run's summary, by gain label.
+    pub runs: Vec<(String, Summary)>,
+    /// The claim table.
+    pub claims: Vec<Claim>,
+    /// Wall time of the whole job, s.
+    pub wall_time_s: f64,
+}
+
+fn fmt_k(k: [f64; 2]) -> String {
+    format!("[{:.5}, {:.5}]", k[0], k[1])
+}
+
+/// Run the reproduction into `out` on `kind` (the Rapier plant by default).
+pub fn reproduce(s: &Scenario, kind: PlantKind, out: &Path) -> Result<Reproduction, Box<dyn std::error::Error>> {
+    let start = std::time::Instant::now();
+    let model = s.load_model()?;
+    let k_opt = task::optimal_gain(s)?;
+    std::fs::create_dir_all(out)?;
+    // 1. Learn K_e^pro in both coordinate choices.
+    let mut learned = Vec::new();
+    let mut runs: Vec<(String, TaskRun)> = Vec::new();
+    let mut labels = vec![("opt".to_string(), k_opt, None)];
+    for (coords, label) in [(Coordinates::Absolute, "pro"), (Coordinates::Contact, "pro-contact")] {
+        match task::learn_gain(s, kind, &model, coords) {
+            Ok((g, _)) => {
+                labels.push((label.to_string(), g.k, Some(g.clone())));
+                learned.push(Ok(g));
+            }
+            Err(e) => learned.push(Err(e.to_string())),
+        }
+    }
+    // 2. The task with each gain.
+    for (label, k, g) in labels {
+        let run = task::run_task(s, kind, &model, k, g)?;
+        write_task_outputs(s, &run, &out.join(&label))?;
+        runs.push((label, run));
+    }
+    // 3. The paper's figures: Figs. 4–5 of the K_e^opt run at the top level, Fig. 6 across gains.
+    let opt = &runs[0].1;
+    if s.output.plots {
+        crate::plot::fig4_tracking(&out.join("fig4_tracking.png"), &opt.result.record, kind.as_str())?;
+        crate::plot::fig5_control(
+            &out.join("fig5_control.png"),
+            &opt.result.record,
+            &opt.weights,
+            opt.nodes,
+            s.robot.torque_limit,
+            model.dof(),
+        )?;
+        let recs: Vec<(&str, &crate::sim::Record)> = runs.iter().map(|(l, r)| (l.as_str(), &r.result.record)).collect();
+        crate::plot::fig6_gains(&out.join("fig6_gains.png"), &recs, s.admittance.q_e1, s.admittance.r_e, s.timing.control_period)?;
+    }
+    let claims = claims(s, &runs);
+    let rep = Reproduction {
+        plant: kind.as_str().into(),
+        ke_opt: k_opt,
+        learned,
+        runs: runs.iter().map(|(l, r)| (l.clone(), r.summary.clone())).collect(),
+        claims,
+        wall_time_s: start.elapsed().as_secs_f64(),
+    };
+    write_json(&out.join("reproduce.json"), &rep)?;
+    let md = report_markdown(s, &rep);
+    crate::sim::write_atomic(&out.join("report.md"), |w| w.write_all(md.as_bytes()))?;
+    Ok(rep)
+}
+
+fn claims(s: &Scenario, runs: &[(String, TaskRun)]) -> Vec<Claim> {
+    let opt = &runs[0].1;
+    let sum = &opt.summary;
+    let rec = &opt.result.record;
+    let col = |n: &str| rec.column(n).unwrap_or_default();
+    let (t, x, xr, y, yr) = (col("t"), col("x"), col("x_r"), col("y"), col("y_r"));
+    let err: Vec<f64> = (0..t.len()).map(|i| (x[i] - xr[i]).hypot(y[i] - yr[i])).collect();
+    let early = t.iter().zip(&err).filter(|(t, _)| **t < 0.5).map(|(_, e)| *e).fold(0.0, f64::max);
+    let before = sum.tracking_rms_before_contact_m;
+    let before_norm = before[0].hypot(before[1]);
+    let modified = col("modified");
+    let mod_onset = modified.iter().position(|&m| m > 0.5).map(|i| t[i]);
+    let pen_pred = s.surface.x0 * (1.0 - 1.0 / 2f64.sqrt());
+    let mut c = vec![
+        Claim {
+            source: "Fig. 4".into(),
+            claim: "a large transient while the weights are untrained".into(),
+            measured: format!("peak |x − x_r| in the first 0.5 s: {:.2} mm", early * 1e3),
+            criterion: "peak > 5 × the RMS error of the second before contact".into(),
+            holds: early > 5.0 * before_norm,
+        },
+        Claim {
+            source: "Fig. 4".into(),
+            claim: "tracking error reduced to an acceptable range before t = 4.2 s".into(),
+            measured: format!("RMS |x − x_r| over the second before contact: {:.3} mm", before_norm * 1e3),
+            criterion: "< 1 mm".into(),
+            holds: before_norm < 1e-3,
+        },
+        Claim {
+            source: "Fig. 4".into(),
+            claim: "the modified trajectory departs from the reference at about t = 4.2 s".into(),
+            measured: mod_onset.map(|t| format!("modification starts at t = {t:.3} s")).unwrap_or("never".into()),
+            criterion: "within 0.05 s of 4.2 s".into(),
+            holds: mod_onset.map(|t| (t - 4.2).abs() <= 0.05).unwrap_or(false),
+        },
+        Claim {
+            source: "Fig. 4".into(),
+            claim: "the actual trajectory follows the modified one".into(),
+            measured: format!(
+                "RMS x − x_r {:.3} mm, y − y_r {:.3} mm from contact to the end",
+                sum.tracking_rms_m[0] * 1e3,
+                sum.tracking_rms_m[1] * 1e3
+            ),
+            criterion: "both < 2 mm".into(),
+            holds: sum.tracking_rms_m[0] < 2e-3 && sum.tracking_rms_m[1] < 2e-3,
+        },
+        Claim {
+            source: "Fig. 5".into(),
+            claim: format!("the torques stay inside ±{} N·m", s.robot.torque_limit),
+            measured: format!(
+                "max |τ| = {:?} N·m, {:.2} % of samples within 1 % of the bound",
+                sum.max_abs_torque.iter().map(|v| (v * 1e4).round() / 1e4).collect::<Vec<_>>(),
+                sum.saturated_fraction * 100.0
+            ),
+            criterion: "max |τ| ≤ A".into(),
+            holds: sum.max_abs_torque.iter().all(|v| *v <= s.robot.torque_limit + 1e-12),
+        },
+        Claim {
+            source: "Fig. 5".into(),
+            claim: "the weights settle to constants".into(),
+            measured: format!("‖ŵ(T) − ŵ(T − 1 s)‖ = {:.2e} (‖ŵ(T)‖ = {:.4})", sum.weights_rate_final, sum.weights_norm_final),
+            criterion: "< 1e−4".into(),
+            holds: sum.weights_rate_final < 1e-4,
+        },
+        Claim {
+            source: "spec §3".into(),
+            claim: "in steady contact with K_e^opt the penetration is x0 (1 − 1/√2)".into(),
+            measured: format!(
+                "{:.3} mm over the last 5 s (predicted {:.3} mm)",
+                sum.steady_penetration_m * 1e3,
+                pen_pred * 1e3
+            ),
+            criterion: "within 5 %".into(),
+            holds: ((sum.steady_penetration_m - pen_pred) / pen_pred).abs() < 0.05,
+        },
+    ];
+    for (label, run) in runs.iter().skip(1) {
+        let p = &run.summary;
+        c.push(Claim {
+            source: "Fig. 6".into(),
+            claim: format!("with K_e^{label} the cost (9) is smaller than with K_e^opt"),
+            measured: format!(
+                "cost (9): {:.5} with K_e^{label} = {}, {:.5} with K_e^opt{}",
+                p.cost_admittance,
+                fmt_k(p.ke),
+                sum.cost_admittance,
+                if p.completed { String::new() } else { " (the K_e^pro run stopped early)".into() }
+            ),
+            criterion: "cost(pro) < cost(opt), run completed".into(),
+            holds: p.completed && p.cost_admittance < sum.cost_admittance,
+        });
+        let rms = |r: &TaskRun| {
+            let c = |n: &str| r.result.record.column(n).unwrap_or_default();
+            let (x, xd) = (c("x"), c("x_d"));
+            (x.iter().zip(&xd).map(|(a, b)| (a - b) * (a - b)).sum::<f64>() / x.len().max(1) as f64).sqrt()
+        };
+        let (ep, eo) = (rms(run), rms(opt));
+        c.push(Claim {
+            source: "Fig. 6".into(),
+            claim: format!("with K_e^{label} the tracking error x − x_d is smaller than with K_e^opt"),
+            measured: format!("RMS x − x_d: {:.3} mm with K_e^{label}, {:.3} mm with K_e^opt", ep * 1e3, eo * 1e3),
+            criterion: "rms(pro) < rms(opt), run completed".into(),
+            holds: p.completed && ep < eo,
+        });
+    }
+    c
+}
+
+fn report_markdown(s: &Scenario, r: &Reproduction) -> String {
+    let mut o = String::new();
+    let _ = writeln!(o, "# adpsim reproduction of Zhan, Huang, Yang (2021), Sec. 4.2\n");
+    let _ = writeln!(
+        o,
+        "Plant: **{}**; control period {} ms; {} s per run; A = {} N·m; surface x0 = {} m, G_E = {} N/m, C_E = {} N·s/m. \
+         Wall time of the whole job: {:.1} s.\n",
+        r.plant,
+        s.timing.control_period * 1e3,
+        s.timing.duration,
+        s.robot.torque_limit,
+        s.surface.x0,
+        s.surface.stiffness,
+        s.surface.damping,
+        r.wall_time_s
+    );
+    let _ = writeln!(o, "## The paper's claims beside what we measured\n");
+    let _ = writeln!(o, "Figs. 4–5 and the first rows are the run with K_e^opt; Fig. 6 compares the gains.\n");
+    let _ = writeln!(o, "| source | claim | measured | criterion | holds |");
+    let _ = writeln!(o, "|---|---|---|---|---|");
+    for c in &r.claims {
+        let _ = writeln!(
+            o,
+            "| {} | {} | {} | {} | {} |",
+            c.source,
+            c.claim,
+            c.measured,
+            c.criterion,
+            if c.holds { "yes" } else { "**no**" }
+        );
+    }
+    let _ = writeln!(o, "\n## Gains\n");
+    let _ = writeln!(o, "- K_e^opt (ARE with the true C_E, G_E): {}", fmt_k(r.ke_opt));
+    for l in &r.learned {
+        match l {
+            Ok(g) => {
+                let _ = writeln!(
+                    o,
+                    "- K_e^pro, {} coordinates: {} — rank {} of {} needed, {} intervals, {} iterations, max |K − K_opt| = {:.2e}{}",
+                    g.coordinates,
+                    fmt_k(g.k),
+                    g.rank,
+                    g.rank_needed,
+                    g.intervals,
+                    g.iterations,
+                    g.distance_to_opt,
+                    g.first_contact_x.map(|x| format!(", x̂0 = {x:.5} m")).unwrap_or_default()
+                );
+            }
+            Err(e) => {
+                let _ = writeln!(o, "- learning failed: {e}");
+            }
+        }
+    }
+    let _ = writeln!(o, "\n## Runs\n");
+    let _ = writeln!(o, "| gain | K_e | completed | contact onset (s) | steady penetration (mm) | tracking RMS x, y (mm) | cost (9) | cost (19) | ‖ŵ(T)‖ |");
+    let _ = writeln!(o, "|---|---|---|---|---|---|---|---|---|");
+    for (label, sm) in &r.runs {
+        let _ = writeln!(
+            o,
+            "| {} | {} | {} | {} | {:.3} | {:.3}, {:.3} | {:.5} | {:.3} | {:.4} |",
+            label,
+            fmt_k(sm.ke),
+            if sm.completed { "yes".to_string() } else { format!("no: {}", sm.stop_reason.clone().unwrap_or_default()) },
+            sm.contact_onset_s.map(|t| format!("{t:.3}")).unwrap_or("—".into()),
+            sm.steady_penetration_m * 1e3,
+            sm.tracking_rms_m[0] * 1e3,
+            sm.tracking_rms_m[1] * 1e3,
+            sm.cost_admittance,
+            sm.cost_critic,
+            sm.weights_norm_final
+        );
+    }
+    let _ = writeln!(
+        o,
+        "\nFigures: `fig4_tracking.png`, `fig5_control.png` (K_e^opt run), `fig6_gains.png` (all gains). \
+         Each gain's run is in its own folder with `timeseries.csv`, `weights.csv`, `summary.json` and its own Figs. 4–5.\n"
+    );
+    let _ = writeln!(
+        o,
+        "On reading the results: learning in absolute coordinates `ξ = [x, x_d]` fits a linear gain to a surface law with an \
+         affine term (`x0 ≠ 0`), so what it learns depends on the probe (ALGORITHMS.md §3); contact coordinates remove the \
+         affine term. Whether Fig. 6's claim holds is measured above, not assumed."
+    );
+    o
+}
