@@ -1,0 +1,109 @@
+//! Scenario files: the shipped paper scenario equals the built-in default,
+//! overrides work, bad values are refused with the key named.
+
+use adpsim::scenario::{Scenario, ScenarioError};
+
+#[test]
+fn shipped_paper_toml_equals_the_builtin_default() {
+    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/paper.toml")).unwrap();
+    let s = Scenario::from_toml_str(&text, &[]).unwrap();
+    assert_eq!(s, Scenario::default());
+    // And the printed form round-trips.
+    assert_eq!(Scenario::from_toml_str(&Scenario::default().to_toml(), &[]).unwrap(), Scenario::default());
+}
+
+#[test]
+fn defaults_are_the_papers_values() {
+    let s = Scenario::default();
+    assert_eq!(s.robot.q0, [0.08211, 1.897]);
+    assert_eq!(s.robot.torque_limit, 6.0);
+    assert_eq!((s.surface.x0, s.surface.stiffness, s.surface.damping), (0.0367, 1.0, 0.1));
+    assert_eq!((s.critic.eta, s.critic.alpha_h, s.critic.q, s.critic.r), (0.6, 30.0, 200.0, 0.006));
+    assert_eq!(s.critic.centres, [-1.5, -0.5, -0.1, 0.0, 0.1, 0.5, 1.5]);
+    assert_eq!((s.clik.kf, s.clik.rho), (30.0, 1e-6));
+    assert_eq!((s.reference.x_start, s.reference.u_d, s.reference.y), (0.3, -0.5, 0.5));
+    assert_eq!(s.timing.duration, 20.0);
+}
+
+#[test]
+fn set_overrides_go_through_the_same_checks() {
+    let s = Scenario::from_toml_str("", &["surface.stiffness=5".into(), "analytic.integrator=rk4".into()]).unwrap();
+    assert_eq!(s.surface.stiffness, 5.0);
+    assert_eq!(s.analytic.integrator, adpsim::plant::Integrator::Rk4);
+    let e = Scenario::from_toml_str("", &["surface.stiffness=-1".into()]).unwrap_err();
+    assert!(matches!(e, ScenarioError::OutOfRange { ref key, .. } if key == "surface.stiffness"), "{e}");
+    let e = Scenario::from_toml_str("", &["nonsense".into()]).unwrap_err();
+    assert!(matches!(e, ScenarioError::BadOverride { .. }), "{e}");
+}
+
+#[test]
+fn unknown_keys_are_refused_with_a_suggestion() {
+    let e = Scenario::from_toml_str("[surface]\nstifness = 2.0\n", &[]).unwrap_err();
+    assert_eq!(
+        e,
+        ScenarioError::UnknownKey {
+            key: "surface.stifness".into(),
+            suggestion: Some("surface.stiffness".into())
+        }
+    );
+    assert!(e.to_string().contains("did you mean `surface.stiffness`"));
+    let e = Scenario::from_toml_str("[critc]\neta = 1.0\n", &[]).unwrap_err();
+    assert!(matches!(e, ScenarioError::UnknownKey { ref suggestion, .. } if suggestion.as_deref() == Some("critic")), "{e}");
+    let e = Scenario::from_toml_str("", &["timing.contol_period=0.002".into()]).unwrap_err();
+    assert!(e.to_string().contains("timing.control_period"), "{e}");
+}
+
+/// A table of bad values: each is refused, naming its key.
+#[test]
+fn bad_values_name_their_key() {
+    let cases: &[(&str, &str)] = &[
+        ("timing.control_period=0", "timing.control_period"),
+        ("timing.control_period=-0.001", "timing.control_period"),
+        ("timing.duration=0", "timing.duration"),
+        ("timing.duration=nan", "timing.duration"),
+        ("surface.stiffness=-1", "surface.stiffness"),
+        ("surface.damping=-0.1", "surface.damping"),
+        ("surface.x0=inf", "surface.x0"),
+        ("robot.torque_limit=0", "robot.torque_limit"),
+        ("robot.torque_limit=-6", "robot.torque_limit"),
+        ("rapier.plate_mass=0", "rapier.plate_mass"),
+        ("rapier.substeps=0", "rapier.substeps"),
+        ("analytic.substeps=0", "analytic.substeps"),
+        ("critic.eta=0", "critic.eta"),
+        ("critic.r=0", "critic.r"),
+        ("controller.lambda=-1", "controller.lambda"),
+        ("clik.kf=0", "clik.kf"),
+        ("admittance.r_e=0", "admittance.r_e"),
+        ("learning.sample_period=0.0001", "learning.sample_period"),
+        ("reference.u_d=0.5", "reference.u_d"),
+        ("critic.centres=[]", "critic.centres"),
+    ];
+    for (set, key) in cases {
+        let e = Scenario::from_toml_str("", &[set.to_string()]).unwrap_err();
+        match &e {
+            ScenarioError::OutOfRange { key: k, .. } => assert_eq!(k, key, "{set}: {e}"),
+            other => panic!("{set}: expected OutOfRange for {key}, got {other}"),
+        }
+        assert!(e.to_string().contains(key));
+    }
+}
+
+#[test]
+fn robot_dependent_values_are_checked_against_the_urdf() {
+    let s = Scenario::from_toml_str("", &["robot.q0=[0.1, 0.2, 0.3]".into()]).unwrap();
+    let e = s.load_model().unwrap_err();
+    assert!(matches!(e, ScenarioError::OutOfRange { ref key, .. } if key == "robot.q0"), "{e}");
+    let s = Scenario::from_toml_str("", &["robot.q0=[0.1, 4.0]".into()]).unwrap();
+    let e = s.load_model().unwrap_err();
+    assert!(e.to_string().contains("limits"), "{e}");
+    let s = Scenario::from_toml_str("", &["robot.urdf=\"no_such_arm\"".into()]).unwrap();
+    assert!(s.load_model().is_err());
+    let s = Scenario::from_toml_str("", &["robot.urdf=\"three_link_planar\"".into(), "robot.q0=[0.1, 0.5, 0.5]".into(), "robot.qd0=[0, 0, 0]".into()]).unwrap();
+    assert_eq!(s.load_model().unwrap().dof(), 3);
+}
+
+#[test]
+fn malformed_toml_is_an_error() {
+    assert!(matches!(Scenario::from_toml_str("[robot\nq0 = ", &[]), Err(ScenarioError::Toml { .. })));
+    assert!(matches!(Scenario::from_toml_str("[robot]\nq0 = \"abc\"\n", &[]), Err(ScenarioError::Toml { .. })));
+}
