@@ -1,1 +1,79 @@
-fn main(){}
+//! Speed of the model algorithms, one control period on each plant, and
+//! the 20 s paper scenario end to end (headless, no plots).
+//!
+//! `cargo bench --bench plants`; filter with e.g. `cargo bench --bench plants -- scenario`.
+
+use adpsim::control::SinusoidTorque;
+use adpsim::model::{self, Data, Model};
+use adpsim::plant::Plant;
+use adpsim::scenario::task;
+use adpsim::scenario::{PlantKind, Scenario};
+use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
+use std::hint::black_box;
+use std::time::Duration;
+
+fn load(name: &str) -> Model {
+    Model::from_urdf_file(format!("{}/urdf/{name}.urdf", env!("CARGO_MANIFEST_DIR"))).unwrap()
+}
+
+fn dynamics(c: &mut Criterion) {
+    for (name, q) in [("two_link_planar", vec![0.3, 1.2]), ("three_link_planar", vec![0.3, 1.2, -0.4])] {
+        let m = load(name);
+        let mut d = Data::new(&m);
+        let qd: Vec<f64> = q.iter().map(|v| v * 0.5).collect();
+        let qdd: Vec<f64> = q.iter().map(|v| v * -2.0).collect();
+        c.bench_function(&format!("rnea/{name}"), |b| {
+            b.iter(|| {
+                model::rnea(&m, &mut d, black_box(&q), black_box(&qd), black_box(&qdd));
+            })
+        });
+        c.bench_function(&format!("crba/{name}"), |b| {
+            b.iter(|| {
+                model::crba(&m, &mut d, black_box(&q));
+            })
+        });
+    }
+}
+
+fn control_period(c: &mut Criterion) {
+    let s = Scenario::default();
+    let model = s.load_model().unwrap();
+    for kind in [PlantKind::Analytic, PlantKind::Rapier] {
+        let mut plant = s.build_plant(kind, &model).unwrap();
+        let mut ctrl = SinusoidTorque::demo(2);
+        let mut tau = [0.0; 2];
+        c.bench_function(&format!("control_period/{}", kind.as_str()), |b| {
+            b.iter(|| {
+                use adpsim::control::Controller;
+                ctrl.compute(plant.observation(), &mut tau);
+                plant.step(black_box(&tau)).unwrap();
+            })
+        });
+    }
+}
+
+fn paper_scenario(c: &mut Criterion) {
+    let mut s = Scenario::default();
+    s.output.plots = false;
+    let model = s.load_model().unwrap();
+    let k = task::optimal_gain(&s).unwrap();
+    let mut g = c.benchmark_group("scenario_20s");
+    g.sample_size(10).measurement_time(Duration::from_secs(20));
+    for kind in [PlantKind::Analytic, PlantKind::Rapier] {
+        g.bench_function(kind.as_str(), |b| {
+            b.iter_batched(
+                || (),
+                |_| {
+                    let run = task::run_task(&s, kind, &model, k, None).unwrap();
+                    assert!(run.summary.completed);
+                    black_box(run.summary.steady_penetration_m)
+                },
+                BatchSize::PerIteration,
+            )
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, dynamics, control_period, paper_scenario);
+criterion_main!(benches);
