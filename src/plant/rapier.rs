@@ -37,16 +37,19 @@
 //! Physics: [`RapierConfig::substeps`] Rapier steps of
 //! `control_period / substeps` per control period. In Rapier 0.36
 //! `IntegrationParameters::num_solver_iterations`
-//! ([`RapierConfig::solver_iterations`]) is the number of *substeps* of the
-//! soft-constraint (TGS) solver inside one step: each splits the step,
-//! integrates the velocities and re-solves the constraints, so it refines the
-//! contact and joint constraints; the multibody's free dynamics are still
-//! integrated once per step (semi-implicit Euler with implicit Coriolis and
-//! damping terms), which is why the joint-angle error against the analytic
-//! plant is first order in the step (see `tests/rapier_plant.rs`). Contact
-//! recycling (reusing last step's contact points while the pair moves less
-//! than 5 cm) and CCD are turned off: with one contact pair they buy nothing,
-//! and recycled contact points would be stale by up to that drift.
+//! ([`RapierConfig::solver_iterations`]) is not a count of Gauss–Seidel
+//! sweeps but of *substeps* of its soft-constraint (TGS) solver: each one
+//! recomputes the multibody's mass matrix and free accelerations, solves the
+//! contact and joint constraints, integrates velocities and positions
+//! (semi-implicit Euler), then runs one unbiased relaxation sweep. So the arm's
+//! integration step is `control_period / (substeps · solver_iterations)`, and
+//! only that product matters: the joint-angle error against the analytic RK4
+//! plant is first order in it (1.5e−3 rad at 1 ms, 3.7e−4 rad at 0.25 ms over
+//! 2 s of a ±5 N·m profile, `tests/rapier_plant.rs`). The collision detection
+//! and the contact points are refreshed once per Rapier step. Contact recycling
+//! (reusing last step's contact points while the pair moves less than 5 cm)
+//! and CCD are turned off: with one contact pair they buy nothing, and
+//! recycled contact points would be stale by up to that drift.
 //!
 //! Deterministic: the crate is built without Rapier's `parallel` feature, so
 //! the same inputs give bit-identical outputs.
@@ -55,8 +58,9 @@ use super::{Actuator, Observation, Plant, PlantConfig, PlantError, Surface};
 use crate::model::Model;
 use nalgebra::{Isometry3, Matrix3, Quaternion, Translation3, UnitQuaternion, Vector3};
 use rapier3d_f64::prelude::{
-    ColliderBuilder, ColliderHandle, Group, InteractionGroups, InteractionTestMode, JointAxesMask, JointAxis,
-    MassProperties, MotorModel, Multibody, MultibodyIndex, PhysicsWorld, RigidBodyBuilder, RigidBodyHandle,
+    ColliderBuilder, ColliderHandle, Group, InteractionGroups, InteractionTestMode, JointAxesMask,
+    JointAxis, MassProperties, MotorModel, Multibody, MultibodyIndex, PhysicsWorld,
+    RigidBodyBuilder, RigidBodyHandle,
 };
 use rapier3d_f64::{dynamics::GenericJointBuilder, math::Pose, math::Rotation, math::Vector};
 use std::sync::Arc;
@@ -69,15 +73,23 @@ pub struct RapierConfig {
     /// Rapier solver iterations per physics step, ≥ 1 (default 4). In Rapier
     /// 0.36 each iteration is a solver substep (see the module doc).
     pub solver_iterations: usize,
-    /// Mass of the surface plate, kg, > 0 (default 0.01).
+    /// Mass of the surface plate, kg, > 0 (default 1e−4). Law (48) is the
+    /// massless limit: when the end effector arrives at speed `v` the plate
+    /// must be set moving, an impulse `m v` that the sensor reads as a spike
+    /// `m v / dt`. At 0.01 kg and the paper's 0.018 m/s that spike (0.18 N,
+    /// 17× the steady contact force) made the modifier (16) throw the arm
+    /// off the surface; at 1e−4 kg the paper scenario matches the analytic
+    /// plant (measured: see the README).
     pub plate_mass: f64,
     /// Natural frequency of Rapier's soft contact between the ball and the
-    /// plate, Hz, > 0 (default 1000; Rapier's own default is 30). The contact
-    /// acts as a spring of stiffness `m (2π f)²`, where `m` ≈ `plate_mass` is
-    /// the pair's effective mass, in series with the plate's `G_E`: at 30 Hz
-    /// and 0.01 kg it is only 355 N/m and the ball sinks 2.8 mm per newton
-    /// into the plate (the sensed force then reads 36 % below `G_E·depth` at
-    /// `G_E` = 200 N/m); at 1000 Hz it sinks 2.5 µm per newton.
+    /// plate, Hz, > 0 (default 10 000; Rapier's own default is 30). The
+    /// contact acts as a spring of stiffness `m (2π f)²`, where `m` ≈
+    /// `plate_mass` is the pair's effective mass, in series with the plate's
+    /// `G_E`: at 30 Hz and 0.01 kg it is only 355 N/m and the ball sinks
+    /// 2.8 mm per newton into the plate (the sensed force then reads 36 %
+    /// below `G_E·depth` at `G_E` = 200 N/m). The default keeps
+    /// `m (2π f)²` ≈ 3.9e5 N/m with the default 1e−4 kg plate: 2.5 µm per
+    /// newton.
     pub contact_frequency: f64,
 }
 
@@ -86,8 +98,8 @@ impl Default for RapierConfig {
         Self {
             substeps: 1,
             solver_iterations: 4,
-            plate_mass: 0.01,
-            contact_frequency: 1000.0,
+            plate_mass: 1e-4,
+            contact_frequency: 10000.0,
         }
     }
 }
@@ -115,8 +127,9 @@ struct Plate {
 ///
 /// In: torque command per control period (n, N·m; clamped to `±A`). Out:
 /// [`Observation`] with `q, q̇` read from the multibody's generalized
-/// coordinates, the end-effector point and velocity from the last body's
-/// Rapier state (world frame), and the force sensor below.
+/// coordinates, the end-effector point from the last body's Rapier pose and
+/// its velocity from Rapier's body Jacobian and `q̇` (world frame), and the
+/// force sensor below.
 ///
 /// Force sensor: the impulse the contact solver applied to the end-effector
 /// ball through the (ball, plate) contact pair, `ContactPair::total_impulse`
@@ -171,7 +184,10 @@ pub struct RapierPlant {
 fn to_pose(iso: &Isometry3<f64>) -> Pose {
     let t = iso.translation.vector;
     let q = iso.rotation.quaternion();
-    Pose::from_parts(Vector::new(t.x, t.y, t.z), Rotation::from_xyzw(q.i, q.j, q.k, q.w))
+    Pose::from_parts(
+        Vector::new(t.x, t.y, t.z),
+        Rotation::from_xyzw(q.i, q.j, q.k, q.w),
+    )
 }
 
 fn to_iso(p: &Pose) -> Isometry3<f64> {
@@ -208,7 +224,11 @@ fn mass_properties(mass: f64, com: &Vector3<f64>, inertia: &Matrix3<f64>) -> Mas
         );
         MassProperties::with_inertia_matrix(c, mass, m)
     } else {
-        MassProperties::new(c, mass, Vector::new(inertia[(0, 0)], inertia[(1, 1)], inertia[(2, 2)]))
+        MassProperties::new(
+            c,
+            mass,
+            Vector::new(inertia[(0, 0)], inertia[(1, 1)], inertia[(2, 2)]),
+        )
     }
 }
 
@@ -218,7 +238,11 @@ impl RapierPlant {
     /// Errors: [`PlantError::BadConfig`] for out-of-range settings, or when
     /// `cfg.surface` is set and the model has no end-effector sphere (the
     /// contact needs its radius).
-    pub fn new(model: Arc<Model>, cfg: PlantConfig, rcfg: RapierConfig) -> Result<Self, PlantError> {
+    pub fn new(
+        model: Arc<Model>,
+        cfg: PlantConfig,
+        rcfg: RapierConfig,
+    ) -> Result<Self, PlantError> {
         let n = model.dof();
         cfg.validate(n)?;
         let bad = |key, value: String, expected: &str| {
@@ -235,7 +259,11 @@ impl RapierPlant {
             return bad("rapier.solver_iterations", "0".into(), "at least 1");
         }
         if !(rcfg.plate_mass.is_finite() && rcfg.plate_mass > 0.0) {
-            return bad("rapier.plate_mass", rcfg.plate_mass.to_string(), "a positive mass, kg");
+            return bad(
+                "rapier.plate_mass",
+                rcfg.plate_mass.to_string(),
+                "a positive mass, kg",
+            );
         }
         if !(rcfg.contact_frequency.is_finite() && rcfg.contact_frequency > 0.0) {
             return bad(
@@ -244,18 +272,20 @@ impl RapierPlant {
                 "a positive frequency, Hz",
             );
         }
-        let ee_radius = match (model.ee.sphere_radius, &cfg.surface) {
-            (Some(r), _) if r.is_finite() && r > 0.0 => r,
-            (_, Some(_)) => {
-                return bad(
+        let ee_radius =
+            match (model.ee.sphere_radius, &cfg.surface) {
+                (Some(r), _) if r.is_finite() && r > 0.0 => r,
+                (_, Some(_)) => return bad(
                     "surface",
-                    format!("{:?} with end-effector sphere radius {:?}", cfg.surface, model.ee.sphere_radius),
+                    format!(
+                        "{:?} with end-effector sphere radius {:?}",
+                        cfg.surface, model.ee.sphere_radius
+                    ),
                     "a model whose end-effector link has a sphere (its radius sets the contact)",
-                )
-            }
-            // No surface: the ball touches nothing, any small radius will do.
-            _ => 0.01,
-        };
+                ),
+                // No surface: the ball touches nothing, any small radius will do.
+                _ => 0.01,
+            };
 
         let dt = cfg.control_period / rcfg.substeps as f64;
         let mut world = PhysicsWorld::new();
@@ -266,9 +296,6 @@ impl RapierPlant {
         p.contact_recycling = false;
         p.max_ccd_substeps = 0;
         p.contact_softness.natural_frequency = rcfg.contact_frequency;
-        if let Ok(f) = std::env::var("ADPSIM_CONTACT_ZETA") {
-            p.contact_softness.damping_ratio = f.parse().unwrap();
-        }
 
         // The arm: fixed root, one dynamic body per joint.
         let root = world.bodies.insert(RigidBodyBuilder::fixed());
@@ -282,7 +309,11 @@ impl RapierPlant {
             let body = world.bodies.insert(
                 RigidBodyBuilder::dynamic()
                     .pose(to_pose(&pose))
-                    .additional_mass_properties(mass_properties(inertia.mass, &inertia.com, &inertia.inertia))
+                    .additional_mass_properties(mass_properties(
+                        inertia.mass,
+                        &inertia.com,
+                        &inertia.inertia,
+                    ))
                     .can_sleep(false),
             );
             // Rapier's revolute joint turns about the joint frames' local x:
@@ -294,8 +325,16 @@ impl RapierPlant {
                 .local_frame2(Pose::from_rotation(a))
                 .contacts_enabled(false)
                 .build();
-            if world.multibody_joints.insert(parent_body, body, data, true).is_none() {
-                return bad("model", model.name.clone(), "a serial chain Rapier accepts as a multibody");
+            if world
+                .multibody_joints
+                .insert(parent_body, body, data, true)
+                .is_none()
+            {
+                return bad(
+                    "model",
+                    model.name.clone(),
+                    "a serial chain Rapier accepts as a multibody",
+                );
             }
             bodies.push(body);
             parent_body = body;
@@ -308,7 +347,13 @@ impl RapierPlant {
             .multibody;
         let links: Vec<usize> = bodies
             .iter()
-            .map(|b| world.multibody_joints.rigid_body_link(*b).expect("arm link").id)
+            .map(|b| {
+                world
+                    .multibody_joints
+                    .rigid_body_link(*b)
+                    .expect("arm link")
+                    .id
+            })
             .collect();
 
         // The end-effector ball: density 0, sees only the plate.
@@ -318,8 +363,16 @@ impl RapierPlant {
                 .density(0.0)
                 .friction(0.0)
                 .restitution(0.0)
-                .collision_groups(InteractionGroups::new(EE_GROUP, PLATE_GROUP, InteractionTestMode::And))
-                .solver_groups(InteractionGroups::new(EE_GROUP, PLATE_GROUP, InteractionTestMode::And)),
+                .collision_groups(InteractionGroups::new(
+                    EE_GROUP,
+                    PLATE_GROUP,
+                    InteractionTestMode::And,
+                ))
+                .solver_groups(InteractionGroups::new(
+                    EE_GROUP,
+                    PLATE_GROUP,
+                    InteractionTestMode::And,
+                )),
             bodies[model.ee.body],
             &mut world.bodies,
         );
@@ -333,17 +386,30 @@ impl RapierPlant {
         // set the damping, q0 and q̇0 and place the bodies.
         let mut plate_mb = None;
         if let Some(pl) = &plate {
-            plate_mb = world.multibody_joints.rigid_body_link(pl.body).map(|l| l.multibody);
+            plate_mb = world
+                .multibody_joints
+                .rigid_body_link(pl.body)
+                .map(|l| l.multibody);
         }
         for mb_index in std::iter::once(arm).chain(plate_mb) {
-            let mb = world.multibody_joints.get_multibody_mut(mb_index).expect("multibody");
+            let mb = world
+                .multibody_joints
+                .get_multibody_mut(mb_index)
+                .expect("multibody");
             mb.forward_kinematics(&world.bodies, true);
             mb.damping_mut().fill(0.0);
         }
         {
-            let mb = world.multibody_joints.get_multibody_mut(arm).expect("arm multibody");
+            let mb = world
+                .multibody_joints
+                .get_multibody_mut(arm)
+                .expect("arm multibody");
             if mb.ndofs() != n {
-                return bad("model", format!("{} DoFs in Rapier", mb.ndofs()), &format!("{n} revolute DoFs"));
+                return bad(
+                    "model",
+                    format!("{} DoFs in Rapier", mb.ndofs()),
+                    &format!("{n} revolute DoFs"),
+                );
             }
             let mut disp = vec![0.0; n];
             for (i, &l) in links.iter().enumerate() {
@@ -357,7 +423,10 @@ impl RapierPlant {
             mb.update_rigid_bodies(&mut world.bodies, true);
         }
         if let Some(mb_index) = plate_mb {
-            let mb = world.multibody_joints.get_multibody_mut(mb_index).expect("plate multibody");
+            let mb = world
+                .multibody_joints
+                .get_multibody_mut(mb_index)
+                .expect("plate multibody");
             mb.forward_kinematics(&world.bodies, false);
             mb.update_rigid_bodies(&mut world.bodies, true);
         }
@@ -423,8 +492,16 @@ impl RapierPlant {
                 .density(0.0)
                 .friction(0.0)
                 .restitution(0.0)
-                .collision_groups(InteractionGroups::new(PLATE_GROUP, EE_GROUP, InteractionTestMode::And))
-                .solver_groups(InteractionGroups::new(PLATE_GROUP, EE_GROUP, InteractionTestMode::And)),
+                .collision_groups(InteractionGroups::new(
+                    PLATE_GROUP,
+                    EE_GROUP,
+                    InteractionTestMode::And,
+                ))
+                .solver_groups(InteractionGroups::new(
+                    PLATE_GROUP,
+                    EE_GROUP,
+                    InteractionTestMode::And,
+                )),
             body,
             &mut world.bodies,
         );
@@ -465,7 +542,10 @@ impl RapierPlant {
 
     /// World pose of each joint's body as Rapier holds it, n.
     pub fn body_poses(&self) -> Vec<Isometry3<f64>> {
-        self.bodies.iter().map(|b| to_iso(self.world.bodies[*b].position())).collect()
+        self.bodies
+            .iter()
+            .map(|b| to_iso(self.world.bodies[*b].position()))
+            .collect()
     }
 
     /// The Rapier world (read-only), for inspection.
@@ -527,7 +607,11 @@ impl RapierPlant {
         let Some(pl) = &self.plate else {
             return Vector::ZERO;
         };
-        match self.world.narrow_phase.contact_pair(self.ee_collider, pl.collider) {
+        match self
+            .world
+            .narrow_phase
+            .contact_pair(self.ee_collider, pl.collider)
+        {
             // `total_impulse` is the impulse on the pair's second collider.
             Some(pair) if pair.collider2 == self.ee_collider => pair.total_impulse(),
             Some(pair) => -pair.total_impulse(),
@@ -551,11 +635,25 @@ impl RapierPlant {
             self.obs.q[i] = link.joint().coords()[3];
             self.obs.qd[i] = qd[link.assembly_id()];
         }
+        // End-effector velocity from the multibody's body Jacobian (computed
+        // by Rapier at the final pose of the step) times its final
+        // generalized velocity: in Rapier 0.36 `RigidBody::vels` of a
+        // multibody link is not refreshed after the last solver substep, so
+        // it lags `q̇` (by ~1e-3 m/s here).
         let p = self.ee_point();
+        let link = self.links[self.model.ee.body];
+        let jac = mb.body_jacobian(link);
+        let mut lin = Vector::ZERO;
+        let mut ang = Vector::ZERO;
+        for (j, &w) in qd.iter().enumerate() {
+            lin += Vector::new(jac[(0, j)], jac[(1, j)], jac[(2, j)]) * w;
+            ang += Vector::new(jac[(3, j)], jac[(4, j)], jac[(5, j)]) * w;
+        }
         let rb = &self.world.bodies[self.bodies[self.model.ee.body]];
+        let com = rb.position().transform_point(rb.local_center_of_mass());
         self.obs.t = self.steps as f64 * self.cfg.control_period;
         self.obs.ee_position = to_na(p);
-        self.obs.ee_velocity = to_na(rb.velocity_at_point(p));
+        self.obs.ee_velocity = to_na(lin + ang.cross(p - com));
         self.obs.force = to_na(force);
         self.obs.contact = contact;
         self.obs.surface_x = match self.plate_face() {
@@ -592,7 +690,9 @@ impl Plant for RapierPlant {
             self.apply_joint_torques();
             self.world.step();
             if !self.world.quarantine().is_empty() {
-                return Err(self.diverged("Rapier quarantined a body whose state became non-finite".into()));
+                return Err(
+                    self.diverged("Rapier quarantined a body whose state became non-finite".into())
+                );
             }
             let imp = self.contact_impulse();
             if !imp.is_finite() {
@@ -613,7 +713,11 @@ impl Plant for RapierPlant {
         self.update_observation(force, contact);
         let o = &self.obs;
         if o.q.iter().chain(&o.qd).any(|v| !v.is_finite())
-            || !(o.ee_position.iter().chain(o.ee_velocity.iter()).all(|v| v.is_finite()))
+            || !(o
+                .ee_position
+                .iter()
+                .chain(o.ee_velocity.iter())
+                .all(|v| v.is_finite()))
             || o.surface_x.is_nan()
         {
             return Err(self.diverged("Rapier plant state is not finite".into()));

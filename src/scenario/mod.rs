@@ -130,8 +130,10 @@ pub struct RapierSection {
     pub substeps: usize,
     /// Solver iterations per physics step. Default 4.
     pub solver_iterations: usize,
-    /// Mass of the surface plate, kg. Default 0.01.
+    /// Mass of the surface plate, kg. Default 1e−4 (see `RapierConfig::plate_mass`).
     pub plate_mass: f64,
+    /// Natural frequency of the ball–plate contact, Hz. Default 10 000.
+    pub contact_frequency: f64,
 }
 
 impl Default for RapierSection {
@@ -141,6 +143,7 @@ impl Default for RapierSection {
             substeps: d.substeps,
             solver_iterations: d.solver_iterations,
             plate_mass: d.plate_mass,
+            contact_frequency: d.contact_frequency,
         }
     }
 }
@@ -465,6 +468,7 @@ impl Scenario {
         error::check_count("rapier.substeps", self.rapier.substeps, 1, 10_000)?;
         error::check_count("rapier.solver_iterations", self.rapier.solver_iterations, 1, 1_000)?;
         check("rapier.plate_mass", self.rapier.plate_mass, |v| v > 0.0, "> 0 kg")?;
+        check("rapier.contact_frequency", self.rapier.contact_frequency, |v| v > 0.0, "> 0 Hz")?;
         check("reference.x_start", self.reference.x_start, |_| true, "a finite position, m")?;
         check("reference.u_d", self.reference.u_d, |v| v < 0.0, "< 0 1/s (a decaying reference)")?;
         check("reference.y", self.reference.y, |_| true, "a finite position, m")?;
@@ -588,7 +592,7 @@ impl Scenario {
                     substeps: self.rapier.substeps,
                     solver_iterations: self.rapier.solver_iterations,
                     plate_mass: self.rapier.plate_mass,
-                    ..RapierConfig::default()
+                    contact_frequency: self.rapier.contact_frequency,
                 },
             )?),
         })
