@@ -69,7 +69,7 @@ impl Controller for SinusoidTorque {
 
 /// A joint reference `q_ref(t), q̇_ref(t)` for [`JointPd`]: writes both
 /// (n each, rad and rad/s) for time `t` (s).
-pub type JointReference = Box<dyn Fn(f64, &mut [f64], &mut [f64]) + Send>;
+pub type JointReference = Box<dyn FnMut(f64, &mut [f64], &mut [f64]) + Send>;
 
 /// Joint-space PD: `τ = K_p (q_ref − q) + K_d (q̇_ref − q̇)`.
 ///

@@ -1,0 +1,241 @@
+//! The same cases on both plants, through the `Plant` trait and the runner.
+
+use adpsim::control::clik::inverse_kinematics;
+use adpsim::control::{JointPd, SinusoidTorque};
+use adpsim::model::{self, Data};
+use adpsim::scenario::{PlantKind, Scenario};
+use adpsim::sim::{self, RunOptions};
+
+const KINDS: [PlantKind; 2] = [PlantKind::Analytic, PlantKind::Rapier];
+
+fn scenario(sets: &[&str]) -> Scenario {
+    let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    Scenario::from_toml_str("", &sets).unwrap()
+}
+
+fn kinetic_energy(m: &model::Model, d: &mut Data, q: &[f64], qd: &[f64]) -> f64 {
+    let mm = model::crba(m, d, q);
+    let mut e = 0.0;
+    for i in 0..q.len() {
+        for j in 0..q.len() {
+            e += 0.5 * qd[i] * mm[(i, j)] * qd[j];
+        }
+    }
+    e
+}
+
+#[test]
+fn zero_torque_conserves_kinetic_energy_on_both_plants() {
+    let s = scenario(&["surface.enabled=false", "robot.qd0=[1.0, -1.5]"]);
+    let model = s.load_model().unwrap();
+    let mut d = Data::new(&model);
+    for kind in KINDS {
+        let mut plant = s.build_plant(kind, &model).unwrap();
+        let o = plant.observation();
+        let e0 = kinetic_energy(&model, &mut d, &o.q.clone(), &o.qd.clone());
+        let mut worst = 0.0f64;
+        for _ in 0..5000 {
+            plant.step(&[0.0, 0.0]).unwrap();
+            let o = plant.observation();
+            let e = kinetic_energy(&model, &mut d, &o.q.clone(), &o.qd.clone());
+            worst = worst.max((e - e0).abs() / e0);
+        }
+        eprintln!("{}: kinetic energy drift over 5 s: {:.2e} %", kind.as_str(), worst * 100.0);
+        assert!(worst < 0.005, "{}: drift {worst}", kind.as_str());
+    }
+}
+
+#[test]
+fn open_loop_profile_agrees_between_plants_at_every_step() {
+    let s = scenario(&["surface.enabled=false", "timing.duration=2"]);
+    let model = s.load_model().unwrap();
+    let opts = RunOptions {
+        duration: 2.0,
+        ..RunOptions::default()
+    };
+    let mut runs = Vec::new();
+    for kind in KINDS {
+        let mut plant = s.build_plant(kind, &model).unwrap();
+        let mut c = SinusoidTorque {
+            terms: s.open_loop.terms.clone(),
+        };
+        let r = sim::run(plant.as_mut(), &mut c, &opts);
+        assert!(r.completed);
+        assert_eq!(r.steps, 2000);
+        runs.push(r);
+    }
+    let (max, rms) = adpsim::scenario::jobs::joint_difference(&runs[0], &runs[1], 2);
+    eprintln!("open loop 2 s: max |Δq| = {max:.3e} rad, RMS {rms:.3e} rad");
+    assert!(max < 1e-3, "{max}");
+    // The arm moved: the test is not trivially satisfied by a still arm.
+    let q0 = runs[0].record.column("q0").unwrap();
+    assert!(q0.iter().fold(0.0f64, |a, v| a.max((v - q0[0]).abs())) > 0.3);
+}
+
+#[test]
+fn a_huge_command_moves_the_arm_exactly_as_the_bound_does() {
+    let s = scenario(&["surface.enabled=false"]);
+    let model = s.load_model().unwrap();
+    for kind in KINDS {
+        let mut a = s.build_plant(kind, &model).unwrap();
+        let mut b = s.build_plant(kind, &model).unwrap();
+        for k in 0..500 {
+            let sign = if (k / 100) % 2 == 0 { 1.0 } else { -1.0 };
+            a.step(&[100.0 * sign, -100.0 * sign]).unwrap();
+            b.step(&[6.0 * sign, -6.0 * sign]).unwrap();
+            assert_eq!(a.applied_torque(), [6.0 * sign, -6.0 * sign]);
+        }
+        assert_eq!(a.observation(), b.observation(), "{}", kind.as_str());
+    }
+}
+
+/// PD holding the end effector at `(x, 0.5)`; returns the final observation.
+fn hold(kind: PlantKind, sets: &[&str], x: f64, seconds: f64) -> adpsim::plant::Observation {
+    let mut all = vec!["timing.max_joint_speed=1000"];
+    all.extend_from_slice(sets);
+    let s = scenario(&all);
+    let model = s.load_model().unwrap();
+    let q_ref = inverse_kinematics(&model, [x, 0.5], &s.robot.q0).unwrap();
+    let mut sets_q0: Vec<String> = all.iter().map(|v| v.to_string()).collect();
+    sets_q0.push(format!("robot.q0=[{}, {}]", q_ref[0], q_ref[1]));
+    let s = Scenario::from_toml_str("", &sets_q0).unwrap();
+    let mut plant = s.build_plant(kind, &model).unwrap();
+    let mut pd = JointPd::hold(vec![400.0, 400.0], vec![20.0, 20.0], q_ref);
+    let r = sim::run(
+        plant.as_mut(),
+        &mut pd,
+        &RunOptions {
+            duration: seconds,
+            ..RunOptions::default()
+        },
+    );
+    assert!(r.completed, "{:?}", r.stop_reason);
+    plant.observation().clone()
+}
+
+#[test]
+fn holding_inside_the_surface_reads_the_spring_force() {
+    let x0 = 0.0367;
+    for kind in KINDS {
+        for stiffness in [1.0, 200.0] {
+            let o = hold(kind, &[&format!("surface.stiffness={stiffness}")], x0 - 0.01, 2.0);
+            let depth = x0 - o.ee_position.x;
+            assert!(o.contact && depth > 0.005, "{}: depth {depth}", kind.as_str());
+            let ratio = o.force.x / (stiffness * depth);
+            eprintln!("{} G_E = {stiffness}: depth {depth:.5} m, F/(G_E d) = {ratio:.6}", kind.as_str());
+            match kind {
+                // The analytic plant evaluates law (48) itself: exact up to the residual velocity term.
+                PlantKind::Analytic => assert!((ratio - 1.0).abs() < 1e-6, "{ratio}"),
+                PlantKind::Rapier => assert!((ratio - 1.0).abs() < 0.02, "{ratio}"),
+            }
+        }
+    }
+}
+
+#[test]
+fn pushing_in_at_constant_speed_shows_the_damping_term() {
+    let (x0, g, c, v) = (0.0367, 50.0, 5.0, 0.02);
+    for kind in KINDS {
+        let s = scenario(&[
+            &format!("surface.stiffness={g}"),
+            &format!("surface.damping={c}"),
+            "timing.max_joint_speed=1000",
+        ]);
+        let model = s.load_model().unwrap();
+        let start = x0 - 0.002;
+        let q_start = inverse_kinematics(&model, [start, 0.5], &s.robot.q0).unwrap();
+        let s = Scenario::from_toml_str(
+            &s.to_toml(),
+            &[format!("robot.q0=[{}, {}]", q_start[0], q_start[1])],
+        )
+        .unwrap();
+        let mut plant = s.build_plant(kind, &model).unwrap();
+        let m2 = model.clone();
+        let mut data = Data::new(&m2);
+        let mut guess = q_start.clone();
+        // Joint reference tracking x(t) = start − v t, by IK, rate by the Jacobian.
+        let mut pd = JointPd::new(
+            vec![2000.0, 2000.0],
+            vec![60.0, 60.0],
+            Box::new(move |t, q, qd| {
+                let x = start - v * t;
+                let sol = inverse_kinematics(&m2, [x, 0.5], &guess).unwrap();
+                guess.copy_from_slice(&sol);
+                q.copy_from_slice(&sol);
+                model::ee_jacobian(&m2, &mut data, &sol);
+                let j = &data.jacobian;
+                let det = j[(0, 0)] * j[(1, 1)] - j[(0, 1)] * j[(1, 0)];
+                qd[0] = (j[(1, 1)] * -v) / det;
+                qd[1] = (-j[(1, 0)] * -v) / det;
+            }),
+        );
+        let r = sim::run(
+            plant.as_mut(),
+            &mut pd,
+            &RunOptions {
+                duration: 0.5,
+                ..RunOptions::default()
+            },
+        );
+        assert!(r.completed);
+        let o = plant.observation();
+        let depth = x0 - o.ee_position.x;
+        let extra = o.force.x - g * depth;
+        let ratio = extra / (c * -o.ee_velocity.x);
+        eprintln!(
+            "{}: depth {depth:.5} m, speed {:.5} m/s, (F − G_E d)/(C_E v) = {ratio:.4}",
+            kind.as_str(),
+            -o.ee_velocity.x
+        );
+        assert!((-o.ee_velocity.x - v).abs() < 0.1 * v, "not moving at v");
+        assert!((ratio - 1.0).abs() < 0.1, "{}: {ratio}", kind.as_str());
+    }
+}
+
+#[test]
+fn a_run_past_the_speed_bound_stops_with_its_rows_kept() {
+    // Full torque open loop spins the free arm up past a 5 rad/s bound.
+    let s = scenario(&[
+        "controller.kind=\"open_loop\"",
+        "open_loop.terms=[{joint = 0, amplitude = 6.0, frequency = 0.0, phase = 1.5707963267948966}]",
+        "timing.max_joint_speed=5",
+        "timing.duration=5",
+        "surface.enabled=false",
+    ]);
+    let model = s.load_model().unwrap();
+    for kind in KINDS {
+        let run = adpsim::scenario::task::run_task(&s, kind, &model, [-0.4, 0.7], None).unwrap();
+        let sm = &run.summary;
+        assert!(!sm.completed, "{}: expected a stop", kind.as_str());
+        let reason = sm.stop_reason.clone().unwrap();
+        assert!(reason.contains("qd") && reason.contains("t = "), "{reason}");
+        assert!(sm.steps > 100 && sm.steps < 5000);
+        assert_eq!(run.result.record.rows() as u64, sm.steps, "every step taken is recorded");
+        eprintln!("{}: {reason}", kind.as_str());
+    }
+}
+
+struct NanAfter(f64);
+impl adpsim::control::Controller for NanAfter {
+    fn name(&self) -> &'static str {
+        "nan"
+    }
+    fn compute(&mut self, obs: &adpsim::plant::Observation, tau: &mut [f64]) {
+        let v = if obs.t >= self.0 { f64::NAN } else { 0.1 };
+        tau.fill(v);
+    }
+}
+
+#[test]
+fn a_non_finite_command_stops_the_run() {
+    let s = scenario(&["surface.enabled=false"]);
+    let model = s.load_model().unwrap();
+    for kind in KINDS {
+        let mut plant = s.build_plant(kind, &model).unwrap();
+        let r = sim::run(plant.as_mut(), &mut NanAfter(0.25), &RunOptions::default());
+        assert!(!r.completed);
+        assert_eq!(r.steps, 250);
+        assert_eq!(r.record.rows(), 250);
+        assert!(r.stop_reason.unwrap().contains("tau_cmd0 is not finite at t = 0.2500"));
+    }
+}
