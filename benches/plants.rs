@@ -5,7 +5,6 @@
 
 use adpsim::control::SinusoidTorque;
 use adpsim::model::{self, Data, Model};
-use adpsim::plant::Plant;
 use adpsim::scenario::task;
 use adpsim::scenario::{PlantKind, Scenario};
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
@@ -17,7 +16,10 @@ fn load(name: &str) -> Model {
 }
 
 fn dynamics(c: &mut Criterion) {
-    for (name, q) in [("two_link_planar", vec![0.3, 1.2]), ("three_link_planar", vec![0.3, 1.2, -0.4])] {
+    for (name, q) in [
+        ("two_link_planar", vec![0.3, 1.2]),
+        ("three_link_planar", vec![0.3, 1.2, -0.4]),
+    ] {
         let m = load(name);
         let mut d = Data::new(&m);
         let qd: Vec<f64> = q.iter().map(|v| v * 0.5).collect();

@@ -10,6 +10,9 @@
 //! plants), [`control`] (controller blocks), [`sim`] (the runner and
 //! recorder), [`scenario`] (scenario files and the commands' jobs).
 
+// Numerical code indexes several arrays with one index; iterators would hide that.
+#![allow(clippy::needless_range_loop)]
+
 pub mod control;
 pub mod model;
 pub mod plant;

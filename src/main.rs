@@ -6,7 +6,11 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(name = "adpsim", version, about = "Simulation testbed for ADP-enhanced admittance control (Zhan, Huang, Yang 2021)")]
+#[command(
+    name = "adpsim",
+    version,
+    about = "Simulation testbed for ADP-enhanced admittance control (Zhan, Huang, Yang 2021)"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -89,6 +93,13 @@ enum Command {
 }
 
 fn main() -> ExitCode {
+    // Piped into `head`: end quietly like other command-line tools instead
+    // of panicking on a closed stdout.
+    #[cfg(unix)]
+    // SAFETY: restoring the default action of a signal before any thread starts.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     let cli = Cli::parse();
     match run(cli) {
         Ok(code) => code,
@@ -129,8 +140,14 @@ fn run(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
                     p.steps,
                     p.wall_time_s,
                     p.real_time_factor,
-                    p.q_final.iter().map(|v| format!("{v:.5}")).collect::<Vec<_>>(),
-                    p.stop_reason.as_ref().map(|r| format!(" STOPPED: {r}")).unwrap_or_default()
+                    p.q_final
+                        .iter()
+                        .map(|v| format!("{v:.5}"))
+                        .collect::<Vec<_>>(),
+                    p.stop_reason
+                        .as_ref()
+                        .map(|r| format!(" STOPPED: {r}"))
+                        .unwrap_or_default()
                 );
             }
             println!(
@@ -163,11 +180,16 @@ fn run(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
             let summary = jobs::run(&s, plant, &out)?;
             print!("{}", jobs::describe(&summary));
             println!("  wrote {}", out.display());
-            Ok(if summary.completed { ExitCode::SUCCESS } else { ExitCode::FAILURE })
+            Ok(if summary.completed {
+                ExitCode::SUCCESS
+            } else {
+                ExitCode::FAILURE
+            })
         }
         Command::Compare { scenario, set, out } => {
             let s = Scenario::load(scenario.as_deref(), &set)?;
-            let out = out.unwrap_or_else(|| PathBuf::from("runs").join(format!("{}-compare", s.name)));
+            let out =
+                out.unwrap_or_else(|| PathBuf::from("runs").join(format!("{}-compare", s.name)));
             let cmp = jobs::compare(&s, &out)?;
             for p in &cmp.plants {
                 print!("{}", jobs::describe(p));
@@ -177,17 +199,37 @@ fn run(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
                 cmp.max_joint_angle_difference_rad, cmp.rms_joint_angle_difference_rad
             );
             println!("  wrote {}", out.display());
-            Ok(if cmp.plants.iter().all(|p| p.completed) { ExitCode::SUCCESS } else { ExitCode::FAILURE })
+            Ok(if cmp.plants.iter().all(|p| p.completed) {
+                ExitCode::SUCCESS
+            } else {
+                ExitCode::FAILURE
+            })
         }
-        Command::Reproduce { scenario, set, plant, out } => {
+        Command::Reproduce {
+            scenario,
+            set,
+            plant,
+            out,
+        } => {
             let s = Scenario::load(scenario.as_deref(), &set)?;
             let out = out.unwrap_or_else(|| PathBuf::from("runs/reproduce"));
             let rep = adpsim::scenario::reproduce::reproduce(&s, plant, &out)?;
-            println!("reproduction of Sec. 4.2 on the {} plant ({:.1} s wall):", rep.plant, rep.wall_time_s);
+            println!(
+                "reproduction of Sec. 4.2 on the {} plant ({:.1} s wall):",
+                rep.plant, rep.wall_time_s
+            );
             for c in &rep.claims {
-                println!("  [{}] {}: {}", if c.holds { "holds" } else { "FAILS" }, c.claim, c.measured);
+                println!(
+                    "  [{}] {}: {}",
+                    if c.holds { "holds" } else { "FAILS" },
+                    c.claim,
+                    c.measured
+                );
             }
-            println!("  wrote {} (report.md, fig4_tracking.png, fig5_control.png, fig6_gains.png)", out.display());
+            println!(
+                "  wrote {} (report.md, fig4_tracking.png, fig5_control.png, fig6_gains.png)",
+                out.display()
+            );
             Ok(ExitCode::SUCCESS)
         }
         Command::Scenario => {

@@ -79,7 +79,12 @@ fn draw_err<E: std::fmt::Debug>(plot: &str) -> impl Fn(E) -> PlotError + '_ {
 }
 
 fn range(series: &[Series]) -> ((f64, f64), (f64, f64)) {
-    let (mut x0, mut x1, mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+    let (mut x0, mut x1, mut y0, mut y1) = (
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    );
     for s in series {
         for (&x, &y) in s.x.iter().zip(&s.y) {
             if x.is_finite() && y.is_finite() {
@@ -100,7 +105,11 @@ fn range(series: &[Series]) -> ((f64, f64), (f64, f64)) {
     ((x0, x1), (y0 - pad, y1 + pad))
 }
 
-fn draw_panel(area: &DrawingArea<BitMapBackend, Shift>, p: &Panel, plot: &str) -> Result<(), PlotError> {
+fn draw_panel(
+    area: &DrawingArea<BitMapBackend, Shift>,
+    p: &Panel,
+    plot: &str,
+) -> Result<(), PlotError> {
     let ((x0, x1), (y0, y1)) = range(&p.series);
     let mut chart = ChartBuilder::on(area)
         .caption(&p.title, ("sans-serif", 22))
@@ -122,14 +131,13 @@ fn draw_panel(area: &DrawingArea<BitMapBackend, Shift>, p: &Panel, plot: &str) -
     for s in &p.series {
         // At most ~3000 points per line: plenty for a 1200 px wide figure.
         let stride = (s.x.len() / 3000).max(1);
-        let pts: Vec<(f64, f64)> = s
-            .x
-            .iter()
-            .zip(&s.y)
-            .step_by(stride)
-            .filter(|(x, y)| x.is_finite() && y.is_finite())
-            .map(|(&x, &y)| (x, y))
-            .collect();
+        let pts: Vec<(f64, f64)> =
+            s.x.iter()
+                .zip(&s.y)
+                .step_by(stride)
+                .filter(|(x, y)| x.is_finite() && y.is_finite())
+                .map(|(&x, &y)| (x, y))
+                .collect();
         let color = s.color;
         // Thick strokes on dense, vertical-jumping data draw spikes past
         // the plot area in plotters' bitmap backend: use 1 px there.
@@ -140,12 +148,17 @@ fn draw_panel(area: &DrawingArea<BitMapBackend, Shift>, p: &Panel, plot: &str) -
                 .draw_series(DashedLineSeries::new(pts, 8, 6, style))
                 .map_err(draw_err(plot))?
         } else {
-            chart.draw_series(LineSeries::new(pts, style)).map_err(draw_err(plot))?
+            chart
+                .draw_series(LineSeries::new(pts, style))
+                .map_err(draw_err(plot))?
         };
         if p.legend && !s.label.is_empty() {
-            drawn
-                .label(s.label.as_str())
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], ShapeStyle::from(&color).stroke_width(2)));
+            drawn.label(s.label.as_str()).legend(move |(x, y)| {
+                PathElement::new(
+                    vec![(x, y), (x + 20, y)],
+                    ShapeStyle::from(&color).stroke_width(2),
+                )
+            });
         }
     }
     if p.legend {
@@ -176,12 +189,21 @@ fn format_tick(v: f64) -> String {
 
 /// Draw panels stacked vertically into a PNG at `path` (written to a
 /// temporary name and renamed).
-pub fn figure(path: &Path, width: u32, panel_height: u32, panels: &[Panel]) -> Result<(), PlotError> {
+pub fn figure(
+    path: &Path,
+    width: u32,
+    panel_height: u32,
+    panels: &[Panel],
+) -> Result<(), PlotError> {
     ensure_font();
-    let plot = path.file_name().map(|s| s.to_string_lossy().to_string()).unwrap_or_default();
+    let plot = path
+        .file_name()
+        .map(|s| s.to_string_lossy().to_string())
+        .unwrap_or_default();
     let tmp = path.with_extension("tmp.png");
     {
-        let root = BitMapBackend::new(&tmp, (width, panel_height * panels.len() as u32)).into_drawing_area();
+        let root = BitMapBackend::new(&tmp, (width, panel_height * panels.len() as u32))
+            .into_drawing_area();
         root.fill(&WHITE).map_err(draw_err(&plot))?;
         let areas = root.split_evenly((panels.len(), 1));
         for (a, p) in areas.iter().zip(panels) {
@@ -229,7 +251,11 @@ pub fn fig4_tracking(path: &Path, rec: &Record, plant: &str) -> Result<(), PlotE
                 title: format!("Fig. 4a — end-effector x ({plant} plant)"),
                 x_label: "time t (s)".into(),
                 y_label: "x (m)".into(),
-                series: vec![s("desired x_d", xd, 7, true), s("modified x_r", xr, 1, false), s("actual x", x, 0, false)],
+                series: vec![
+                    s("desired x_d", xd, 7, true),
+                    s("modified x_r", xr, 1, false),
+                    s("actual x", x, 0, false),
+                ],
                 legend: true,
             },
             Panel {
@@ -244,7 +270,14 @@ pub fn fig4_tracking(path: &Path, rec: &Record, plant: &str) -> Result<(), PlotE
 }
 
 /// Fig. 5: joint torques with the ±A bounds; the critic weights.
-pub fn fig5_control(path: &Path, rec: &Record, weights: &[f64], nodes: usize, a: f64, n: usize) -> Result<(), PlotError> {
+pub fn fig5_control(
+    path: &Path,
+    rec: &Record,
+    weights: &[f64],
+    nodes: usize,
+    a: f64,
+    n: usize,
+) -> Result<(), PlotError> {
     let p = "fig5_control.png";
     let t = column(rec, "t", p)?;
     let mut torque = Vec::new();
@@ -323,9 +356,18 @@ pub fn cumulative_cost9(rec: &Record, q_e1: f64, r_e: f64, dt: f64) -> Option<Ve
 }
 
 /// Fig. 6: cost (9) over time and tracking error `x − x_d`, one line per gain.
-pub fn fig6_gains(path: &Path, runs: &[(&str, &Record)], q_e1: f64, r_e: f64, dt: f64) -> Result<(), PlotError> {
+pub fn fig6_gains(
+    path: &Path,
+    runs: &[(&str, &Record)],
+    q_e1: f64,
+    r_e: f64,
+    dt: f64,
+) -> Result<(), PlotError> {
     let p = "fig6_gains.png";
-    let ts: Vec<Vec<f64>> = runs.iter().map(|(_, r)| column(r, "t", p)).collect::<Result<_, _>>()?;
+    let ts: Vec<Vec<f64>> = runs
+        .iter()
+        .map(|(_, r)| column(r, "t", p))
+        .collect::<Result<_, _>>()?;
     let mut cost = Vec::new();
     let mut err = Vec::new();
     for (i, ((label, rec), t)) in runs.iter().zip(&ts).enumerate() {
@@ -372,7 +414,12 @@ pub fn fig6_gains(path: &Path, runs: &[(&str, &Record)], q_e1: f64, r_e: f64, dt
 }
 
 /// The plant comparison: each joint angle on both plants, and their difference.
-pub fn comparison(path: &Path, a: (&str, &Record), b: (&str, &Record), n: usize) -> Result<(), PlotError> {
+pub fn comparison(
+    path: &Path,
+    a: (&str, &Record),
+    b: (&str, &Record),
+    n: usize,
+) -> Result<(), PlotError> {
     let p = "comparison.png";
     let ta = column(a.1, "t", p)?;
     let mut angles = Vec::new();

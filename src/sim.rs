@@ -91,7 +91,10 @@ impl Record {
 
 /// Write a file atomically: `fill` writes into `<path>.tmp`, which is then
 /// renamed to `path`. On error the temporary is removed.
-pub fn write_atomic(path: &Path, fill: impl FnOnce(&mut dyn Write) -> std::io::Result<()>) -> std::io::Result<()> {
+pub fn write_atomic(
+    path: &Path,
+    fill: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
+) -> std::io::Result<()> {
     let mut tmp = path.as_os_str().to_owned();
     tmp.push(".tmp");
     let tmp = std::path::PathBuf::from(tmp);
@@ -130,7 +133,19 @@ pub fn base_columns(n: usize) -> Vec<String> {
     for prefix in ["q", "qd", "tau_cmd", "tau"] {
         names.extend((0..n).map(|i| format!("{prefix}{i}")));
     }
-    for s in ["x", "y", "z", "vx", "vy", "vz", "fx", "fy", "fz", "contact", "surface_x"] {
+    for s in [
+        "x",
+        "y",
+        "z",
+        "vx",
+        "vy",
+        "vz",
+        "fx",
+        "fy",
+        "fz",
+        "contact",
+        "surface_x",
+    ] {
         names.push(s.to_string());
     }
     names
@@ -166,7 +181,10 @@ pub fn run(plant: &mut dyn Plant, controller: &mut dyn Controller, opts: &RunOpt
         }
         controller.compute(obs, &mut tau);
         if let Some(i) = tau.iter().position(|v| !v.is_finite()) {
-            stop_reason = Some(format!("torque command tau_cmd{i} is not finite at t = {:.4} s", obs.t));
+            stop_reason = Some(format!(
+                "torque command tau_cmd{i} is not finite at t = {:.4} s",
+                obs.t
+            ));
             break;
         }
         let logging = k % log_every == 0;
@@ -212,7 +230,10 @@ pub fn run(plant: &mut dyn Plant, controller: &mut dyn Controller, opts: &RunOpt
 fn check_state(obs: &crate::plant::Observation, max_speed: f64) -> Option<String> {
     for (i, (q, qd)) in obs.q.iter().zip(&obs.qd).enumerate() {
         if !q.is_finite() {
-            return Some(format!("joint angle q{i} is not finite at t = {:.4} s", obs.t));
+            return Some(format!(
+                "joint angle q{i} is not finite at t = {:.4} s",
+                obs.t
+            ));
         }
         if !qd.is_finite() || qd.abs() > max_speed {
             return Some(format!(

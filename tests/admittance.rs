@@ -39,13 +39,21 @@ fn are_residual_is_tiny_for_random_stabilisable_systems() {
         let l = DMatrix::from_fn(n, n, |_, _| rng.uniform(-1.0, 1.0));
         let q = &l * l.transpose() + DMatrix::identity(n, n) * 0.1;
         let r = DMatrix::identity(m, m) * rng.uniform(0.1, 2.0);
-        let s = solve_care(&a, &b, &q, &r).unwrap_or_else(|e| panic!("trial {trial}: {e}\nA = {a}B = {b}"));
+        let s = solve_care(&a, &b, &q, &r)
+            .unwrap_or_else(|e| panic!("trial {trial}: {e}\nA = {a}B = {b}"));
         let scale = s.p.amax().max(1.0);
-        assert!(s.residual < 1e-10 * scale, "trial {trial}: residual {}", s.residual);
+        assert!(
+            s.residual < 1e-10 * scale,
+            "trial {trial}: residual {}",
+            s.residual
+        );
         assert!((residual(&a, &b, &q, &r, &s.p) - s.residual).abs() < 1e-12 * scale);
         // Stabilising: A − B K is Hurwitz.
         let cl = &a - &b * &s.k;
-        assert!(cl.complex_eigenvalues().iter().all(|e| e.re < 0.0), "trial {trial}");
+        assert!(
+            cl.complex_eigenvalues().iter().all(|e| e.re < 0.0),
+            "trial {trial}"
+        );
         solved += 1;
     }
     assert_eq!(solved, 200);
@@ -116,7 +124,10 @@ fn policy_iteration_on_design_model_data_recovers_k_opt() {
     assert_eq!((rank, need), (5, 5));
     let r = policy_iteration(&data, &d.q_e(), &d.r_e(), &DMatrix::zeros(1, 2), 1e-8, 50).unwrap();
     let err = (&r.k - &opt.k).amax();
-    eprintln!("learnt K = {} (K_opt = {}), error {err:.2e}, {} iterations", r.k, opt.k, r.iterations);
+    eprintln!(
+        "learnt K = {} (K_opt = {}), error {err:.2e}, {} iterations",
+        r.k, opt.k, r.iterations
+    );
     assert!(err < 1e-3, "learnt {} vs opt {}", r.k, opt.k);
     assert!((&r.p - &opt.p).amax() < 1e-3);
     assert!(r.iterations > 1 && r.iterations <= 50);
@@ -129,10 +140,24 @@ fn policy_iteration_refuses_rank_deficient_or_short_data() {
     // Without the probe the input is a fixed linear feedback of ξ: the
     // columns of I_ξu are combinations of I_ξξ's, and the rank drops.
     let data = design_model_data(false, 6.0);
-    let err = policy_iteration(&data, &d.q_e(), &d.r_e(), &DMatrix::zeros(1, 2), 1e-8, 50).unwrap_err();
-    assert!(matches!(err, PiError::RankDeficient { needed: 5, .. }), "{err}");
+    let err =
+        policy_iteration(&data, &d.q_e(), &d.r_e(), &DMatrix::zeros(1, 2), 1e-8, 50).unwrap_err();
+    assert!(
+        matches!(err, PiError::RankDeficient { needed: 5, .. }),
+        "{err}"
+    );
     assert!(err.to_string().contains("rank"));
     let short = design_model_data(true, 0.03);
-    let err = policy_iteration(&short, &d.q_e(), &d.r_e(), &DMatrix::zeros(1, 2), 1e-8, 50).unwrap_err();
-    assert!(matches!(err, PiError::TooLittleData { intervals: 3, needed: 5 }), "{err}");
+    let err =
+        policy_iteration(&short, &d.q_e(), &d.r_e(), &DMatrix::zeros(1, 2), 1e-8, 50).unwrap_err();
+    assert!(
+        matches!(
+            err,
+            PiError::TooLittleData {
+                intervals: 3,
+                needed: 5
+            }
+        ),
+        "{err}"
+    );
 }

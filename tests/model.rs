@@ -5,11 +5,19 @@ use adpsim::model::{self, Data, Model, ModelError};
 use nalgebra::DMatrix;
 
 fn two_link() -> Model {
-    Model::from_urdf_file(concat!(env!("CARGO_MANIFEST_DIR"), "/urdf/two_link_planar.urdf")).unwrap()
+    Model::from_urdf_file(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/urdf/two_link_planar.urdf"
+    ))
+    .unwrap()
 }
 
 fn three_link() -> Model {
-    Model::from_urdf_file(concat!(env!("CARGO_MANIFEST_DIR"), "/urdf/three_link_planar.urdf")).unwrap()
+    Model::from_urdf_file(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/urdf/three_link_planar.urdf"
+    ))
+    .unwrap()
 }
 
 /// A small deterministic generator for random states (splitmix64).
@@ -75,7 +83,10 @@ fn mass_coriolis_gravity_match_closed_form() {
         let mm = model::crba(&m, &mut d, &q).clone();
         assert!(max_abs(&(&mm - closed_form_m(&q))) < 1e-10, "M at {q:?}");
         let c = model::coriolis_matrix(&m, &mut d, &q, &qd).clone();
-        assert!(max_abs(&(&c - closed_form_c(&q, &qd))) < 1e-10, "C at {q:?} {qd:?}");
+        assert!(
+            max_abs(&(&c - closed_form_c(&q, &qd))) < 1e-10,
+            "C at {q:?} {qd:?}"
+        );
         let g = model::gravity_torques(&m, &mut d, &q);
         assert!(g.amax() < 1e-10, "G must vanish for vertical axes, got {g}");
     }
@@ -87,8 +98,16 @@ fn forward_kinematics_at_paper_start() {
     let mut d = Data::new(&m);
     model::forward_kinematics(&m, &mut d, &[0.08211, 1.897]);
     // The paper prints four decimals, truncated: (0.29978, 0.49990) here.
-    assert!((d.ee_position.x - 0.2997).abs() < 1e-4, "x = {}", d.ee_position.x);
-    assert!((d.ee_position.y - 0.4999).abs() < 1e-4, "y = {}", d.ee_position.y);
+    assert!(
+        (d.ee_position.x - 0.2997).abs() < 1e-4,
+        "x = {}",
+        d.ee_position.x
+    );
+    assert!(
+        (d.ee_position.y - 0.4999).abs() < 1e-4,
+        "y = {}",
+        d.ee_position.y
+    );
     assert!(d.ee_position.z.abs() < 1e-12);
     // And exactly the closed form x = l1 cos q1 + l2 cos(q1 + q2), y likewise.
     let (q1, q2) = (0.08211f64, 1.897f64);
@@ -166,7 +185,9 @@ fn rnea_crba_and_coriolis_agree() {
             let c = model::coriolis_matrix(&m, &mut d, &q, &qd).clone();
             let g = model::gravity_torques(&m, &mut d, &q).clone();
             let tau = model::rnea(&m, &mut d, &q, &qd, &qdd).clone();
-            let expect = &crba * nalgebra::DVector::from_row_slice(&qdd) + c * nalgebra::DVector::from_row_slice(&qd) + g;
+            let expect = &crba * nalgebra::DVector::from_row_slice(&qdd)
+                + c * nalgebra::DVector::from_row_slice(&qd)
+                + g;
             assert!((tau - expect).amax() < 1e-10);
         }
     }
@@ -175,14 +196,19 @@ fn rnea_crba_and_coriolis_agree() {
 /// A tilted arm feels gravity: RNEA's G(q) is the gradient of the potential.
 #[test]
 fn gravity_is_gradient_of_potential_when_axes_are_horizontal() {
-    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/urdf/three_link_planar.urdf"))
-        .unwrap()
-        .replace(r#"<axis xyz="0 0 1"/>"#, r#"<axis xyz="0 1 0"/>"#);
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/urdf/three_link_planar.urdf"
+    ))
+    .unwrap()
+    .replace(r#"<axis xyz="0 0 1"/>"#, r#"<axis xyz="0 1 0"/>"#);
     let m = Model::from_urdf_str(&text, None).unwrap();
     let mut d = Data::new(&m);
     let potential = |d: &mut Data, q: &[f64]| {
         model::forward_kinematics(&m, d, q);
-        (0..m.dof()).map(|i| m.joints[i].inertia.mass * 9.81 * d.com[i].z).sum::<f64>()
+        (0..m.dof())
+            .map(|i| m.joints[i].inertia.mass * 9.81 * d.com[i].z)
+            .sum::<f64>()
     };
     let q = [0.3, -0.7, 1.1];
     let g = model::gravity_torques(&m, &mut d, &q).clone();
@@ -217,13 +243,27 @@ fn link(name: &str) -> String {
 #[test]
 fn malformed_urdfs_give_errors_naming_the_problem() {
     // Not XML at all.
-    assert!(matches!(err("this is not xml <<<"), ModelError::Parse { .. }));
+    assert!(matches!(
+        err("this is not xml <<<"),
+        ModelError::Parse { .. }
+    ));
     // Truncated document.
-    assert!(matches!(err(r#"<robot name="r"><link name="a">"#), ModelError::Parse { .. }));
+    assert!(matches!(
+        err(r#"<robot name="r"><link name="a">"#),
+        ModelError::Parse { .. }
+    ));
     // Empty robot.
-    assert!(matches!(err(r#"<robot name="r"></robot>"#), ModelError::Parse { .. } | ModelError::NoMovingJoint));
+    assert!(matches!(
+        err(r#"<robot name="r"></robot>"#),
+        ModelError::Parse { .. } | ModelError::NoMovingJoint
+    ));
     // Unsupported joint type.
-    let e = err(&format!(r#"<robot name="r">{}{}{}</robot>"#, link("a"), link("b"), joint("slide", "prismatic", "a", "b")));
+    let e = err(&format!(
+        r#"<robot name="r">{}{}{}</robot>"#,
+        link("a"),
+        link("b"),
+        joint("slide", "prismatic", "a", "b")
+    ));
     assert_eq!(
         e,
         ModelError::UnsupportedJoint {
@@ -244,8 +284,15 @@ fn malformed_urdfs_give_errors_naming_the_problem() {
     assert!(matches!(e, ModelError::NotSerialChain { .. }), "{e}");
     assert!(e.to_string().contains("j1") && e.to_string().contains("j2"));
     // Unknown link.
-    let e = err(&format!(r#"<robot name="r">{}{}</robot>"#, link("a"), joint("j1", "revolute", "a", "ghost")));
-    assert!(matches!(e, ModelError::UnknownLink { ref link, .. } if link == "ghost"), "{e}");
+    let e = err(&format!(
+        r#"<robot name="r">{}{}</robot>"#,
+        link("a"),
+        joint("j1", "revolute", "a", "ghost")
+    ));
+    assert!(
+        matches!(e, ModelError::UnknownLink { ref link, .. } if link == "ghost"),
+        "{e}"
+    );
     // Moving link without inertial.
     let e = err(&format!(
         r#"<robot name="r">{}<link name="b"/>{}</robot>"#,
@@ -291,7 +338,10 @@ fn malformed_urdfs_give_errors_naming_the_problem() {
         link("b").replace(r#"izz="1""#, r#"izz="-5""#),
         joint("j1", "revolute", "a", "b")
     ));
-    assert!(matches!(e, ModelError::BadInertia { ref link } if link == "b"), "{e}");
+    assert!(
+        matches!(e, ModelError::BadInertia { ref link } if link == "b"),
+        "{e}"
+    );
     // A number that is not a number.
     let e = err(&format!(
         r#"<robot name="r">{}{}{}</robot>"#,
@@ -310,7 +360,10 @@ fn malformed_urdfs_give_errors_naming_the_problem() {
     ));
     assert!(matches!(e, ModelError::NotSerialChain { .. }), "{e}");
     // Missing file.
-    assert!(matches!(Model::from_urdf_file("/no/such/robot.urdf"), Err(ModelError::Io { .. })));
+    assert!(matches!(
+        Model::from_urdf_file("/no/such/robot.urdf"),
+        Err(ModelError::Io { .. })
+    ));
 }
 
 #[test]

@@ -17,8 +17,16 @@ fn check_paper_facts(s: &Summary) {
     assert!((onset - 4.2).abs() <= 0.05, "first contact at {onset} s");
     let predicted = 0.0367 * (1.0 - 1.0 / 2f64.sqrt());
     let rel = (s.steady_penetration_m - predicted).abs() / predicted;
-    assert!(rel < 0.05, "steady penetration {} m vs {predicted} m", s.steady_penetration_m);
-    assert!(s.weights_rate_final < 1e-4, "weights still moving: {}", s.weights_rate_final);
+    assert!(
+        rel < 0.05,
+        "steady penetration {} m vs {predicted} m",
+        s.steady_penetration_m
+    );
+    assert!(
+        s.weights_rate_final < 1e-4,
+        "weights still moving: {}",
+        s.weights_rate_final
+    );
     assert!(s.max_abs_torque.iter().all(|&t| t <= 6.0));
 }
 

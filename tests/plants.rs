@@ -40,7 +40,11 @@ fn zero_torque_conserves_kinetic_energy_on_both_plants() {
             let e = kinetic_energy(&model, &mut d, &o.q.clone(), &o.qd.clone());
             worst = worst.max((e - e0).abs() / e0);
         }
-        eprintln!("{}: kinetic energy drift over 5 s: {:.2e} %", kind.as_str(), worst * 100.0);
+        eprintln!(
+            "{}: kinetic energy drift over 5 s: {:.2e} %",
+            kind.as_str(),
+            worst * 100.0
+        );
         assert!(worst < 0.005, "{}: drift {worst}", kind.as_str());
     }
 }
@@ -118,11 +122,23 @@ fn holding_inside_the_surface_reads_the_spring_force() {
     let x0 = 0.0367;
     for kind in KINDS {
         for stiffness in [1.0, 200.0] {
-            let o = hold(kind, &[&format!("surface.stiffness={stiffness}")], x0 - 0.01, 2.0);
+            let o = hold(
+                kind,
+                &[&format!("surface.stiffness={stiffness}")],
+                x0 - 0.01,
+                2.0,
+            );
             let depth = x0 - o.ee_position.x;
-            assert!(o.contact && depth > 0.005, "{}: depth {depth}", kind.as_str());
+            assert!(
+                o.contact && depth > 0.005,
+                "{}: depth {depth}",
+                kind.as_str()
+            );
             let ratio = o.force.x / (stiffness * depth);
-            eprintln!("{} G_E = {stiffness}: depth {depth:.5} m, F/(G_E d) = {ratio:.6}", kind.as_str());
+            eprintln!(
+                "{} G_E = {stiffness}: depth {depth:.5} m, F/(G_E d) = {ratio:.6}",
+                kind.as_str()
+            );
             match kind {
                 // The analytic plant evaluates law (48) itself: exact up to the residual velocity term.
                 PlantKind::Analytic => assert!((ratio - 1.0).abs() < 1e-6, "{ratio}"),
@@ -210,7 +226,11 @@ fn a_run_past_the_speed_bound_stops_with_its_rows_kept() {
         let reason = sm.stop_reason.clone().unwrap();
         assert!(reason.contains("qd") && reason.contains("t = "), "{reason}");
         assert!(sm.steps > 100 && sm.steps < 5000);
-        assert_eq!(run.result.record.rows() as u64, sm.steps, "every step taken is recorded");
+        assert_eq!(
+            run.result.record.rows() as u64,
+            sm.steps,
+            "every step taken is recorded"
+        );
         eprintln!("{}: {reason}", kind.as_str());
     }
 }
@@ -236,6 +256,9 @@ fn a_non_finite_command_stops_the_run() {
         assert!(!r.completed);
         assert_eq!(r.steps, 250);
         assert_eq!(r.record.rows(), 250);
-        assert!(r.stop_reason.unwrap().contains("tau_cmd0 is not finite at t = 0.2500"));
+        assert!(r
+            .stop_reason
+            .unwrap()
+            .contains("tau_cmd0 is not finite at t = 0.2500"));
     }
 }

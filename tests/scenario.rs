@@ -5,11 +5,16 @@ use adpsim::scenario::{Scenario, ScenarioError};
 
 #[test]
 fn shipped_paper_toml_equals_the_builtin_default() {
-    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/paper.toml")).unwrap();
+    let text =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/paper.toml"))
+            .unwrap();
     let s = Scenario::from_toml_str(&text, &[]).unwrap();
     assert_eq!(s, Scenario::default());
     // And the printed form round-trips.
-    assert_eq!(Scenario::from_toml_str(&Scenario::default().to_toml(), &[]).unwrap(), Scenario::default());
+    assert_eq!(
+        Scenario::from_toml_str(&Scenario::default().to_toml(), &[]).unwrap(),
+        Scenario::default()
+    );
 }
 
 #[test]
@@ -17,21 +22,40 @@ fn defaults_are_the_papers_values() {
     let s = Scenario::default();
     assert_eq!(s.robot.q0, [0.08211, 1.897]);
     assert_eq!(s.robot.torque_limit, 6.0);
-    assert_eq!((s.surface.x0, s.surface.stiffness, s.surface.damping), (0.0367, 1.0, 0.1));
-    assert_eq!((s.critic.eta, s.critic.alpha_h, s.critic.q, s.critic.r), (0.6, 30.0, 200.0, 0.006));
+    assert_eq!(
+        (s.surface.x0, s.surface.stiffness, s.surface.damping),
+        (0.0367, 1.0, 0.1)
+    );
+    assert_eq!(
+        (s.critic.eta, s.critic.alpha_h, s.critic.q, s.critic.r),
+        (0.6, 30.0, 200.0, 0.006)
+    );
     assert_eq!(s.critic.centres, [-1.5, -0.5, -0.1, 0.0, 0.1, 0.5, 1.5]);
     assert_eq!((s.clik.kf, s.clik.rho), (30.0, 1e-6));
-    assert_eq!((s.reference.x_start, s.reference.u_d, s.reference.y), (0.3, -0.5, 0.5));
+    assert_eq!(
+        (s.reference.x_start, s.reference.u_d, s.reference.y),
+        (0.3, -0.5, 0.5)
+    );
     assert_eq!(s.timing.duration, 20.0);
 }
 
 #[test]
 fn set_overrides_go_through_the_same_checks() {
-    let s = Scenario::from_toml_str("", &["surface.stiffness=5".into(), "analytic.integrator=rk4".into()]).unwrap();
+    let s = Scenario::from_toml_str(
+        "",
+        &[
+            "surface.stiffness=5".into(),
+            "analytic.integrator=rk4".into(),
+        ],
+    )
+    .unwrap();
     assert_eq!(s.surface.stiffness, 5.0);
     assert_eq!(s.analytic.integrator, adpsim::plant::Integrator::Rk4);
     let e = Scenario::from_toml_str("", &["surface.stiffness=-1".into()]).unwrap_err();
-    assert!(matches!(e, ScenarioError::OutOfRange { ref key, .. } if key == "surface.stiffness"), "{e}");
+    assert!(
+        matches!(e, ScenarioError::OutOfRange { ref key, .. } if key == "surface.stiffness"),
+        "{e}"
+    );
     let e = Scenario::from_toml_str("", &["nonsense".into()]).unwrap_err();
     assert!(matches!(e, ScenarioError::BadOverride { .. }), "{e}");
 }
@@ -48,7 +72,10 @@ fn unknown_keys_are_refused_with_a_suggestion() {
     );
     assert!(e.to_string().contains("did you mean `surface.stiffness`"));
     let e = Scenario::from_toml_str("[critc]\neta = 1.0\n", &[]).unwrap_err();
-    assert!(matches!(e, ScenarioError::UnknownKey { ref suggestion, .. } if suggestion.as_deref() == Some("critic")), "{e}");
+    assert!(
+        matches!(e, ScenarioError::UnknownKey { ref suggestion, .. } if suggestion.as_deref() == Some("critic")),
+        "{e}"
+    );
     let e = Scenario::from_toml_str("", &["timing.contol_period=0.002".into()]).unwrap_err();
     assert!(e.to_string().contains("timing.control_period"), "{e}");
 }
@@ -92,18 +119,35 @@ fn bad_values_name_their_key() {
 fn robot_dependent_values_are_checked_against_the_urdf() {
     let s = Scenario::from_toml_str("", &["robot.q0=[0.1, 0.2, 0.3]".into()]).unwrap();
     let e = s.load_model().unwrap_err();
-    assert!(matches!(e, ScenarioError::OutOfRange { ref key, .. } if key == "robot.q0"), "{e}");
+    assert!(
+        matches!(e, ScenarioError::OutOfRange { ref key, .. } if key == "robot.q0"),
+        "{e}"
+    );
     let s = Scenario::from_toml_str("", &["robot.q0=[0.1, 4.0]".into()]).unwrap();
     let e = s.load_model().unwrap_err();
     assert!(e.to_string().contains("limits"), "{e}");
     let s = Scenario::from_toml_str("", &["robot.urdf=\"no_such_arm\"".into()]).unwrap();
     assert!(s.load_model().is_err());
-    let s = Scenario::from_toml_str("", &["robot.urdf=\"three_link_planar\"".into(), "robot.q0=[0.1, 0.5, 0.5]".into(), "robot.qd0=[0, 0, 0]".into()]).unwrap();
+    let s = Scenario::from_toml_str(
+        "",
+        &[
+            "robot.urdf=\"three_link_planar\"".into(),
+            "robot.q0=[0.1, 0.5, 0.5]".into(),
+            "robot.qd0=[0, 0, 0]".into(),
+        ],
+    )
+    .unwrap();
     assert_eq!(s.load_model().unwrap().dof(), 3);
 }
 
 #[test]
 fn malformed_toml_is_an_error() {
-    assert!(matches!(Scenario::from_toml_str("[robot\nq0 = ", &[]), Err(ScenarioError::Toml { .. })));
-    assert!(matches!(Scenario::from_toml_str("[robot]\nq0 = \"abc\"\n", &[]), Err(ScenarioError::Toml { .. })));
+    assert!(matches!(
+        Scenario::from_toml_str("[robot\nq0 = ", &[]),
+        Err(ScenarioError::Toml { .. })
+    ));
+    assert!(matches!(
+        Scenario::from_toml_str("[robot]\nq0 = \"abc\"\n", &[]),
+        Err(ScenarioError::Toml { .. })
+    ));
 }

@@ -74,7 +74,10 @@ impl Clik {
         model::ee_jacobian(&self.model, &mut self.data, &self.q_r);
         let p = self.data.ee_position;
         let e = [p.x - x_r[0], p.y - x_r[1]];
-        let v = [xr_dot[0] - self.cfg.kf * e[0], xr_dot[1] - self.cfg.kf * e[1]];
+        let v = [
+            xr_dot[0] - self.cfg.kf * e[0],
+            xr_dot[1] - self.cfg.kf * e[1],
+        ];
         // J Jᵀ + ρ I (2 × 2), solve for y, then q̇ = Jᵀ y.
         let j = &self.data.jacobian;
         let (mut a, mut b, mut c) = (self.cfg.rho, 0.0, self.cfg.rho);
@@ -95,7 +98,11 @@ impl Clik {
             1.0
         };
         for k in 0..n {
-            let raw = if self.started { (self.qd_r[k] - self.qd_prev[k]) / dt } else { 0.0 };
+            let raw = if self.started {
+                (self.qd_r[k] - self.qd_prev[k]) / dt
+            } else {
+                0.0
+            };
             self.qdd_r[k] += alpha * (raw - self.qdd_r[k]);
             self.qd_prev[k] = self.qd_r[k];
         }
@@ -118,12 +125,19 @@ impl Clik {
 /// planar two-link arm (elbow on the side of `q_guess`), damped Newton
 /// (Levenberg–Marquardt) from `q_guess` otherwise. Errors if the point is
 /// not reached to 1e−9 m.
-pub fn inverse_kinematics(model: &Model, target: [f64; 2], q_guess: &[f64]) -> Result<Vec<f64>, String> {
+pub fn inverse_kinematics(
+    model: &Model,
+    target: [f64; 2],
+    q_guess: &[f64],
+) -> Result<Vec<f64>, String> {
     let mut data = Data::new(model);
     let n = model.dof();
     let residual = |data: &mut Data, q: &[f64]| {
         model::forward_kinematics(model, data, q);
-        [data.ee_position.x - target[0], data.ee_position.y - target[1]]
+        [
+            data.ee_position.x - target[0],
+            data.ee_position.y - target[1],
+        ]
     };
     if let Some(q) = two_link_closed_form(model, target, q_guess) {
         let r = residual(&mut data, &q);
@@ -149,7 +163,9 @@ pub fn inverse_kinematics(model: &Model, target: [f64; 2], q_guess: &[f64]) -> R
         }
         let det = a * c - b * b;
         let y = [(c * r[0] - b * r[1]) / det, (a * r[1] - b * r[0]) / det];
-        let step: Vec<f64> = (0..n).map(|k| j[(0, k)] * y[0] + j[(1, k)] * y[1]).collect();
+        let step: Vec<f64> = (0..n)
+            .map(|k| j[(0, k)] * y[0] + j[(1, k)] * y[1])
+            .collect();
         let trial: Vec<f64> = q.iter().zip(&step).map(|(q, s)| q - s).collect();
         let rt = residual(&mut data, &trial);
         if rt[0].hypot(rt[1]) < err {
@@ -180,7 +196,8 @@ fn two_link_closed_form(model: &Model, target: [f64; 2], q_guess: &[f64]) -> Opt
     }
     let z = nalgebra::Vector3::z();
     let planar = model.joints.iter().all(|j| {
-        (j.origin.rotation * j.axis.into_inner() - z).norm() < 1e-12 && j.origin.translation.vector.z.abs() < 1e-12
+        (j.origin.rotation * j.axis.into_inner() - z).norm() < 1e-12
+            && j.origin.translation.vector.z.abs() < 1e-12
     }) && model.joints[1].origin.translation.vector.y.abs() < 1e-12
         && model.ee.offset.y.abs() < 1e-12
         && model.joints[0].origin.translation.vector.norm() < 1e-12;
@@ -194,7 +211,11 @@ fn two_link_closed_form(model: &Model, target: [f64; 2], q_guess: &[f64]) -> Opt
     if !(-1.0..=1.0).contains(&c2) {
         return None;
     }
-    let sign = if q_guess.get(1).copied().unwrap_or(1.0) >= 0.0 { 1.0 } else { -1.0 };
+    let sign = if q_guess.get(1).copied().unwrap_or(1.0) >= 0.0 {
+        1.0
+    } else {
+        -1.0
+    };
     let q2 = sign * c2.acos();
     let q1 = y.atan2(x) - (l2 * q2.sin()).atan2(l1 + l2 * q2.cos());
     Some(vec![q1, q2])

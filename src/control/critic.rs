@@ -183,7 +183,9 @@ impl Critic {
         self.basis(s);
         // ∇Sᵀ ŵ (n).
         for i in 0..n {
-            self.grad_w[i] = (0..self.w.len()).map(|j| self.grad[j * n + i] * self.w[j]).sum();
+            self.grad_w[i] = (0..self.w.len())
+                .map(|j| self.grad[j * n + i] * self.w[j])
+                .sum();
         }
         let a = self.cfg.torque_bound;
         let scale = 1.0 / (2.0 * a * self.cfg.r);
@@ -197,7 +199,14 @@ impl Critic {
     }
 
     /// Compute the torque and advance the weights by one period.
-    pub fn step(&mut self, s: &[f64], f: &[f64], g: &[f64], dt: f64, tau: &mut [f64]) -> CriticStep {
+    pub fn step(
+        &mut self,
+        s: &[f64],
+        f: &[f64],
+        g: &[f64],
+        dt: f64,
+        tau: &mut [f64],
+    ) -> CriticStep {
         let n = self.n;
         let l = self.w.len();
         self.torque(s, g, tau);
@@ -220,16 +229,23 @@ impl Critic {
         let ham = wf + psi + a * a * r * log_term;
         let ms = 1.0 + self.phi.iter().map(|v| v * v).sum::<f64>();
         let phi1_w: f64 = (0..l).map(|j| self.phi[j] / ms * self.w[j]).sum();
-        let h = if s.iter().zip(&self.closed).map(|(a, b)| a * b).sum::<f64>() < 0.0 { 0.0 } else { 1.0 };
+        let h = if s.iter().zip(&self.closed).map(|(a, b)| a * b).sum::<f64>() < 0.0 {
+            0.0
+        } else {
+            1.0
+        };
         // tmp = g (I − Z) gᵀ s  (n);  tmp2 = g (tanh B2 − sgn B2)  (n).
         for i in 0..n {
-            self.tmp2[i] = (0..n).map(|k| g[k * n + i] * s[k]).sum::<f64>() * (1.0 - self.th[i] * self.th[i]);
+            self.tmp2[i] =
+                (0..n).map(|k| g[k * n + i] * s[k]).sum::<f64>() * (1.0 - self.th[i] * self.th[i]);
         }
         for i in 0..n {
             self.tmp[i] = (0..n).map(|k| g[i * n + k] * self.tmp2[k]).sum();
         }
         for i in 0..n {
-            self.tmp2[i] = (0..n).map(|k| g[i * n + k] * (self.th[k] - sgn(self.b2[k]))).sum();
+            self.tmp2[i] = (0..n)
+                .map(|k| g[i * n + k] * (self.th[k] - sgn(self.b2[k])))
+                .sum();
         }
         let alpha = self.cfg.alpha_h;
         for j in 0..l {
@@ -238,7 +254,8 @@ impl Critic {
             let robust: f64 = grad_row.iter().zip(&self.tmp2).map(|(a, b)| a * b).sum();
             self.wdot[j] = -alpha * self.phi[j] / (ms * ms) * ham
                 + 0.5 * alpha * h * stab
-                + alpha * (a * robust * phi1_w / ms - (self.cfg.f2 * self.w[j] - self.cfg.f1 * phi1_w));
+                + alpha
+                    * (a * robust * phi1_w / ms - (self.cfg.f2 * self.w[j] - self.cfg.f1 * phi1_w));
         }
         for j in 0..l {
             self.w[j] += dt * self.wdot[j];
@@ -296,7 +313,13 @@ mod tests {
     #[test]
     fn zero_weights_give_zero_torque_and_the_switch_pulls_toward_stability() {
         // ψ = 0 isolates the switch term: with ŵ = 0 the Hamiltonian is 0.
-        let mut c = Critic::new(CriticConfig { q: 0.0, ..CriticConfig::default() }, 2);
+        let mut c = Critic::new(
+            CriticConfig {
+                q: 0.0,
+                ..CriticConfig::default()
+            },
+            2,
+        );
         let g = [2.0, -0.5, -0.5, 3.0];
         let s = [0.4, -0.2];
         // Drift pointing away from the origin: V_s grows, so h = 1.
@@ -309,7 +332,10 @@ mod tests {
         // After the update the new torque opposes s (sᵀ g τ < 0).
         let mut tau2 = [0.0; 2];
         c.torque(&s, &g, &mut tau2);
-        let gt = [g[0] * tau2[0] + g[1] * tau2[1], g[2] * tau2[0] + g[3] * tau2[1]];
+        let gt = [
+            g[0] * tau2[0] + g[1] * tau2[1],
+            g[2] * tau2[0] + g[3] * tau2[1],
+        ];
         assert!(s[0] * gt[0] + s[1] * gt[1] < 0.0, "{tau2:?}");
     }
 }

@@ -117,7 +117,8 @@ impl Controller for JointPd {
     fn compute(&mut self, obs: &Observation, tau: &mut [f64]) {
         (self.reference)(obs.t, &mut self.q_ref, &mut self.qd_ref);
         for i in 0..tau.len() {
-            tau[i] = self.kp[i] * (self.q_ref[i] - obs.q[i]) + self.kd[i] * (self.qd_ref[i] - obs.qd[i]);
+            tau[i] =
+                self.kp[i] * (self.q_ref[i] - obs.q[i]) + self.kd[i] * (self.qd_ref[i] - obs.qd[i]);
         }
     }
     fn signal_names(&self) -> Vec<String> {
@@ -136,9 +137,24 @@ mod tests {
     fn sinusoid_profile_is_the_stated_sum() {
         let mut c = SinusoidTorque {
             terms: vec![
-                SineTerm { joint: 0, amplitude: 2.0, frequency: 1.0, phase: 0.0 },
-                SineTerm { joint: 0, amplitude: 1.0, frequency: 0.25, phase: 0.0 },
-                SineTerm { joint: 1, amplitude: 3.0, frequency: 1.0, phase: std::f64::consts::FRAC_PI_2 },
+                SineTerm {
+                    joint: 0,
+                    amplitude: 2.0,
+                    frequency: 1.0,
+                    phase: 0.0,
+                },
+                SineTerm {
+                    joint: 0,
+                    amplitude: 1.0,
+                    frequency: 0.25,
+                    phase: 0.0,
+                },
+                SineTerm {
+                    joint: 1,
+                    amplitude: 3.0,
+                    frequency: 1.0,
+                    phase: std::f64::consts::FRAC_PI_2,
+                },
             ],
         };
         let mut obs = Observation::zeros(2);
@@ -147,7 +163,12 @@ mod tests {
         c.compute(&obs, &mut tau);
         assert!((tau[0] - 1.0).abs() < 1e-12, "{tau:?}");
         assert!((tau[1] - 3.0).abs() < 1e-12, "{tau:?}");
-        let peak = SinusoidTorque::demo(2).terms.iter().filter(|t| t.joint == 0).map(|t| t.amplitude).sum::<f64>();
+        let peak = SinusoidTorque::demo(2)
+            .terms
+            .iter()
+            .filter(|t| t.joint == 0)
+            .map(|t| t.amplitude)
+            .sum::<f64>();
         assert!(peak < 6.0);
     }
 

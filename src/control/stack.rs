@@ -151,9 +151,8 @@ impl AdpAdmittance {
 
     /// Reserve room for the weight log of a run of `steps` steps.
     pub fn reserve_weight_log(&mut self, steps: u64) {
-        if self.cfg.weight_log_every > 0 {
-            let rows = steps as usize / self.cfg.weight_log_every + 2;
-            self.weight_log.reserve(rows * (1 + self.critic.nodes()));
+        if let Some(rows) = (steps as usize).checked_div(self.cfg.weight_log_every) {
+            self.weight_log.reserve((rows + 2) * (1 + self.critic.nodes()));
         }
     }
 }
@@ -220,14 +219,25 @@ impl Controller for AdpAdmittance {
     }
 
     fn signal_names(&self) -> Vec<String> {
-        let mut v: Vec<String> = ["x_d", "y_d", "x_r", "y_r", "x_r_law"].iter().map(|s| s.to_string()).collect();
+        let mut v: Vec<String> = ["x_d", "y_d", "x_r", "y_r", "x_r_law"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
         for p in ["q_r", "qd_r", "s"] {
             v.extend((0..self.n).map(|i| format!("{p}{i}")));
         }
         v.extend(
-            ["w_norm", "h", "hamiltonian", "psi", "control_cost", "modified", "clamped"]
-                .iter()
-                .map(|s| s.to_string()),
+            [
+                "w_norm",
+                "h",
+                "hamiltonian",
+                "psi",
+                "control_cost",
+                "modified",
+                "clamped",
+            ]
+            .iter()
+            .map(|s| s.to_string()),
         );
         v
     }

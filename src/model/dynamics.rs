@@ -16,7 +16,13 @@ fn cross_matrix(v: &Vector3<f64>) -> Matrix3<f64> {
 ///
 /// In: `q` (rad), `qd` (rad/s), `qdd` (rad/s²), each n. Out: `data.tau`
 /// (n, N·m), returned; also runs [`forward_kinematics`].
-pub fn rnea<'a>(model: &Model, data: &'a mut Data, q: &[f64], qd: &[f64], qdd: &[f64]) -> &'a nalgebra::DVector<f64> {
+pub fn rnea<'a>(
+    model: &Model,
+    data: &'a mut Data,
+    q: &[f64],
+    qd: &[f64],
+    qdd: &[f64],
+) -> &'a nalgebra::DVector<f64> {
     forward_kinematics(model, data, q);
     rnea_after_fk(model, data, Some(qd), Some(qdd), model.gravity);
     &data.tau
@@ -24,21 +30,36 @@ pub fn rnea<'a>(model: &Model, data: &'a mut Data, q: &[f64], qd: &[f64], qdd: &
 
 /// Velocity-product and gravity torques `C(q, q̇) q̇ + G(q)` (RNEA with
 /// `q̈ = 0`) into `data.tau` (n, N·m), returned.
-pub fn bias_torques<'a>(model: &Model, data: &'a mut Data, q: &[f64], qd: &[f64]) -> &'a nalgebra::DVector<f64> {
+pub fn bias_torques<'a>(
+    model: &Model,
+    data: &'a mut Data,
+    q: &[f64],
+    qd: &[f64],
+) -> &'a nalgebra::DVector<f64> {
     forward_kinematics(model, data, q);
     rnea_after_fk(model, data, Some(qd), None, model.gravity);
     &data.tau
 }
 
 /// Gravity torques `G(q)` (n, N·m) into `data.tau`, returned.
-pub fn gravity_torques<'a>(model: &Model, data: &'a mut Data, q: &[f64]) -> &'a nalgebra::DVector<f64> {
+pub fn gravity_torques<'a>(
+    model: &Model,
+    data: &'a mut Data,
+    q: &[f64],
+) -> &'a nalgebra::DVector<f64> {
     forward_kinematics(model, data, q);
     rnea_after_fk(model, data, None, None, model.gravity);
     &data.tau
 }
 
 /// RNEA over the poses already in `data`. `None` rates are zero.
-pub(crate) fn rnea_after_fk(model: &Model, data: &mut Data, qd: Option<&[f64]>, qdd: Option<&[f64]>, gravity: Vector3<f64>) {
+pub(crate) fn rnea_after_fk(
+    model: &Model,
+    data: &mut Data,
+    qd: Option<&[f64]>,
+    qdd: Option<&[f64]>,
+    gravity: Vector3<f64>,
+) {
     let n = model.dof();
     let mut w_prev = Vector3::zeros();
     let mut alpha_prev = Vector3::zeros();
@@ -104,9 +125,11 @@ pub(crate) fn crba_after_fk(model: &Model, data: &mut Data) {
         let c = data.com[j];
         mass += m;
         first += c * m;
-        inertia_o += data.inertia_world[j] + (Matrix3::identity() * c.norm_squared() - c * c.transpose()) * m;
+        inertia_o += data.inertia_world[j]
+            + (Matrix3::identity() * c.norm_squared() - c * c.transpose()) * m;
         let cc = first / mass;
-        let inertia_c = inertia_o - (Matrix3::identity() * cc.norm_squared() - cc * cc.transpose()) * mass;
+        let inertia_c =
+            inertia_o - (Matrix3::identity() * cc.norm_squared() - cc * cc.transpose()) * mass;
         let zj = data.joint_axis[j];
         // Unit acceleration about joint j moves the composite rigidly.
         let lin = zj.cross(&(cc - data.joint_origin[j])) * mass;
@@ -133,7 +156,8 @@ fn body_jacobians(data: &mut Data, b: usize, n: usize, with_rates: bool) {
             if with_rates {
                 let z_dot = data.omega[j].cross(&z);
                 let r_dot = data.vel_com[b] - data.vel_origin[j];
-                data.jac_v_dot.set_column(j, &(z_dot.cross(&r) + z.cross(&r_dot)));
+                data.jac_v_dot
+                    .set_column(j, &(z_dot.cross(&r) + z.cross(&r_dot)));
                 data.jac_w_dot.set_column(j, &z_dot);
             }
         } else {
@@ -148,7 +172,11 @@ fn body_jacobians(data: &mut Data, b: usize, n: usize, with_rates: bool) {
 /// The mass matrix assembled body by body, `M = Σ_b m_b J_vbᵀ J_vb + J_ωbᵀ I_b J_ωb`:
 /// an independent check on [`crba`] (as Pinocchio checks `aba` against `rnea`).
 /// In: `q` (n, rad). Out: `data.mass_matrix`, returned.
-pub fn mass_matrix_from_jacobians<'a>(model: &Model, data: &'a mut Data, q: &[f64]) -> &'a nalgebra::DMatrix<f64> {
+pub fn mass_matrix_from_jacobians<'a>(
+    model: &Model,
+    data: &'a mut Data,
+    q: &[f64],
+) -> &'a nalgebra::DMatrix<f64> {
     forward_kinematics(model, data, q);
     let n = model.dof();
     data.mass_matrix.fill(0.0);
@@ -170,7 +198,12 @@ pub fn mass_matrix_from_jacobians<'a>(model: &Model, data: &'a mut Data, q: &[f6
 ///
 /// In: `q` (rad), `qd` (rad/s), each n. Out: `data.coriolis` (n × n,
 /// N·m·s/rad), returned.
-pub fn coriolis_matrix<'a>(model: &Model, data: &'a mut Data, q: &[f64], qd: &[f64]) -> &'a nalgebra::DMatrix<f64> {
+pub fn coriolis_matrix<'a>(
+    model: &Model,
+    data: &'a mut Data,
+    q: &[f64],
+    qd: &[f64],
+) -> &'a nalgebra::DMatrix<f64> {
     forward_kinematics(model, data, q);
     velocities(model, data, qd);
     let n = model.dof();

@@ -12,11 +12,13 @@
 //! quantities are expressed in the URDF root link's frame, which is the world.
 
 mod dynamics;
-pub mod linalg;
 mod kinematics;
+pub mod linalg;
 mod urdf;
 
-pub use dynamics::{bias_torques, coriolis_matrix, crba, gravity_torques, mass_matrix_from_jacobians, rnea};
+pub use dynamics::{
+    bias_torques, coriolis_matrix, crba, gravity_torques, mass_matrix_from_jacobians, rnea,
+};
 pub(crate) use dynamics::{crba_after_fk, rnea_after_fk};
 pub(crate) use kinematics::jacobian_after_fk;
 pub use kinematics::{ee_jacobian, ee_velocity, forward_kinematics, Data};
@@ -66,7 +68,9 @@ impl Inertia {
             return Inertia::zero();
         }
         let com = (self.com * self.mass + other_com.coords * other.mass) / mass;
-        let shift = |m: f64, d: Vector3<f64>| m * (Matrix3::identity() * d.norm_squared() - d * d.transpose());
+        let shift = |m: f64, d: Vector3<f64>| {
+            m * (Matrix3::identity() * d.norm_squared() - d * d.transpose())
+        };
         let inertia = self.inertia
             + shift(self.mass, self.com - com)
             + other_inertia
@@ -112,7 +116,10 @@ pub enum Geometry {
     /// Sphere, m.
     Sphere { radius: f64 },
     /// Mesh file (resolved path) and scale.
-    Mesh { filename: String, scale: Vector3<f64> },
+    Mesh {
+        filename: String,
+        scale: Vector3<f64>,
+    },
 }
 
 /// A visual element of a link, attached to a body of the model.
@@ -174,7 +181,10 @@ impl Model {
     }
 
     /// Read a model from URDF text. `base_dir` resolves relative mesh paths.
-    pub fn from_urdf_str(text: &str, base_dir: Option<&std::path::Path>) -> Result<Model, ModelError> {
+    pub fn from_urdf_str(
+        text: &str,
+        base_dir: Option<&std::path::Path>,
+    ) -> Result<Model, ModelError> {
         urdf::build(text, base_dir)
     }
 

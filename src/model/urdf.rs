@@ -38,7 +38,11 @@ pub enum ModelError {
     BadAxis { joint: String, axis: [f64; 3] },
     /// Lower limit above upper limit on a revolute joint.
     #[error("joint `{joint}`: lower limit {lower} is above upper limit {upper}")]
-    BadLimits { joint: String, lower: f64, upper: f64 },
+    BadLimits {
+        joint: String,
+        lower: f64,
+        upper: f64,
+    },
     /// A number in the file is NaN or infinite.
     #[error("{element}: value is not finite")]
     NotFinite { element: String },
@@ -56,7 +60,10 @@ fn pose(p: &urdf_rs::Pose) -> Isometry3<f64> {
     )
 }
 
-fn finite_pose(p: &urdf_rs::Pose, element: impl Fn() -> String) -> Result<Isometry3<f64>, ModelError> {
+fn finite_pose(
+    p: &urdf_rs::Pose,
+    element: impl Fn() -> String,
+) -> Result<Isometry3<f64>, ModelError> {
     if p.xyz.0.iter().chain(p.rpy.0.iter()).all(|v| v.is_finite()) {
         Ok(pose(p))
     } else {
@@ -73,8 +80,12 @@ fn link_inertia(link: &urdf_rs::Link) -> Result<Inertia, ModelError> {
             element: format!("link `{}` <inertial>", link.name),
         });
     }
-    let origin = finite_pose(&i.origin, || format!("link `{}` <inertial><origin>", link.name))?;
-    let local = Matrix3::new(t.ixx, t.ixy, t.ixz, t.ixy, t.iyy, t.iyz, t.ixz, t.iyz, t.izz);
+    let origin = finite_pose(&i.origin, || {
+        format!("link `{}` <inertial><origin>", link.name)
+    })?;
+    let local = Matrix3::new(
+        t.ixx, t.ixy, t.ixz, t.ixy, t.iyy, t.iyz, t.ixz, t.iyz, t.izz,
+    );
     if i.mass.value < 0.0 || local.symmetric_eigenvalues().iter().any(|&e| e < -1e-12) {
         return Err(ModelError::BadInertia {
             link: link.name.clone(),
@@ -89,7 +100,11 @@ fn link_inertia(link: &urdf_rs::Link) -> Result<Inertia, ModelError> {
     })
 }
 
-fn geometry(g: &urdf_rs::Geometry, base_dir: Option<&Path>, link: &str) -> Result<Geometry, ModelError> {
+fn geometry(
+    g: &urdf_rs::Geometry,
+    base_dir: Option<&Path>,
+    link: &str,
+) -> Result<Geometry, ModelError> {
     let bad = || ModelError::NotFinite {
         element: format!("link `{link}` <geometry>"),
     };
@@ -145,7 +160,8 @@ fn geometry(g: &urdf_rs::Geometry, base_dir: Option<&Path>, link: &str) -> Resul
 /// Build a [`Model`] from URDF text.
 pub(super) fn build(text: &str, base_dir: Option<&Path>) -> Result<Model, ModelError> {
     let robot = parse(text)?;
-    let links: HashMap<&str, &urdf_rs::Link> = robot.links.iter().map(|l| (l.name.as_str(), l)).collect();
+    let links: HashMap<&str, &urdf_rs::Link> =
+        robot.links.iter().map(|l| (l.name.as_str(), l)).collect();
     if links.len() != robot.links.len() {
         return Err(ModelError::NotSerialChain {
             reason: "two links share a name".into(),
@@ -171,7 +187,9 @@ pub(super) fn build(text: &str, base_dir: Option<&Path>) -> Result<Model, ModelE
             }
         }
         match j.joint_type {
-            urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous | urdf_rs::JointType::Fixed => {}
+            urdf_rs::JointType::Revolute
+            | urdf_rs::JointType::Continuous
+            | urdf_rs::JointType::Fixed => {}
             ref other => {
                 return Err(ModelError::UnsupportedJoint {
                     joint: j.name.clone(),
@@ -187,7 +205,10 @@ pub(super) fn build(text: &str, base_dir: Option<&Path>) -> Result<Model, ModelE
                 ),
             });
         }
-        if has_parent.insert(j.child.link.as_str(), j.name.as_str()).is_some() {
+        if has_parent
+            .insert(j.child.link.as_str(), j.name.as_str())
+            .is_some()
+        {
             return Err(ModelError::NotSerialChain {
                 reason: format!("link `{}` is the child of two joints", j.child.link),
             });
@@ -204,7 +225,11 @@ pub(super) fn build(text: &str, base_dir: Option<&Path>) -> Result<Model, ModelE
             reason: if roots.is_empty() {
                 "no root link (the joints form a loop)".into()
             } else {
-                format!("{} root links ({}); expected one", roots.len(), roots.join(", "))
+                format!(
+                    "{} root links ({}); expected one",
+                    roots.len(),
+                    roots.join(", ")
+                )
             },
         });
     }
@@ -236,7 +261,9 @@ pub(super) fn build(text: &str, base_dir: Option<&Path>) -> Result<Model, ModelE
                     })
                 })
                 .unwrap_or([0.7, 0.7, 0.7, 1.0]);
-            let origin = finite_pose(&v.origin, || format!("link `{}` <visual><origin>", link.name))?;
+            let origin = finite_pose(&v.origin, || {
+                format!("link `{}` <visual><origin>", link.name)
+            })?;
             visuals.push(Visual {
                 link: link.name.clone(),
                 body,
@@ -345,7 +372,9 @@ pub(super) fn build(text: &str, base_dir: Option<&Path>) -> Result<Model, ModelE
         .map(|c| (&c.geometry, &c.origin))
         .chain(tip.visual.iter().map(|v| (&v.geometry, &v.origin)))
         .find_map(|(g, o)| match g {
-            urdf_rs::Geometry::Sphere { radius } if o.xyz.0.iter().all(|v| v.abs() < 1e-12) => Some(*radius),
+            urdf_rs::Geometry::Sphere { radius } if o.xyz.0.iter().all(|v| v.abs() < 1e-12) => {
+                Some(*radius)
+            }
             _ => None,
         });
     Ok(Model {
@@ -369,7 +398,9 @@ fn parse(text: &str) -> Result<urdf_rs::Robot, ModelError> {
     let result = std::panic::catch_unwind(|| urdf_rs::read_from_string(text));
     match result {
         Ok(Ok(robot)) => Ok(robot),
-        Ok(Err(e)) => Err(ModelError::Parse { message: e.to_string() }),
+        Ok(Err(e)) => Err(ModelError::Parse {
+            message: e.to_string(),
+        }),
         Err(_) => Err(ModelError::Parse {
             message: "the XML parser failed on this input".into(),
         }),

@@ -62,7 +62,11 @@ pub struct AnalyticPlant {
 
 impl AnalyticPlant {
     /// Build the plant at `cfg.q0, cfg.qd0`, t = 0.
-    pub fn new(model: Arc<Model>, cfg: PlantConfig, acfg: AnalyticConfig) -> Result<Self, PlantError> {
+    pub fn new(
+        model: Arc<Model>,
+        cfg: PlantConfig,
+        acfg: AnalyticConfig,
+    ) -> Result<Self, PlantError> {
         let n = model.dof();
         cfg.validate(n)?;
         if acfg.substeps == 0 {
@@ -206,34 +210,91 @@ impl Plant for AnalyticPlant {
             let ok = match self.acfg.integrator {
                 Integrator::Ode3 => {
                     // Bogacki–Shampine: c = (0, 1/2, 3/4), b = (2/9, 1/3, 4/9).
-                    let mut ok = derivative(m, &mut self.data, surface, &self.tau, &self.state, &mut self.rhs, k1);
+                    let mut ok = derivative(
+                        m,
+                        &mut self.data,
+                        surface,
+                        &self.tau,
+                        &self.state,
+                        &mut self.rhs,
+                        k1,
+                    );
                     for i in 0..len {
                         self.stage[i] = self.state[i] + 0.5 * h * k1[i];
                     }
-                    ok &= derivative(m, &mut self.data, surface, &self.tau, &self.stage, &mut self.rhs, k2);
+                    ok &= derivative(
+                        m,
+                        &mut self.data,
+                        surface,
+                        &self.tau,
+                        &self.stage,
+                        &mut self.rhs,
+                        k2,
+                    );
                     for i in 0..len {
                         self.stage[i] = self.state[i] + 0.75 * h * k2[i];
                     }
-                    ok &= derivative(m, &mut self.data, surface, &self.tau, &self.stage, &mut self.rhs, k3);
+                    ok &= derivative(
+                        m,
+                        &mut self.data,
+                        surface,
+                        &self.tau,
+                        &self.stage,
+                        &mut self.rhs,
+                        k3,
+                    );
                     for i in 0..len {
-                        self.state[i] += h * (2.0 / 9.0 * k1[i] + 1.0 / 3.0 * k2[i] + 4.0 / 9.0 * k3[i]);
+                        self.state[i] +=
+                            h * (2.0 / 9.0 * k1[i] + 1.0 / 3.0 * k2[i] + 4.0 / 9.0 * k3[i]);
                     }
                     ok
                 }
                 Integrator::Rk4 => {
-                    let mut ok = derivative(m, &mut self.data, surface, &self.tau, &self.state, &mut self.rhs, k1);
+                    let mut ok = derivative(
+                        m,
+                        &mut self.data,
+                        surface,
+                        &self.tau,
+                        &self.state,
+                        &mut self.rhs,
+                        k1,
+                    );
                     for i in 0..len {
                         self.stage[i] = self.state[i] + 0.5 * h * k1[i];
                     }
-                    ok &= derivative(m, &mut self.data, surface, &self.tau, &self.stage, &mut self.rhs, k2);
+                    ok &= derivative(
+                        m,
+                        &mut self.data,
+                        surface,
+                        &self.tau,
+                        &self.stage,
+                        &mut self.rhs,
+                        k2,
+                    );
                     for i in 0..len {
                         self.stage[i] = self.state[i] + 0.5 * h * k2[i];
                     }
-                    ok &= derivative(m, &mut self.data, surface, &self.tau, &self.stage, &mut self.rhs, k3);
+                    ok &= derivative(
+                        m,
+                        &mut self.data,
+                        surface,
+                        &self.tau,
+                        &self.stage,
+                        &mut self.rhs,
+                        k3,
+                    );
                     for i in 0..len {
                         self.stage[i] = self.state[i] + h * k3[i];
                     }
-                    ok &= derivative(m, &mut self.data, surface, &self.tau, &self.stage, &mut self.rhs, k4);
+                    ok &= derivative(
+                        m,
+                        &mut self.data,
+                        surface,
+                        &self.tau,
+                        &self.stage,
+                        &mut self.rhs,
+                        k4,
+                    );
                     for i in 0..len {
                         self.state[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
                     }
@@ -242,7 +303,9 @@ impl Plant for AnalyticPlant {
             };
             if !ok || self.state.iter().any(|v| !v.is_finite()) {
                 return Err(PlantError::Diverged {
-                    signal: "analytic plant state is not finite (or M(q) lost positive definiteness)".into(),
+                    signal:
+                        "analytic plant state is not finite (or M(q) lost positive definiteness)"
+                            .into(),
                     t: self.obs.t,
                 });
             }

@@ -152,9 +152,14 @@ impl PlantConfig {
             })
         };
         if !(self.control_period.is_finite() && self.control_period > 0.0) {
-            return bad("control_period", self.control_period.to_string(), "a positive number of seconds");
+            return bad(
+                "control_period",
+                self.control_period.to_string(),
+                "a positive number of seconds",
+            );
         }
-        if self.torque_limit.len() != n || self.torque_limit.iter().any(|a| a.is_nan() || *a <= 0.0) {
+        if self.torque_limit.len() != n || self.torque_limit.iter().any(|a| a.is_nan() || *a <= 0.0)
+        {
             return bad(
                 "torque_limit",
                 format!("{:?}", self.torque_limit),
@@ -162,10 +167,18 @@ impl PlantConfig {
             );
         }
         if self.q0.len() != n || self.q0.iter().any(|v| !v.is_finite()) {
-            return bad("q0", format!("{:?}", self.q0), &format!("{n} finite angles, rad"));
+            return bad(
+                "q0",
+                format!("{:?}", self.q0),
+                &format!("{n} finite angles, rad"),
+            );
         }
         if self.qd0.len() != n || self.qd0.iter().any(|v| !v.is_finite()) {
-            return bad("qd0", format!("{:?}", self.qd0), &format!("{n} finite rates, rad/s"));
+            return bad(
+                "qd0",
+                format!("{:?}", self.qd0),
+                &format!("{n} finite rates, rad/s"),
+            );
         }
         if let Some(s) = &self.surface {
             if !s.x0.is_finite() {

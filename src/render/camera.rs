@@ -9,7 +9,7 @@ const FOV_Y: f64 = 35.0 * std::f64::consts::PI / 180.0;
 /// Fraction of the half-frame the fitted region may fill (the rest is margin).
 const FILL: f64 = 0.94;
 /// Direction from the look-at point towards the perspective camera (not unit).
-const VIEW_DIR: [f64; 3] = [0.55, -1.0, 0.95];
+const VIEW_DIR: [f64; 3] = [0.35, 1.0, 0.9];
 
 /// A fixed camera: world → clip-space transform and image size.
 ///
@@ -61,7 +61,13 @@ impl Camera {
             CameraKind::Perspective => {
                 let dir = Vector3::from(VIEW_DIR).normalize();
                 let mut target = center;
-                let mut cam = Self::perspective_at(target, dir, fit_distance(points, target, dir, width, height), width, height);
+                let mut cam = Self::perspective_at(
+                    target,
+                    dir,
+                    fit_distance(points, target, dir, width, height),
+                    width,
+                    height,
+                );
                 // Re-centre the projected region (perspective makes the far side
                 // smaller), then fit the distance again.
                 for _ in 0..3 {
@@ -73,14 +79,26 @@ impl Camera {
                     let right = inv.fixed_view::<3, 1>(0, 0).into_owned();
                     let up = inv.fixed_view::<3, 1>(0, 1).into_owned();
                     target += right * (off.x * dist * t * aspect) + up * (off.y * dist * t);
-                    cam = Self::perspective_at(target, dir, fit_distance(points, target, dir, width, height), width, height);
+                    cam = Self::perspective_at(
+                        target,
+                        dir,
+                        fit_distance(points, target, dir, width, height),
+                        width,
+                        height,
+                    );
                 }
                 cam
             }
         }
     }
 
-    fn perspective_at(target: Point3<f64>, dir: Vector3<f64>, dist: f64, width: u32, height: u32) -> Camera {
+    fn perspective_at(
+        target: Point3<f64>,
+        dir: Vector3<f64>,
+        dist: f64,
+        width: u32,
+        height: u32,
+    ) -> Camera {
         let aspect = width as f64 / height.max(1) as f64;
         let eye = target + dir * dist;
         let view = Isometry3::look_at_rh(&eye, &target, &Vector3::z()).to_homogeneous();
@@ -150,7 +168,13 @@ fn ndc_bounds(cam: &Camera, points: &[Point3<f64>]) -> (Vector3<f64>, Vector3<f6
 
 /// Smallest camera distance along `dir` from `target` at which every point
 /// lies inside the `FILL` part of the frame (bisection).
-fn fit_distance(points: &[Point3<f64>], target: Point3<f64>, dir: Vector3<f64>, width: u32, height: u32) -> f64 {
+fn fit_distance(
+    points: &[Point3<f64>],
+    target: Point3<f64>,
+    dir: Vector3<f64>,
+    width: u32,
+    height: u32,
+) -> f64 {
     let fits = |d: f64| {
         let cam = Camera::perspective_at(target, dir, d, width, height);
         points.iter().all(|p| {
@@ -245,7 +269,10 @@ mod tests {
             let cam = Camera::fit(kind, &pts, 320, 200);
             for p in &pts {
                 let px = cam.project([p.x, p.y, p.z]).unwrap();
-                assert!(px[0] > 0.0 && px[0] < 320.0 && px[1] > 0.0 && px[1] < 200.0, "{kind:?} {p} -> {px:?}");
+                assert!(
+                    px[0] > 0.0 && px[0] < 320.0 && px[1] > 0.0 && px[1] < 200.0,
+                    "{kind:?} {p} -> {px:?}"
+                );
                 let d = cam.ndc(p).unwrap().z;
                 assert!((0.0..=1.0).contains(&d), "depth {d}");
             }

@@ -163,7 +163,9 @@ impl Renderer {
         adapters.sort_by_key(|a| rank(&a.get_info()));
         let Some(adapter) = adapters.into_iter().next() else {
             let found = if backends != wgpu::Backends::all() {
-                let others = pollster::block_on(new_instance(wgpu::Backends::all()).enumerate_adapters(wgpu::Backends::all()));
+                let others = pollster::block_on(
+                    new_instance(wgpu::Backends::all()).enumerate_adapters(wgpu::Backends::all()),
+                );
                 let names: Vec<String> = others
                     .iter()
                     .map(|a| {
@@ -267,7 +269,7 @@ impl Renderer {
         });
 
         let camera = Camera::fit(cfg.camera, &scene.fit_points(), cfg.width, cfg.height);
-        let light = nalgebra::Vector3::new(0.25, -0.6, 1.0).normalize();
+        let light = nalgebra::Vector3::new(0.55, 0.35, 1.0).normalize();
         let vp = camera.view_proj();
         let mut view_proj = [[0.0f32; 4]; 4];
         for (c, col) in view_proj.iter_mut().enumerate() {
@@ -439,7 +441,8 @@ impl Renderer {
                 view_formats: &[],
             })
             .create_view(&Default::default());
-        let padded_row = (cfg.width * 4).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+        let padded_row = (cfg.width * 4).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT)
+            * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
         let readback = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("readback"),
             size: padded_row as u64 * cfg.height as u64,
@@ -515,7 +518,10 @@ impl Renderer {
     }
 
     fn take_errors(&self) -> Result<(), RenderError> {
-        let mut v = self.errors.lock().map_err(|_| RenderError::Gpu("error log poisoned".into()))?;
+        let mut v = self
+            .errors
+            .lock()
+            .map_err(|_| RenderError::Gpu("error log poisoned".into()))?;
         if v.is_empty() {
             Ok(())
         } else {
@@ -534,7 +540,11 @@ impl Renderer {
 
     /// Render `frame` into `img`, which is resized to `width × height` if
     /// it has another size (reusing its allocation otherwise).
-    pub fn render_into(&mut self, frame: &FrameState, img: &mut RgbaImage) -> Result<(), RenderError> {
+    pub fn render_into(
+        &mut self,
+        frame: &FrameState,
+        img: &mut RgbaImage,
+    ) -> Result<(), RenderError> {
         self.scene.build(&self.model, frame, &mut self.items)?;
         for it in &mut self.items {
             it.translucent |= it.inst.color[3] < 0.999;
@@ -545,7 +555,9 @@ impl Renderer {
         self.draws.clear();
         for it in &self.items {
             match self.draws.last_mut() {
-                Some(d) if d.mesh == it.mesh && d.translucent == it.translucent => d.instance_count += 1,
+                Some(d) if d.mesh == it.mesh && d.translucent == it.translucent => {
+                    d.instance_count += 1
+                }
                 _ => self.draws.push(Draw {
                     mesh: it.mesh,
                     translucent: it.translucent,
@@ -567,7 +579,9 @@ impl Renderer {
         let bg = self.cfg.background;
         let mut encoder = self
             .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("frame"),
+            });
         {
             let (view, resolve) = match &self.msaa_view {
                 Some(m) => (m, Some(&self.color_view)),
@@ -612,7 +626,11 @@ impl Renderer {
             let mut current: Option<bool> = None;
             for d in &self.draws {
                 if current != Some(d.translucent) {
-                    pass.set_pipeline(if d.translucent { &self.translucent } else { &self.opaque });
+                    pass.set_pipeline(if d.translucent {
+                        &self.translucent
+                    } else {
+                        &self.opaque
+                    });
                     current = Some(d.translucent);
                 }
                 let m = self.meshes[d.mesh];
@@ -660,7 +678,9 @@ impl Renderer {
             .map_err(|_| RenderError::Gpu("readback callback never ran".into()))?;
         if let Err(e) = mapped {
             self.take_errors()?;
-            return Err(RenderError::Gpu(format!("mapping the readback buffer: {e}")));
+            return Err(RenderError::Gpu(format!(
+                "mapping the readback buffer: {e}"
+            )));
         }
         if img.width() != w || img.height() != h {
             *img = RgbaImage::new(w, h);
@@ -698,7 +718,10 @@ fn create_instance_buffer(device: &wgpu::Device, cap: usize) -> wgpu::Buffer {
 fn validate(cfg: &RenderConfig) -> Result<(), RenderError> {
     let bad = |m: String| Err(RenderError::Config(m));
     if cfg.width == 0 || cfg.height == 0 {
-        return bad(format!("image size {}x{} must be positive", cfg.width, cfg.height));
+        return bad(format!(
+            "image size {}x{} must be positive",
+            cfg.width, cfg.height
+        ));
     }
     if !(cfg.fps.is_finite() && cfg.fps > 0.0) {
         return bad(format!("fps = {} must be positive", cfg.fps));
@@ -707,7 +730,10 @@ fn validate(cfg: &RenderConfig) -> Result<(), RenderError> {
         return bad(format!("force_scale = {} must be ≥ 0", cfg.force_scale));
     }
     if !(cfg.force_max_length.is_finite() && cfg.force_max_length >= 0.0) {
-        return bad(format!("force_max_length = {} must be ≥ 0", cfg.force_max_length));
+        return bad(format!(
+            "force_max_length = {} must be ≥ 0",
+            cfg.force_max_length
+        ));
     }
     if cfg.msaa != 1 && cfg.msaa != 4 {
         return bad(format!("msaa = {} must be 1 or 4", cfg.msaa));

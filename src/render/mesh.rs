@@ -50,7 +50,11 @@ fn sub(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {
 }
 
 fn cross(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
 }
 
 fn normalize(a: [f32; 3]) -> [f32; 3] {
@@ -171,8 +175,14 @@ pub(crate) fn cone(segments: u32) -> MeshData {
         let a0 = k as f32 / segments as f32 * TAU;
         let a1 = (k + 1) as f32 / segments as f32 * TAU;
         let am = 0.5 * (a0 + a1);
-        let p0 = m.push([a0.cos(), a0.sin(), 0.0], [a0.cos() * k_n, a0.sin() * k_n, k_n]);
-        let p1 = m.push([a1.cos(), a1.sin(), 0.0], [a1.cos() * k_n, a1.sin() * k_n, k_n]);
+        let p0 = m.push(
+            [a0.cos(), a0.sin(), 0.0],
+            [a0.cos() * k_n, a0.sin() * k_n, k_n],
+        );
+        let p1 = m.push(
+            [a1.cos(), a1.sin(), 0.0],
+            [a1.cos() * k_n, a1.sin() * k_n, k_n],
+        );
         let apex = m.push([0.0, 0.0, 1.0], [am.cos() * k_n, am.sin() * k_n, k_n]);
         m.tri(p0, p1, apex);
     }
@@ -214,7 +224,11 @@ pub(crate) fn load_mesh_file(path: &Path) -> Result<MeshData, String> {
     let tris = match ext.as_str() {
         "stl" => parse_stl(&bytes)?,
         "obj" => parse_obj(&String::from_utf8_lossy(&bytes))?,
-        other => return Err(format!("unsupported mesh format '.{other}' (STL and OBJ are supported)")),
+        other => {
+            return Err(format!(
+                "unsupported mesh format '.{other}' (STL and OBJ are supported)"
+            ))
+        }
     };
     if tris.is_empty() {
         return Err("mesh has no triangles".to_string());
@@ -227,7 +241,8 @@ fn parse_stl(bytes: &[u8]) -> Result<Vec<[[f32; 3]; 3]>, String> {
     if bytes.len() >= 84 {
         let n = u32::from_le_bytes([bytes[80], bytes[81], bytes[82], bytes[83]]) as usize;
         if bytes.len() == binary_len(n) {
-            let f = |o: usize| f32::from_le_bytes([bytes[o], bytes[o + 1], bytes[o + 2], bytes[o + 3]]);
+            let f =
+                |o: usize| f32::from_le_bytes([bytes[o], bytes[o + 1], bytes[o + 2], bytes[o + 3]]);
             return Ok((0..n)
                 .map(|i| {
                     let o = 84 + 50 * i + 12;
@@ -328,11 +343,16 @@ mod tests {
     fn stl_and_obj() {
         let mut bin = vec![0u8; 80];
         bin.extend_from_slice(&1u32.to_le_bytes());
-        for v in [0.0f32, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0] {
+        for v in [
+            0.0f32, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0,
+        ] {
             bin.extend_from_slice(&v.to_le_bytes());
         }
         bin.extend_from_slice(&[0, 0]);
-        assert_eq!(parse_stl(&bin).unwrap(), vec![[[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]]);
+        assert_eq!(
+            parse_stl(&bin).unwrap(),
+            vec![[[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]]
+        );
         let ascii = "solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\nendloop\nendfacet\nendsolid t\n";
         assert_eq!(parse_stl(ascii.as_bytes()).unwrap().len(), 1);
         let obj = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1/1 2/2 3/3 4/4\n";

@@ -33,6 +33,7 @@ mod video;
 pub use camera::Camera;
 pub use gpu::Renderer;
 pub use overlay::draw_text;
+pub use scene::{FORCE_COLOR, X_D_COLOR, X_R_COLOR};
 pub use sink::{FrameSink, SinkSummary, DEFAULT_SINK_CAPACITY};
 pub use video::{VideoInfo, VideoWriter};
 

@@ -34,7 +34,8 @@ pub fn draw_text(img: &mut RgbaImage, x: i64, y: i64, text: &str, scale: u32, co
                         }
                         let p = img.get_pixel_mut(px as u32, py as u32);
                         for k in 0..3 {
-                            p.0[k] = ((color[k] as u32 * a + p.0[k] as u32 * (255 - a)) / 255) as u8;
+                            p.0[k] =
+                                ((color[k] as u32 * a + p.0[k] as u32 * (255 - a)) / 255) as u8;
                         }
                     }
                 }

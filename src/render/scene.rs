@@ -15,11 +15,11 @@ pub(crate) const CONE: usize = 3;
 pub(crate) const DISK: usize = 4;
 
 /// Colour of the desired-point marker `x_d` (green).
-pub(crate) const X_D_COLOR: [f32; 4] = [0.1, 0.75, 0.2, 1.0];
+pub const X_D_COLOR: [f32; 4] = [0.1, 0.75, 0.2, 1.0];
 /// Colour of the modified-reference marker `x_r` (magenta).
-pub(crate) const X_R_COLOR: [f32; 4] = [0.85, 0.15, 0.85, 1.0];
+pub const X_R_COLOR: [f32; 4] = [0.85, 0.15, 0.85, 1.0];
 /// Colour of the force arrow (yellow).
-pub(crate) const FORCE_COLOR: [f32; 4] = [0.95, 0.8, 0.05, 1.0];
+pub const FORCE_COLOR: [f32; 4] = [0.95, 0.8, 0.05, 1.0];
 const GROUND_COLOR: [f32; 4] = [0.84, 0.85, 0.87, 1.0];
 /// Grid line spacing on the ground, m.
 const GRID_SPACING: f32 = 0.1;
@@ -95,14 +95,20 @@ impl Scene {
                 }],
                 Geometry::Cylinder { radius, length } => vec![Part {
                     mesh: CYLINDER,
-                    local: scale_translate(Vector3::zeros(), Vector3::new(*radius, *radius, *length)),
+                    local: scale_translate(
+                        Vector3::zeros(),
+                        Vector3::new(*radius, *radius, *length),
+                    ),
                 }],
                 Geometry::Capsule { radius, length } => {
                     let r = Vector3::repeat(*radius);
                     vec![
                         Part {
                             mesh: CYLINDER,
-                            local: scale_translate(Vector3::zeros(), Vector3::new(*radius, *radius, *length)),
+                            local: scale_translate(
+                                Vector3::zeros(),
+                                Vector3::new(*radius, *radius, *length),
+                            ),
                         },
                         Part {
                             mesh: SPHERE,
@@ -136,7 +142,8 @@ impl Scene {
                             }]
                         }
                         Err(e) => {
-                            warnings.push(format!("link '{}': mesh '{path}': {e}; not drawn", v.link));
+                            warnings
+                                .push(format!("link '{}': mesh '{path}': {e}; not drawn", v.link));
                             continue;
                         }
                     }
@@ -155,7 +162,12 @@ impl Scene {
             .first()
             .map(|j| Point3::from(j.origin.translation.vector))
             .unwrap_or_else(Point3::origin);
-        let reach: f64 = model.joints.iter().skip(1).map(|j| j.origin.translation.vector.norm()).sum::<f64>()
+        let reach: f64 = model
+            .joints
+            .iter()
+            .skip(1)
+            .map(|j| j.origin.translation.vector.norm())
+            .sum::<f64>()
             + model.ee.offset.norm();
         let reach = reach.max(0.2);
 
@@ -178,7 +190,11 @@ impl Scene {
             let m = &meshes[it.mesh];
             let mm = Matrix4::from_fn(|r, c| it.inst.model[c][r] as f64);
             for v in &m.vertices {
-                let p = mm.transform_point(&Point3::new(v.pos[0] as f64, v.pos[1] as f64, v.pos[2] as f64));
+                let p = mm.transform_point(&Point3::new(
+                    v.pos[0] as f64,
+                    v.pos[1] as f64,
+                    v.pos[2] as f64,
+                ));
                 min_z = min_z.min(p.z);
             }
         }
@@ -203,7 +219,11 @@ impl Scene {
         for k in 0..48 {
             let a = k as f64 / 48.0 * std::f64::consts::TAU;
             for &z in &zs {
-                pts.push(Point3::new(center.x + radius * a.cos(), center.y + radius * a.sin(), z));
+                pts.push(Point3::new(
+                    center.x + radius * a.cos(),
+                    center.y + radius * a.sin(),
+                    z,
+                ));
             }
         }
         if self.cfg.view_center.is_none() && self.cfg.view_radius.is_none() {
@@ -236,7 +256,12 @@ impl Scene {
 
     /// All instances of one frame, appended to `out` (cleared first).
     /// Returns the end-effector position, m.
-    pub fn build(&mut self, model: &Model, frame: &FrameState, out: &mut Vec<Item>) -> Result<Vector3<f64>, RenderError> {
+    pub fn build(
+        &mut self,
+        model: &Model,
+        frame: &FrameState,
+        out: &mut Vec<Item>,
+    ) -> Result<Vector3<f64>, RenderError> {
         if frame.q.len() != self.dof {
             return Err(RenderError::Frame(format!(
                 "q has {} entries, the model has {} joints",
@@ -252,7 +277,10 @@ impl Scene {
         let gr = self.reach * 1.1;
         out.push(item(
             DISK,
-            scale_translate(Vector3::new(self.base.x, self.base.y, self.ground_z), Vector3::new(gr, gr, 1.0)),
+            scale_translate(
+                Vector3::new(self.base.x, self.base.y, self.ground_z),
+                Vector3::new(gr, gr, 1.0),
+            ),
             GROUND_COLOR,
             1.0,
         ));
@@ -285,7 +313,10 @@ impl Scene {
 
 fn item(mesh: usize, m: Matrix4<f64>, color: [f32; 4], material: f32) -> Item {
     let m3: Matrix3<f64> = m.fixed_view::<3, 3>(0, 0).into_owned();
-    let nm = m3.try_inverse().map(|i| i.transpose()).unwrap_or_else(Matrix3::identity);
+    let nm = m3
+        .try_inverse()
+        .map(|i| i.transpose())
+        .unwrap_or_else(Matrix3::identity);
     let mut model = [[0.0f32; 4]; 4];
     for (c, col) in model.iter_mut().enumerate() {
         for (r, v) in col.iter_mut().enumerate() {
@@ -312,15 +343,31 @@ fn item(mesh: usize, m: Matrix4<f64>, color: [f32; 4], material: f32) -> Item {
 
 fn push_cross(out: &mut Vec<Item>, p: Vector3<f64>, color: [f32; 4]) {
     let (l, w) = (0.07, 0.007);
-    for s in [Vector3::new(l, w, w), Vector3::new(w, l, w), Vector3::new(w, w, l)] {
+    for s in [
+        Vector3::new(l, w, w),
+        Vector3::new(w, l, w),
+        Vector3::new(w, w, l),
+    ] {
         out.push(item(CUBE, scale_translate(p, s), color, 0.0));
     }
-    out.push(item(SPHERE, scale_translate(p, Vector3::repeat(0.011)), color, 0.0));
+    out.push(item(
+        SPHERE,
+        scale_translate(p, Vector3::repeat(0.011)),
+        color,
+        0.0,
+    ));
 }
 
-fn push_arrow(out: &mut Vec<Item>, from: Vector3<f64>, dir: Vector3<f64>, len: f64, color: [f32; 4]) {
-    let rot = UnitQuaternion::rotation_between(&Vector3::z(), &dir)
-        .unwrap_or_else(|| UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI));
+fn push_arrow(
+    out: &mut Vec<Item>,
+    from: Vector3<f64>,
+    dir: Vector3<f64>,
+    len: f64,
+    color: [f32; 4],
+) {
+    let rot = UnitQuaternion::rotation_between(&Vector3::z(), &dir).unwrap_or_else(|| {
+        UnitQuaternion::from_axis_angle(&Vector3::x_axis(), std::f64::consts::PI)
+    });
     let frame = Isometry3::from_parts(Translation3::from(from), rot).to_homogeneous();
     let head = (0.5 * len).min(0.045);
     let shaft = len - head;
@@ -328,14 +375,22 @@ fn push_arrow(out: &mut Vec<Item>, from: Vector3<f64>, dir: Vector3<f64>, len: f
     if shaft > 0.0 {
         out.push(item(
             CYLINDER,
-            frame * scale_translate(Vector3::new(0.0, 0.0, 0.5 * shaft), Vector3::new(r_shaft, r_shaft, shaft)),
+            frame
+                * scale_translate(
+                    Vector3::new(0.0, 0.0, 0.5 * shaft),
+                    Vector3::new(r_shaft, r_shaft, shaft),
+                ),
             color,
             0.0,
         ));
     }
     out.push(item(
         CONE,
-        frame * scale_translate(Vector3::new(0.0, 0.0, shaft), Vector3::new(r_head, r_head, head)),
+        frame
+            * scale_translate(
+                Vector3::new(0.0, 0.0, shaft),
+                Vector3::new(r_head, r_head, head),
+            ),
         color,
         0.0,
     ));

@@ -140,7 +140,10 @@ impl FrameSink {
         if tx.send(img).is_err() {
             // The worker hung up: it returned an error (or panicked).
             self.tx = None;
-            return Err(self.join().err().unwrap_or_else(|| RenderError::Sink("worker stopped".into())));
+            return Err(self
+                .join()
+                .err()
+                .unwrap_or_else(|| RenderError::Sink("worker stopped".into())));
         }
         self.pushed += 1;
         Ok(())
@@ -192,7 +195,12 @@ impl Drop for FrameSink {
 fn write_png(path: &Path, img: &RgbaImage, buf: &mut Vec<u8>) -> Result<(), RenderError> {
     buf.clear();
     PngEncoder::new_with_quality(&mut *buf, CompressionType::Fast, FilterType::Adaptive)
-        .write_image(img.as_raw(), img.width(), img.height(), image::ExtendedColorType::Rgba8)
+        .write_image(
+            img.as_raw(),
+            img.width(),
+            img.height(),
+            image::ExtendedColorType::Rgba8,
+        )
         .map_err(|e| RenderError::Png {
             path: path.display().to_string(),
             message: e.to_string(),

@@ -21,8 +21,12 @@ pub struct VideoInfo {
     pub height: u32,
     /// Frame rate, frames per second.
     pub fps: f64,
-    /// Number of frames.
+    /// Number of frames pushed (the video lasts `frames / fps` s).
     pub frames: u64,
+    /// Frames the encoder's rate control dropped (the previous frame is
+    /// shown instead); the MP4 holds `frames − skipped_frames` samples.
+    /// Rare at the default bit rate.
+    pub skipped_frames: u64,
     /// Duration, s (`frames / fps`).
     pub duration_s: f64,
     /// File size, bytes.
@@ -54,6 +58,7 @@ pub struct VideoWriter {
     fps: f64,
     bitrate: u32,
     frames: u64,
+    skipped: u64,
 }
 
 impl VideoWriter {
@@ -67,8 +72,19 @@ impl VideoWriter {
     /// Start a video at `path` of `width × height` pixels (both even, at
     /// most 3840×2160) at `fps` frames per second, with the
     /// [default bit rate](VideoWriter::default_bitrate).
-    pub fn create(path: impl AsRef<Path>, width: u32, height: u32, fps: f64) -> Result<VideoWriter, RenderError> {
-        Self::with_bitrate(path, width, height, fps, Self::default_bitrate(width, height, fps))
+    pub fn create(
+        path: impl AsRef<Path>,
+        width: u32,
+        height: u32,
+        fps: f64,
+    ) -> Result<VideoWriter, RenderError> {
+        Self::with_bitrate(
+            path,
+            width,
+            height,
+            fps,
+            Self::default_bitrate(width, height, fps),
+        )
     }
 
     /// [`create`](VideoWriter::create) with an explicit target bit rate, bit/s.
@@ -90,17 +106,23 @@ impl VideoWriter {
             )));
         }
         if width.max(height) > 3840 || width.min(height) > 2160 {
-            return Err(err(format!("frame size {width}x{height} exceeds 3840x2160")));
+            return Err(err(format!(
+                "frame size {width}x{height} exceeds 3840x2160"
+            )));
         }
         if !(fps.is_finite() && fps > 0.0 && fps <= 1000.0) {
             return Err(err(format!("frame rate {fps} must be in (0, 1000]")));
         }
         let config = EncoderConfig::new()
-            .bitrate(openh264::encoder::BitRate::from_bps(bitrate_bps.max(10_000)))
+            .bitrate(openh264::encoder::BitRate::from_bps(
+                bitrate_bps.max(10_000),
+            ))
             .max_frame_rate(openh264::encoder::FrameRate::from_hz(fps as f32))
-            .skip_frames(false)
-            .intra_frame_period(IntraFramePeriod::from_num_frames((2.0 * fps).round().max(1.0) as u32))
-            .qp(QpRange::new(4, 40))
+            .skip_frames(true)
+            .intra_frame_period(IntraFramePeriod::from_num_frames(
+                (2.0 * fps).round().max(1.0) as u32,
+            ))
+            .qp(QpRange::new(4, 36))
             .vui(VuiConfig::bt601());
         let encoder = Encoder::with_api_config(OpenH264API::from_source(), config)
             .map_err(|e| err(format!("creating the H.264 encoder: {e}")))?;
@@ -128,6 +150,7 @@ impl VideoWriter {
             fps,
             bitrate: bitrate_bps,
             frames: 0,
+            skipped: 0,
         })
     }
 
@@ -143,7 +166,8 @@ impl VideoWriter {
         self.frames
     }
 
-    /// Encode one frame (must be `width × height`); it is shown for `1/fps` s.
+    /// Encode one frame (must be `width × height`); it is shown for `1/fps` s
+    /// from time `n/fps`, `n` = frames pushed before it.
     pub fn push(&mut self, img: &RgbaImage) -> Result<(), RenderError> {
         if img.width() != self.width || img.height() != self.height {
             return Err(self.err(format!(
@@ -155,20 +179,35 @@ impl VideoWriter {
                 self.height
             )));
         }
-        self.yuv
-            .read_rgba8(RgbaSliceU8::new(img.as_raw(), (self.width as usize, self.height as usize)));
+        self.yuv.read_rgba8(RgbaSliceU8::new(
+            img.as_raw(),
+            (self.width as usize, self.height as usize),
+        ));
         let ts_ms = (self.frames as f64 * 1000.0 / self.fps).round() as u64;
-        let (keyframe, res) = match self.encoder.encode_at(&self.yuv, openh264::Timestamp::from_millis(ts_ms)) {
+        let (keyframe, res) = match self
+            .encoder
+            .encode_at(&self.yuv, openh264::Timestamp::from_millis(ts_ms))
+        {
             Ok(bs) => {
                 self.bitstream.clear();
                 bs.write_vec(&mut self.bitstream);
-                (matches!(bs.frame_type(), FrameType::IDR | FrameType::I), Ok(()))
+                (
+                    matches!(bs.frame_type(), FrameType::IDR | FrameType::I),
+                    Ok(()),
+                )
             }
             Err(e) => (false, Err(e)),
         };
         res.map_err(|e| self.err(format!("encoding frame {}: {e}", self.frames)))?;
         if self.bitstream.is_empty() {
-            return Err(self.err(format!("the encoder produced no data for frame {}", self.frames)));
+            // Rate control skipped this frame: the previous one stays on
+            // screen until the next sample's time stamp.
+            if self.frames == 0 {
+                return Err(self.err("the encoder produced no data for the first frame".into()));
+            }
+            self.skipped += 1;
+            self.frames += 1;
+            return Ok(());
         }
         let pts = self.frames as f64 / self.fps;
         let muxer = self.muxer.as_mut().ok_or_else(|| RenderError::Video {
@@ -193,7 +232,10 @@ impl VideoWriter {
     }
 
     fn finish_inner(&mut self) -> Result<VideoInfo, RenderError> {
-        let mut muxer = self.muxer.take().ok_or_else(|| self.err("already finished".into()))?;
+        let mut muxer = self
+            .muxer
+            .take()
+            .ok_or_else(|| self.err("already finished".into()))?;
         if self.frames == 0 {
             return Err(self.err("no frames were pushed".into()));
         }
@@ -205,7 +247,8 @@ impl VideoWriter {
         let file = w
             .into_inner()
             .map_err(|e| RenderError::io(&self.tmp_path, e.into_error()))?;
-        file.sync_all().map_err(|e| RenderError::io(&self.tmp_path, e))?;
+        file.sync_all()
+            .map_err(|e| RenderError::io(&self.tmp_path, e))?;
         drop(file);
         std::fs::rename(&self.tmp_path, &self.path).map_err(|e| RenderError::io(&self.path, e))?;
         let bytes = std::fs::metadata(&self.path).map(|m| m.len()).unwrap_or(0);
@@ -215,6 +258,7 @@ impl VideoWriter {
             height: self.height,
             fps: self.fps,
             frames: self.frames,
+            skipped_frames: self.skipped,
             duration_s: self.frames as f64 / self.fps,
             bytes,
             bitrate_bps: self.bitrate,

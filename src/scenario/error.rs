@@ -13,13 +13,20 @@ pub enum ScenarioError {
     Toml { message: String },
     /// A key that no section has.
     #[error("unknown scenario key `{key}`{}", suggestion.as_ref().map(|s| format!(" (did you mean `{s}`?)")).unwrap_or_default())]
-    UnknownKey { key: String, suggestion: Option<String> },
+    UnknownKey {
+        key: String,
+        suggestion: Option<String>,
+    },
     /// A `--set` argument that is not `section.key=value`.
     #[error("`--set {arg}` is not of the form section.key=value")]
     BadOverride { arg: String },
     /// A value outside its allowed range.
     #[error("`{key}` = {value} is out of range: expected {expected}")]
-    OutOfRange { key: String, value: String, expected: String },
+    OutOfRange {
+        key: String,
+        value: String,
+        expected: String,
+    },
     /// The robot description is invalid.
     #[error(transparent)]
     Model(#[from] crate::model::ModelError),
@@ -29,7 +36,12 @@ pub enum ScenarioError {
 }
 
 /// `Err(OutOfRange)` unless `v` is finite and `ok(v)`.
-pub(super) fn check(key: &str, v: f64, ok: impl Fn(f64) -> bool, expected: &str) -> Result<(), ScenarioError> {
+pub(super) fn check(
+    key: &str,
+    v: f64,
+    ok: impl Fn(f64) -> bool,
+    expected: &str,
+) -> Result<(), ScenarioError> {
     if v.is_finite() && ok(v) {
         Ok(())
     } else {
@@ -58,7 +70,9 @@ pub(super) fn check_count(key: &str, v: usize, lo: usize, hi: usize) -> Result<(
 /// as a TOML value (`3`, `0.5`, `true`, `[1, 2]`, `"rk4"`); anything that is
 /// not valid TOML is taken as a bare string (`--set analytic.integrator=rk4`).
 pub(super) fn apply_override(table: &mut toml::Table, arg: &str) -> Result<(), ScenarioError> {
-    let bad = || ScenarioError::BadOverride { arg: arg.to_string() };
+    let bad = || ScenarioError::BadOverride {
+        arg: arg.to_string(),
+    };
     let (path, raw) = arg.split_once('=').ok_or_else(bad)?;
     let keys: Vec<&str> = path.trim().split('.').map(str::trim).collect();
     if keys.iter().any(|k| k.is_empty()) {
@@ -99,13 +113,26 @@ pub(super) fn check_known_keys(table: &toml::Table) -> Result<(), ScenarioError>
 
 fn walk(table: &toml::Table, known: &toml::Table, prefix: &str) -> Result<(), ScenarioError> {
     for (k, v) in table {
-        let full = if prefix.is_empty() { k.clone() } else { format!("{prefix}.{k}") };
+        let full = if prefix.is_empty() {
+            k.clone()
+        } else {
+            format!("{prefix}.{k}")
+        };
         match known.get(k) {
             None => {
                 let suggestion = nearest(k, known.keys().map(String::as_str))
                     .or_else(|| nearest_anywhere(k))
-                    .map(|s| if prefix.is_empty() || s.contains('.') { s } else { format!("{prefix}.{s}") });
-                return Err(ScenarioError::UnknownKey { key: full, suggestion });
+                    .map(|s| {
+                        if prefix.is_empty() || s.contains('.') {
+                            s
+                        } else {
+                            format!("{prefix}.{s}")
+                        }
+                    });
+                return Err(ScenarioError::UnknownKey {
+                    key: full,
+                    suggestion,
+                });
             }
             Some(toml::Value::Table(sub)) => {
                 if let toml::Value::Table(t) = v {
@@ -140,7 +167,12 @@ fn nearest_anywhere(key: &str) -> Option<String> {
     }
     let leaf = key;
     all.iter()
-        .map(|c| (strsim::jaro_winkler(leaf, c.rsplit('.').next().unwrap_or(c)), c))
+        .map(|c| {
+            (
+                strsim::jaro_winkler(leaf, c.rsplit('.').next().unwrap_or(c)),
+                c,
+            )
+        })
         .filter(|(s, _)| *s > 0.9)
         .max_by(|a, b| a.0.total_cmp(&b.0))
         .map(|(_, c)| c.clone())

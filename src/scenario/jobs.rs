@@ -29,7 +29,11 @@ pub struct Inspection {
 }
 
 /// Evaluate the model at `(q, q̇)`; `None` means the zero pose / at rest.
-pub fn inspect(model: &Model, q: Option<Vec<f64>>, qd: Option<Vec<f64>>) -> Result<Inspection, ScenarioError> {
+pub fn inspect(
+    model: &Model,
+    q: Option<Vec<f64>>,
+    qd: Option<Vec<f64>>,
+) -> Result<Inspection, ScenarioError> {
     let n = model.dof();
     let q = q.unwrap_or_else(|| vec![0.0; n]);
     let qd = qd.unwrap_or_else(|| vec![0.0; n]);
@@ -43,12 +47,21 @@ pub fn inspect(model: &Model, q: Option<Vec<f64>>, qd: Option<Vec<f64>>) -> Resu
         }
     }
     let mut d = Data::new(model);
-    let rows = |m: &nalgebra::DMatrix<f64>| (0..m.nrows()).map(|i| m.row(i).iter().copied().collect()).collect();
+    let rows = |m: &nalgebra::DMatrix<f64>| {
+        (0..m.nrows())
+            .map(|i| m.row(i).iter().copied().collect())
+            .collect()
+    };
     let mass_matrix = rows(model::crba(model, &mut d, &q));
     let coriolis = rows(model::coriolis_matrix(model, &mut d, &q, &qd));
-    let gravity = model::gravity_torques(model, &mut d, &q).iter().copied().collect();
+    let gravity = model::gravity_torques(model, &mut d, &q)
+        .iter()
+        .copied()
+        .collect();
     model::ee_jacobian(model, &mut d, &q);
-    let jacobian = (0..3).map(|i| d.jacobian.row(i).iter().copied().collect()).collect();
+    let jacobian = (0..3)
+        .map(|i| d.jacobian.row(i).iter().copied().collect())
+        .collect();
     Ok(Inspection {
         joints: model.joint_names(),
         q,
@@ -112,7 +125,14 @@ pub fn joint_difference(a: &RunResult, b: &RunResult, n: usize) -> (f64, f64) {
             count += 1;
         }
     }
-    (max, if count > 0 { (sum / count as f64).sqrt() } else { 0.0 })
+    (
+        max,
+        if count > 0 {
+            (sum / count as f64).sqrt()
+        } else {
+            0.0
+        },
+    )
 }
 
 fn summarise(plant: PlantKind, r: &RunResult, duration: f64, n: usize) -> PlantSummary {
@@ -122,7 +142,11 @@ fn summarise(plant: PlantKind, r: &RunResult, duration: f64, n: usize) -> PlantS
         steps: r.steps,
         completed: r.completed,
         stop_reason: r.stop_reason.clone(),
-        q_final: if r.record.rows() > 0 { r.record.row(last)[1..1 + n].to_vec() } else { vec![] },
+        q_final: if r.record.rows() > 0 {
+            r.record.row(last)[1..1 + n].to_vec()
+        } else {
+            vec![]
+        },
         wall_time_s: r.wall_time_s,
         real_time_factor: duration / r.wall_time_s.max(1e-12),
     }
@@ -150,7 +174,8 @@ pub fn demo(scenario: &Scenario, out: &Path) -> Result<DemoComparison, Box<dyn s
     }
     std::fs::create_dir_all(out)?;
     for (kind, r) in &results {
-        r.record.write_csv(&out.join(format!("timeseries_{}.csv", kind.as_str())))?;
+        r.record
+            .write_csv(&out.join(format!("timeseries_{}.csv", kind.as_str())))?;
     }
     let (max, rms) = joint_difference(&results[0].1, &results[1].1, n);
     let cmp = DemoComparison {
@@ -158,7 +183,10 @@ pub fn demo(scenario: &Scenario, out: &Path) -> Result<DemoComparison, Box<dyn s
         control_period_s: s.timing.control_period,
         max_joint_angle_difference_rad: max,
         rms_joint_angle_difference_rad: rms,
-        plants: results.iter().map(|(k, r)| summarise(*k, r, opts.duration, n)).collect(),
+        plants: results
+            .iter()
+            .map(|(k, r)| summarise(*k, r, opts.duration, n))
+            .collect(),
     };
     sim::write_atomic(&out.join("comparison.json"), |w| {
         serde_json::to_writer_pretty(&mut *w, &cmp)?;
@@ -192,7 +220,11 @@ pub fn write_json<T: Serialize>(path: &Path, value: &T) -> std::io::Result<()> {
 }
 
 /// `adpsim run`: the scenario on one plant, outputs into `out`.
-pub fn run(s: &Scenario, kind: PlantKind, out: &Path) -> Result<task::Summary, Box<dyn std::error::Error>> {
+pub fn run(
+    s: &Scenario,
+    kind: PlantKind,
+    out: &Path,
+) -> Result<task::Summary, Box<dyn std::error::Error>> {
     let model = s.load_model()?;
     let (k, learned) = task::resolve_gain(s, kind, &model)?;
     let run = task::run_task(s, kind, &model, k, learned)?;
@@ -203,16 +235,26 @@ pub fn run(s: &Scenario, kind: PlantKind, out: &Path) -> Result<task::Summary, B
 /// A short human summary of a run.
 pub fn describe(s: &task::Summary) -> String {
     let mut o = String::new();
-    let f = |v: Option<f64>| v.map(|v| format!("{v:.3} s")).unwrap_or_else(|| "never".into());
+    let f = |v: Option<f64>| {
+        v.map(|v| format!("{v:.3} s"))
+            .unwrap_or_else(|| "never".into())
+    };
     o += &format!(
         "{} on {}: {} steps of {} ms{}\n",
         s.scenario,
         s.plant,
         s.steps,
         s.control_period_s * 1e3,
-        if s.completed { String::new() } else { format!(", STOPPED: {}", s.stop_reason.clone().unwrap_or_default()) }
+        if s.completed {
+            String::new()
+        } else {
+            format!(", STOPPED: {}", s.stop_reason.clone().unwrap_or_default())
+        }
     );
-    o += &format!("  K_e = [{:.5}, {:.5}] (K_e^opt = [{:.5}, {:.5}])\n", s.ke[0], s.ke[1], s.ke_opt[0], s.ke_opt[1]);
+    o += &format!(
+        "  K_e = [{:.5}, {:.5}] (K_e^opt = [{:.5}, {:.5}])\n",
+        s.ke[0], s.ke[1], s.ke_opt[0], s.ke_opt[1]
+    );
     o += &format!(
         "  first contact {}, {} contact transitions, peak force {:.4} N\n",
         f(s.contact_onset_s),
@@ -224,7 +266,8 @@ pub fn describe(s: &task::Summary) -> String {
         s.steady_penetration_m,
         s.predicted_penetration_m.unwrap_or(f64::NAN)
     );
-    o += &format!(
+    o +=
+        &format!(
         "  tracking RMS in contact x {:.2e} m, y {:.2e} m; max |tau| {:?} N·m; saturated {:.1} %\n",
         s.tracking_rms_m[0],
         s.tracking_rms_m[1],
@@ -239,13 +282,23 @@ pub fn describe(s: &task::Summary) -> String {
 }
 
 /// Write a task run's files (timeseries, weights, summary, Figs. 4–5) into `out`.
-pub fn write_task_outputs(s: &Scenario, run: &task::TaskRun, out: &Path) -> Result<(), Box<dyn std::error::Error>> {
+pub fn write_task_outputs(
+    s: &Scenario,
+    run: &task::TaskRun,
+    out: &Path,
+) -> Result<(), Box<dyn std::error::Error>> {
     std::fs::create_dir_all(out)?;
     let mut record = run.result.record.clone();
     let every = s.output.log_every;
     if every > 1 {
         let w = record.names.len();
-        record.values = record.values.chunks_exact(w).step_by(every).flatten().copied().collect();
+        record.values = record
+            .values
+            .chunks_exact(w)
+            .step_by(every)
+            .flatten()
+            .copied()
+            .collect();
     }
     record.write_csv(&out.join("timeseries.csv"))?;
     write_weights(&out.join("weights.csv"), &run.weights, run.nodes)?;

@@ -15,7 +15,8 @@ use crate::control::critic::CriticConfig;
 use crate::control::{ProbeTerm, ReferenceConfig, SineTerm};
 use crate::model::Model;
 use crate::plant::{
-    AnalyticConfig, AnalyticPlant, Integrator, Plant, PlantConfig, RapierConfig, RapierPlant, Surface,
+    AnalyticConfig, AnalyticPlant, Integrator, Plant, PlantConfig, RapierConfig, RapierPlant,
+    Surface,
 };
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -23,8 +24,14 @@ use std::sync::Arc;
 
 /// The URDFs shipped inside the binary, by name.
 pub const BUILTIN_URDFS: &[(&str, &str)] = &[
-    ("two_link_planar", include_str!("../../urdf/two_link_planar.urdf")),
-    ("three_link_planar", include_str!("../../urdf/three_link_planar.urdf")),
+    (
+        "two_link_planar",
+        include_str!("../../urdf/two_link_planar.urdf"),
+    ),
+    (
+        "three_link_planar",
+        include_str!("../../urdf/three_link_planar.urdf"),
+    ),
 ];
 
 /// `[robot]`: which arm, where it starts, its actuator bound.
@@ -265,9 +272,21 @@ impl Default for LearningSection {
             eps: 1e-8,
             max_iterations: 50,
             probe: vec![
-                ProbeTerm { amplitude: 0.003, frequency: 0.7, phase: 0.0 },
-                ProbeTerm { amplitude: 0.002, frequency: 1.9, phase: 0.4 },
-                ProbeTerm { amplitude: 0.0015, frequency: 3.3, phase: 1.1 },
+                ProbeTerm {
+                    amplitude: 0.003,
+                    frequency: 0.7,
+                    phase: 0.0,
+                },
+                ProbeTerm {
+                    amplitude: 0.002,
+                    frequency: 1.9,
+                    phase: 0.4,
+                },
+                ProbeTerm {
+                    amplitude: 0.0015,
+                    frequency: 3.3,
+                    phase: 1.1,
+                },
             ],
         }
     }
@@ -287,7 +306,11 @@ pub struct ClikSection {
 
 impl Default for ClikSection {
     fn default() -> Self {
-        Self { kf: 30.0, rho: 1e-6, accel_filter: 0.05 }
+        Self {
+            kf: 30.0,
+            rho: 1e-6,
+            accel_filter: 0.05,
+        }
     }
 }
 
@@ -313,7 +336,10 @@ pub struct ControllerSection {
 
 impl Default for ControllerSection {
     fn default() -> Self {
-        Self { kind: ControllerKind::Adp, lambda: 10.0 }
+        Self {
+            kind: ControllerKind::Adp,
+            lambda: 10.0,
+        }
     }
 }
 
@@ -331,7 +357,11 @@ pub struct OutputSection {
 
 impl Default for OutputSection {
     fn default() -> Self {
-        Self { log_every: 1, weight_log_every: 10, plots: true }
+        Self {
+            log_every: 1,
+            weight_log_every: 10,
+            plots: true,
+        }
     }
 }
 
@@ -414,18 +444,21 @@ impl Default for Scenario {
 impl Scenario {
     /// Parse TOML text, apply `key=value` overrides, type-check, range-check.
     pub fn from_toml_str(text: &str, overrides: &[String]) -> Result<Scenario, ScenarioError> {
-        let mut table: toml::Table = text.parse().map_err(|e: toml::de::Error| ScenarioError::Toml {
-            message: e.to_string(),
-        })?;
+        let mut table: toml::Table =
+            text.parse()
+                .map_err(|e: toml::de::Error| ScenarioError::Toml {
+                    message: e.to_string(),
+                })?;
         for o in overrides {
             error::apply_override(&mut table, o)?;
         }
         error::check_known_keys(&table)?;
-        let scenario: Scenario = toml::Value::Table(table)
-            .try_into()
-            .map_err(|e: toml::de::Error| ScenarioError::Toml {
-                message: e.to_string(),
-            })?;
+        let scenario: Scenario =
+            toml::Value::Table(table)
+                .try_into()
+                .map_err(|e: toml::de::Error| ScenarioError::Toml {
+                    message: e.to_string(),
+                })?;
         scenario.validate()?;
         Ok(scenario)
     }
@@ -451,45 +484,175 @@ impl Scenario {
     /// see [`Scenario::load_model`]).
     pub fn validate(&self) -> Result<(), ScenarioError> {
         use error::check;
-        check("timing.control_period", self.timing.control_period, |v| v > 0.0 && v <= 0.1, "0 < value ≤ 0.1 s")?;
-        check("timing.duration", self.timing.duration, |v| v > 0.0 && v <= 3600.0, "0 < value ≤ 3600 s")?;
-        check("timing.max_joint_speed", self.timing.max_joint_speed, |v| v > 0.0, "> 0 rad/s")?;
-        check("robot.torque_limit", self.robot.torque_limit, |v| v > 0.0, "> 0 N·m")?;
+        check(
+            "timing.control_period",
+            self.timing.control_period,
+            |v| v > 0.0 && v <= 0.1,
+            "0 < value ≤ 0.1 s",
+        )?;
+        check(
+            "timing.duration",
+            self.timing.duration,
+            |v| v > 0.0 && v <= 3600.0,
+            "0 < value ≤ 3600 s",
+        )?;
+        check(
+            "timing.max_joint_speed",
+            self.timing.max_joint_speed,
+            |v| v > 0.0,
+            "> 0 rad/s",
+        )?;
+        check(
+            "robot.torque_limit",
+            self.robot.torque_limit,
+            |v| v > 0.0,
+            "> 0 N·m",
+        )?;
         for (i, v) in self.robot.q0.iter().enumerate() {
-            check(&format!("robot.q0[{i}]"), *v, |_| true, "a finite angle, rad")?;
+            check(
+                &format!("robot.q0[{i}]"),
+                *v,
+                |_| true,
+                "a finite angle, rad",
+            )?;
         }
         for (i, v) in self.robot.qd0.iter().enumerate() {
-            check(&format!("robot.qd0[{i}]"), *v, |_| true, "a finite rate, rad/s")?;
+            check(
+                &format!("robot.qd0[{i}]"),
+                *v,
+                |_| true,
+                "a finite rate, rad/s",
+            )?;
         }
-        check("surface.x0", self.surface.x0, |_| true, "a finite position, m")?;
-        check("surface.stiffness", self.surface.stiffness, |v| v >= 0.0, "≥ 0 N/m")?;
-        check("surface.damping", self.surface.damping, |v| v >= 0.0, "≥ 0 N·s/m")?;
+        check(
+            "surface.x0",
+            self.surface.x0,
+            |_| true,
+            "a finite position, m",
+        )?;
+        check(
+            "surface.stiffness",
+            self.surface.stiffness,
+            |v| v >= 0.0,
+            "≥ 0 N/m",
+        )?;
+        check(
+            "surface.damping",
+            self.surface.damping,
+            |v| v >= 0.0,
+            "≥ 0 N·s/m",
+        )?;
         error::check_count("analytic.substeps", self.analytic.substeps, 1, 10_000)?;
         error::check_count("rapier.substeps", self.rapier.substeps, 1, 10_000)?;
-        error::check_count("rapier.solver_iterations", self.rapier.solver_iterations, 1, 1_000)?;
-        check("rapier.plate_mass", self.rapier.plate_mass, |v| v > 0.0, "> 0 kg")?;
-        check("rapier.contact_frequency", self.rapier.contact_frequency, |v| v > 0.0, "> 0 Hz")?;
-        check("reference.x_start", self.reference.x_start, |_| true, "a finite position, m")?;
-        check("reference.u_d", self.reference.u_d, |v| v < 0.0, "< 0 1/s (a decaying reference)")?;
-        check("reference.y", self.reference.y, |_| true, "a finite position, m")?;
+        error::check_count(
+            "rapier.solver_iterations",
+            self.rapier.solver_iterations,
+            1,
+            1_000,
+        )?;
+        check(
+            "rapier.plate_mass",
+            self.rapier.plate_mass,
+            |v| v > 0.0,
+            "> 0 kg",
+        )?;
+        check(
+            "rapier.contact_frequency",
+            self.rapier.contact_frequency,
+            |v| v > 0.0,
+            "> 0 Hz",
+        )?;
+        check(
+            "reference.x_start",
+            self.reference.x_start,
+            |_| true,
+            "a finite position, m",
+        )?;
+        check(
+            "reference.u_d",
+            self.reference.u_d,
+            |v| v < 0.0,
+            "< 0 1/s (a decaying reference)",
+        )?;
+        check(
+            "reference.y",
+            self.reference.y,
+            |_| true,
+            "a finite position, m",
+        )?;
         check("admittance.q_e1", self.admittance.q_e1, |v| v >= 0.0, "≥ 0")?;
         check("admittance.r_e", self.admittance.r_e, |v| v > 0.0, "> 0")?;
-        check("admittance.manual_gain[0]", self.admittance.manual_gain[0], |v| v != 0.0, "finite and ≠ 0")?;
-        check("admittance.manual_gain[1]", self.admittance.manual_gain[1], |_| true, "finite")?;
-        check("admittance.filter_time_constant", self.admittance.filter_time_constant, |v| v >= 0.0, "≥ 0 s")?;
-        check("admittance.workspace_margin", self.admittance.workspace_margin, |v| v >= 0.0, "≥ 0 m")?;
-        check("learning.duration", self.learning.duration, |v| v > 0.0 && v <= 3600.0, "0 < value ≤ 3600 s")?;
-        check("learning.sample_period", self.learning.sample_period, |v| v >= self.timing.control_period, "≥ timing.control_period, s")?;
+        check(
+            "admittance.manual_gain[0]",
+            self.admittance.manual_gain[0],
+            |v| v != 0.0,
+            "finite and ≠ 0",
+        )?;
+        check(
+            "admittance.manual_gain[1]",
+            self.admittance.manual_gain[1],
+            |_| true,
+            "finite",
+        )?;
+        check(
+            "admittance.filter_time_constant",
+            self.admittance.filter_time_constant,
+            |v| v >= 0.0,
+            "≥ 0 s",
+        )?;
+        check(
+            "admittance.workspace_margin",
+            self.admittance.workspace_margin,
+            |v| v >= 0.0,
+            "≥ 0 m",
+        )?;
+        check(
+            "learning.duration",
+            self.learning.duration,
+            |v| v > 0.0 && v <= 3600.0,
+            "0 < value ≤ 3600 s",
+        )?;
+        check(
+            "learning.sample_period",
+            self.learning.sample_period,
+            |v| v >= self.timing.control_period,
+            "≥ timing.control_period, s",
+        )?;
         check("learning.eps", self.learning.eps, |v| v > 0.0, "> 0")?;
-        error::check_count("learning.max_iterations", self.learning.max_iterations, 1, 10_000)?;
+        error::check_count(
+            "learning.max_iterations",
+            self.learning.max_iterations,
+            1,
+            10_000,
+        )?;
         for (i, t) in self.learning.probe.iter().enumerate() {
-            check(&format!("learning.probe[{i}].amplitude"), t.amplitude, |_| true, "finite, m")?;
-            check(&format!("learning.probe[{i}].frequency"), t.frequency, |v| v >= 0.0, "≥ 0 Hz")?;
-            check(&format!("learning.probe[{i}].phase"), t.phase, |_| true, "finite, rad")?;
+            check(
+                &format!("learning.probe[{i}].amplitude"),
+                t.amplitude,
+                |_| true,
+                "finite, m",
+            )?;
+            check(
+                &format!("learning.probe[{i}].frequency"),
+                t.frequency,
+                |v| v >= 0.0,
+                "≥ 0 Hz",
+            )?;
+            check(
+                &format!("learning.probe[{i}].phase"),
+                t.phase,
+                |_| true,
+                "finite, rad",
+            )?;
         }
         check("clik.kf", self.clik.kf, |v| v > 0.0, "> 0 1/s")?;
         check("clik.rho", self.clik.rho, |v| v >= 0.0, "≥ 0")?;
-        check("clik.accel_filter", self.clik.accel_filter, |v| v >= 0.0, "≥ 0 s")?;
+        check(
+            "clik.accel_filter",
+            self.clik.accel_filter,
+            |v| v >= 0.0,
+            "≥ 0 s",
+        )?;
         let c = &self.critic;
         check("critic.eta", c.eta, |v| v > 0.0, "> 0")?;
         check("critic.alpha_h", c.alpha_h, |v| v >= 0.0, "≥ 0")?;
@@ -505,13 +668,38 @@ impl Scenario {
                 expected: "a non-empty list of finite numbers".into(),
             });
         }
-        check("controller.lambda", self.controller.lambda, |v| v > 0.0, "> 0 1/s")?;
+        check(
+            "controller.lambda",
+            self.controller.lambda,
+            |v| v > 0.0,
+            "> 0 1/s",
+        )?;
         error::check_count("output.log_every", self.output.log_every, 1, 1_000_000)?;
-        error::check_count("output.weight_log_every", self.output.weight_log_every, 0, 1_000_000)?;
+        error::check_count(
+            "output.weight_log_every",
+            self.output.weight_log_every,
+            0,
+            1_000_000,
+        )?;
         for (i, t) in self.open_loop.terms.iter().enumerate() {
-            check(&format!("open_loop.terms[{i}].amplitude"), t.amplitude, |_| true, "finite, N·m")?;
-            check(&format!("open_loop.terms[{i}].frequency"), t.frequency, |v| v >= 0.0, "≥ 0 Hz")?;
-            check(&format!("open_loop.terms[{i}].phase"), t.phase, |_| true, "finite, rad")?;
+            check(
+                &format!("open_loop.terms[{i}].amplitude"),
+                t.amplitude,
+                |_| true,
+                "finite, N·m",
+            )?;
+            check(
+                &format!("open_loop.terms[{i}].frequency"),
+                t.frequency,
+                |v| v >= 0.0,
+                "≥ 0 Hz",
+            )?;
+            check(
+                &format!("open_loop.terms[{i}].phase"),
+                t.phase,
+                |_| true,
+                "finite, rad",
+            )?;
         }
         Ok(())
     }
@@ -574,7 +762,11 @@ impl Scenario {
     }
 
     /// Build the plant of the given kind.
-    pub fn build_plant(&self, kind: PlantKind, model: &Arc<Model>) -> Result<Box<dyn Plant + Send>, ScenarioError> {
+    pub fn build_plant(
+        &self,
+        kind: PlantKind,
+        model: &Arc<Model>,
+    ) -> Result<Box<dyn Plant + Send>, ScenarioError> {
         let cfg = self.plant_config(model);
         Ok(match kind {
             PlantKind::Analytic => Box::new(AnalyticPlant::new(
@@ -612,7 +804,11 @@ pub fn resolve_urdf(name: &str) -> Result<Model, ScenarioError> {
             value: name.into(),
             expected: format!(
                 "an existing URDF file or a built-in arm ({})",
-                BUILTIN_URDFS.iter().map(|(n, _)| *n).collect::<Vec<_>>().join(", ")
+                BUILTIN_URDFS
+                    .iter()
+                    .map(|(n, _)| *n)
+                    .collect::<Vec<_>>()
+                    .join(", ")
             ),
         }),
     }

@@ -45,7 +45,11 @@ fn fmt_k(k: [f64; 2]) -> String {
 }
 
 /// Run the reproduction into `out` on `kind` (the Rapier plant by default).
-pub fn reproduce(s: &Scenario, kind: PlantKind, out: &Path) -> Result<Reproduction, Box<dyn std::error::Error>> {
+pub fn reproduce(
+    s: &Scenario,
+    kind: PlantKind,
+    out: &Path,
+) -> Result<Reproduction, Box<dyn std::error::Error>> {
     let start = std::time::Instant::now();
     let model = s.load_model()?;
     let k_opt = task::optimal_gain(s)?;
@@ -54,7 +58,10 @@ pub fn reproduce(s: &Scenario, kind: PlantKind, out: &Path) -> Result<Reproducti
     let mut learned = Vec::new();
     let mut runs: Vec<(String, TaskRun)> = Vec::new();
     let mut labels = vec![("opt".to_string(), k_opt, None)];
-    for (coords, label) in [(Coordinates::Absolute, "pro"), (Coordinates::Contact, "pro-contact")] {
+    for (coords, label) in [
+        (Coordinates::Absolute, "pro"),
+        (Coordinates::Contact, "pro-contact"),
+    ] {
         match task::learn_gain(s, kind, &model, coords) {
             Ok((g, _)) => {
                 labels.push((label.to_string(), g.k, Some(g.clone())));
@@ -72,7 +79,11 @@ pub fn reproduce(s: &Scenario, kind: PlantKind, out: &Path) -> Result<Reproducti
     // 3. The paper's figures: Figs. 4–5 of the K_e^opt run at the top level, Fig. 6 across gains.
     let opt = &runs[0].1;
     if s.output.plots {
-        crate::plot::fig4_tracking(&out.join("fig4_tracking.png"), &opt.result.record, kind.as_str())?;
+        crate::plot::fig4_tracking(
+            &out.join("fig4_tracking.png"),
+            &opt.result.record,
+            kind.as_str(),
+        )?;
         crate::plot::fig5_control(
             &out.join("fig5_control.png"),
             &opt.result.record,
@@ -81,15 +92,27 @@ pub fn reproduce(s: &Scenario, kind: PlantKind, out: &Path) -> Result<Reproducti
             s.robot.torque_limit,
             model.dof(),
         )?;
-        let recs: Vec<(&str, &crate::sim::Record)> = runs.iter().map(|(l, r)| (l.as_str(), &r.result.record)).collect();
-        crate::plot::fig6_gains(&out.join("fig6_gains.png"), &recs, s.admittance.q_e1, s.admittance.r_e, s.timing.control_period)?;
+        let recs: Vec<(&str, &crate::sim::Record)> = runs
+            .iter()
+            .map(|(l, r)| (l.as_str(), &r.result.record))
+            .collect();
+        crate::plot::fig6_gains(
+            &out.join("fig6_gains.png"),
+            &recs,
+            s.admittance.q_e1,
+            s.admittance.r_e,
+            s.timing.control_period,
+        )?;
     }
     let claims = claims(s, &runs);
     let rep = Reproduction {
         plant: kind.as_str().into(),
         ke_opt: k_opt,
         learned,
-        runs: runs.iter().map(|(l, r)| (l.clone(), r.summary.clone())).collect(),
+        runs: runs
+            .iter()
+            .map(|(l, r)| (l.clone(), r.summary.clone()))
+            .collect(),
         claims,
         wall_time_s: start.elapsed().as_secs_f64(),
     };
@@ -105,8 +128,15 @@ fn claims(s: &Scenario, runs: &[(String, TaskRun)]) -> Vec<Claim> {
     let rec = &opt.result.record;
     let col = |n: &str| rec.column(n).unwrap_or_default();
     let (t, x, xr, y, yr) = (col("t"), col("x"), col("x_r"), col("y"), col("y_r"));
-    let err: Vec<f64> = (0..t.len()).map(|i| (x[i] - xr[i]).hypot(y[i] - yr[i])).collect();
-    let early = t.iter().zip(&err).filter(|(t, _)| **t < 0.5).map(|(_, e)| *e).fold(0.0, f64::max);
+    let err: Vec<f64> = (0..t.len())
+        .map(|i| (x[i] - xr[i]).hypot(y[i] - yr[i]))
+        .collect();
+    let early = t
+        .iter()
+        .zip(&err)
+        .filter(|(t, _)| **t < 0.5)
+        .map(|(_, e)| *e)
+        .fold(0.0, f64::max);
     let before = sum.tracking_rms_before_contact_m;
     let before_norm = before[0].hypot(before[1]);
     let modified = col("modified");
@@ -123,14 +153,19 @@ fn claims(s: &Scenario, runs: &[(String, TaskRun)]) -> Vec<Claim> {
         Claim {
             source: "Fig. 4".into(),
             claim: "tracking error reduced to an acceptable range before t = 4.2 s".into(),
-            measured: format!("RMS |x − x_r| over the second before contact: {:.3} mm", before_norm * 1e3),
+            measured: format!(
+                "RMS |x − x_r| over the second before contact: {:.3} mm",
+                before_norm * 1e3
+            ),
             criterion: "< 1 mm".into(),
             holds: before_norm < 1e-3,
         },
         Claim {
             source: "Fig. 4".into(),
             claim: "the modified trajectory departs from the reference at about t = 4.2 s".into(),
-            measured: mod_onset.map(|t| format!("modification starts at t = {t:.3} s")).unwrap_or("never".into()),
+            measured: mod_onset
+                .map(|t| format!("modification starts at t = {t:.3} s"))
+                .unwrap_or("never".into()),
             criterion: "within 0.05 s of 4.2 s".into(),
             holds: mod_onset.map(|t| (t - 4.2).abs() <= 0.05).unwrap_or(false),
         },
@@ -150,16 +185,25 @@ fn claims(s: &Scenario, runs: &[(String, TaskRun)]) -> Vec<Claim> {
             claim: format!("the torques stay inside ±{} N·m", s.robot.torque_limit),
             measured: format!(
                 "max |τ| = {:?} N·m, {:.2} % of samples within 1 % of the bound",
-                sum.max_abs_torque.iter().map(|v| (v * 1e4).round() / 1e4).collect::<Vec<_>>(),
+                sum.max_abs_torque
+                    .iter()
+                    .map(|v| (v * 1e4).round() / 1e4)
+                    .collect::<Vec<_>>(),
                 sum.saturated_fraction * 100.0
             ),
             criterion: "max |τ| ≤ A".into(),
-            holds: sum.max_abs_torque.iter().all(|v| *v <= s.robot.torque_limit + 1e-12),
+            holds: sum
+                .max_abs_torque
+                .iter()
+                .all(|v| *v <= s.robot.torque_limit + 1e-12),
         },
         Claim {
             source: "Fig. 5".into(),
             claim: "the weights settle to constants".into(),
-            measured: format!("‖ŵ(T) − ŵ(T − 1 s)‖ = {:.2e} (‖ŵ(T)‖ = {:.4})", sum.weights_rate_final, sum.weights_norm_final),
+            measured: format!(
+                "‖ŵ(T) − ŵ(T − 1 s)‖ = {:.2e} (‖ŵ(T)‖ = {:.4})",
+                sum.weights_rate_final, sum.weights_norm_final
+            ),
             criterion: "< 1e−4".into(),
             holds: sum.weights_rate_final < 1e-4,
         },
@@ -181,11 +225,15 @@ fn claims(s: &Scenario, runs: &[(String, TaskRun)]) -> Vec<Claim> {
             source: "Fig. 6".into(),
             claim: format!("with K_e^{label} the cost (9) is smaller than with K_e^opt"),
             measured: format!(
-                "cost (9): {:.5} with K_e^{label} = {}, {:.5} with K_e^opt{}",
+                "cost (9): {:.6e} with K_e^{label} = {}, {:.6e} with K_e^opt{}",
                 p.cost_admittance,
                 fmt_k(p.ke),
                 sum.cost_admittance,
-                if p.completed { String::new() } else { " (the K_e^pro run stopped early)".into() }
+                if p.completed {
+                    String::new()
+                } else {
+                    " (the K_e^pro run stopped early)".into()
+                }
             ),
             criterion: "cost(pro) < cost(opt), run completed".into(),
             holds: p.completed && p.cost_admittance < sum.cost_admittance,
@@ -193,13 +241,24 @@ fn claims(s: &Scenario, runs: &[(String, TaskRun)]) -> Vec<Claim> {
         let rms = |r: &TaskRun| {
             let c = |n: &str| r.result.record.column(n).unwrap_or_default();
             let (x, xd) = (c("x"), c("x_d"));
-            (x.iter().zip(&xd).map(|(a, b)| (a - b) * (a - b)).sum::<f64>() / x.len().max(1) as f64).sqrt()
+            (x.iter()
+                .zip(&xd)
+                .map(|(a, b)| (a - b) * (a - b))
+                .sum::<f64>()
+                / x.len().max(1) as f64)
+                .sqrt()
         };
         let (ep, eo) = (rms(run), rms(opt));
         c.push(Claim {
             source: "Fig. 6".into(),
-            claim: format!("with K_e^{label} the tracking error x − x_d is smaller than with K_e^opt"),
-            measured: format!("RMS x − x_d: {:.3} mm with K_e^{label}, {:.3} mm with K_e^opt", ep * 1e3, eo * 1e3),
+            claim: format!(
+                "with K_e^{label} the tracking error x − x_d is smaller than with K_e^opt"
+            ),
+            measured: format!(
+                "RMS x − x_d: {:.3} mm with K_e^{label}, {:.3} mm with K_e^opt",
+                ep * 1e3,
+                eo * 1e3
+            ),
             criterion: "rms(pro) < rms(opt), run completed".into(),
             holds: p.completed && ep < eo,
         });
@@ -209,7 +268,10 @@ fn claims(s: &Scenario, runs: &[(String, TaskRun)]) -> Vec<Claim> {
 
 fn report_markdown(s: &Scenario, r: &Reproduction) -> String {
     let mut o = String::new();
-    let _ = writeln!(o, "# adpsim reproduction of Zhan, Huang, Yang (2021), Sec. 4.2\n");
+    let _ = writeln!(
+        o,
+        "# adpsim reproduction of Zhan, Huang, Yang (2021), Sec. 4.2\n"
+    );
     let _ = writeln!(
         o,
         "Plant: **{}**; control period {} ms; {} s per run; A = {} N·m; surface x0 = {} m, G_E = {} N/m, C_E = {} N·s/m. \
@@ -224,22 +286,30 @@ fn report_markdown(s: &Scenario, r: &Reproduction) -> String {
         r.wall_time_s
     );
     let _ = writeln!(o, "## The paper's claims beside what we measured\n");
-    let _ = writeln!(o, "Figs. 4–5 and the first rows are the run with K_e^opt; Fig. 6 compares the gains.\n");
+    let _ = writeln!(
+        o,
+        "Figs. 4–5 and the first rows are the run with K_e^opt; Fig. 6 compares the gains.\n"
+    );
     let _ = writeln!(o, "| source | claim | measured | criterion | holds |");
     let _ = writeln!(o, "|---|---|---|---|---|");
+    let cell = |s: &str| s.replace('|', "\\|");
     for c in &r.claims {
         let _ = writeln!(
             o,
             "| {} | {} | {} | {} | {} |",
-            c.source,
-            c.claim,
-            c.measured,
-            c.criterion,
+            cell(&c.source),
+            cell(&c.claim),
+            cell(&c.measured),
+            cell(&c.criterion),
             if c.holds { "yes" } else { "**no**" }
         );
     }
     let _ = writeln!(o, "\n## Gains\n");
-    let _ = writeln!(o, "- K_e^opt (ARE with the true C_E, G_E): {}", fmt_k(r.ke_opt));
+    let _ = writeln!(
+        o,
+        "- K_e^opt (ARE with the true C_E, G_E): {}",
+        fmt_k(r.ke_opt)
+    );
     for l in &r.learned {
         match l {
             Ok(g) => {
@@ -267,11 +337,17 @@ fn report_markdown(s: &Scenario, r: &Reproduction) -> String {
     for (label, sm) in &r.runs {
         let _ = writeln!(
             o,
-            "| {} | {} | {} | {} | {:.3} | {:.3}, {:.3} | {:.5} | {:.3} | {:.4} |",
+            "| {} | {} | {} | {} | {:.3} | {:.3}, {:.3} | {:.6e} | {:.4e} | {:.4} |",
             label,
             fmt_k(sm.ke),
-            if sm.completed { "yes".to_string() } else { format!("no: {}", sm.stop_reason.clone().unwrap_or_default()) },
-            sm.contact_onset_s.map(|t| format!("{t:.3}")).unwrap_or("—".into()),
+            if sm.completed {
+                "yes".to_string()
+            } else {
+                format!("no: {}", sm.stop_reason.clone().unwrap_or_default())
+            },
+            sm.contact_onset_s
+                .map(|t| format!("{t:.3}"))
+                .unwrap_or("—".into()),
             sm.steady_penetration_m * 1e3,
             sm.tracking_rms_m[0] * 1e3,
             sm.tracking_rms_m[1] * 1e3,

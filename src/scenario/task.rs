@@ -50,7 +50,10 @@ pub enum TaskError {
     Are(#[from] crate::control::admittance::are::AreError),
     /// The probing episode gave no usable gain.
     #[error("learning K_e^pro ({coordinates} coordinates): {message}")]
-    Learning { coordinates: String, message: String },
+    Learning {
+        coordinates: String,
+        message: String,
+    },
     /// Writing outputs failed.
     #[error("writing output: {0}")]
     Io(#[from] std::io::Error),
@@ -75,7 +78,12 @@ pub fn optimal_gain(s: &Scenario) -> Result<[f64; 2], TaskError> {
 
 /// Build the paper's controller for the scenario with gain `k`; `probing`
 /// turns the modification off and adds the probe to the x reference.
-pub fn build_stack(s: &Scenario, model: &Arc<Model>, k: [f64; 2], probing: bool) -> Result<AdpAdmittance, TaskError> {
+pub fn build_stack(
+    s: &Scenario,
+    model: &Arc<Model>,
+    k: [f64; 2],
+    probing: bool,
+) -> Result<AdpAdmittance, TaskError> {
     let reach: f64 = model
         .joints
         .iter()
@@ -109,7 +117,11 @@ pub fn build_stack(s: &Scenario, model: &Arc<Model>, k: [f64; 2], probing: bool)
         },
         critic,
         lambda: s.controller.lambda,
-        probe: if probing { s.learning.probe.clone() } else { Vec::new() },
+        probe: if probing {
+            s.learning.probe.clone()
+        } else {
+            Vec::new()
+        },
         weight_log_every: s.output.weight_log_every,
     };
     AdpAdmittance::new(model.clone(), cfg, &s.robot.q0).map_err(TaskError::Controller)
@@ -125,7 +137,11 @@ fn options(s: &Scenario, duration: f64) -> RunOptions {
 
 /// Interval data of eq. (12) from a probing record: intervals of
 /// `learning.sample_period` whose two ends both read contact.
-pub fn interval_data(s: &Scenario, record: &Record, coords: Coordinates) -> (IntervalData, Option<f64>) {
+pub fn interval_data(
+    s: &Scenario,
+    record: &Record,
+    coords: Coordinates,
+) -> (IntervalData, Option<f64>) {
     let col = |n: &str| record.column(n).unwrap_or_default();
     let (x, xd, f, contact) = (col("x"), col("x_d"), col("fx"), col("contact"));
     let dt = s.timing.control_period;
@@ -145,13 +161,21 @@ pub fn interval_data(s: &Scenario, record: &Record, coords: Coordinates) -> (Int
         if contact[k] > 0.5 && contact[k + per] > 0.5 {
             xs.clear();
             us.clear();
-            let idx: Vec<usize> = if s.learning.fine_integration { (k..=k + per).collect() } else { vec![k, k + per] };
+            let idx: Vec<usize> = if s.learning.fine_integration {
+                (k..=k + per).collect()
+            } else {
+                vec![k, k + per]
+            };
             for &i in &idx {
                 xs.push(x[i] - shift);
                 xs.push(xd[i]);
                 us.push(f[i]);
             }
-            let h = if s.learning.fine_integration { dt } else { dt * per as f64 };
+            let h = if s.learning.fine_integration {
+                dt
+            } else {
+                dt * per as f64
+            };
             data.push_interval(&xs, &us, h);
         }
         k += per;
@@ -161,7 +185,12 @@ pub fn interval_data(s: &Scenario, record: &Record, coords: Coordinates) -> (Int
 
 /// The probing episode on the scenario's scene: the task reference plus
 /// the probe, no modification; then the policy iteration on its data.
-pub fn learn_gain(s: &Scenario, kind: PlantKind, model: &Arc<Model>, coords: Coordinates) -> Result<(LearnedGain, RunResult), TaskError> {
+pub fn learn_gain(
+    s: &Scenario,
+    kind: PlantKind,
+    model: &Arc<Model>,
+    coords: Coordinates,
+) -> Result<(LearnedGain, RunResult), TaskError> {
     let mut plant = s.build_plant(kind, model)?;
     let k_opt = optimal_gain(s)?;
     let mut ctrl = build_stack(s, model, k_opt, true)?;
@@ -182,7 +211,9 @@ pub fn learn_gain(s: &Scenario, kind: PlantKind, model: &Arc<Model>, coords: Coo
     }
     let (data, x0_hat) = interval_data(s, &result.record, coords);
     if x0_hat.is_none() {
-        return Err(fail("the end effector never touched the surface during probing".into()));
+        return Err(fail(
+            "the end effector never touched the surface during probing".into(),
+        ));
     }
     let d = design(s);
     let pi = policy_iteration(
@@ -214,7 +245,11 @@ pub fn learn_gain(s: &Scenario, kind: PlantKind, model: &Arc<Model>, coords: Coo
 }
 
 /// The gain the scenario asks for (learning it if needed).
-pub fn resolve_gain(s: &Scenario, kind: PlantKind, model: &Arc<Model>) -> Result<([f64; 2], Option<LearnedGain>), TaskError> {
+pub fn resolve_gain(
+    s: &Scenario,
+    kind: PlantKind,
+    model: &Arc<Model>,
+) -> Result<([f64; 2], Option<LearnedGain>), TaskError> {
     match s.admittance.gain {
         GainChoice::Opt => Ok((optimal_gain(s)?, None)),
         GainChoice::Manual => Ok((s.admittance.manual_gain, None)),
@@ -243,7 +278,13 @@ pub struct TaskRun {
 }
 
 /// Run the scenario's task on one plant with gain `k`.
-pub fn run_task(s: &Scenario, kind: PlantKind, model: &Arc<Model>, k: [f64; 2], learned: Option<LearnedGain>) -> Result<TaskRun, TaskError> {
+pub fn run_task(
+    s: &Scenario,
+    kind: PlantKind,
+    model: &Arc<Model>,
+    k: [f64; 2],
+    learned: Option<LearnedGain>,
+) -> Result<TaskRun, TaskError> {
     let mut plant = s.build_plant(kind, model)?;
     let opts = RunOptions {
         duration: s.timing.duration,
@@ -255,7 +296,12 @@ pub fn run_task(s: &Scenario, kind: PlantKind, model: &Arc<Model>, k: [f64; 2], 
             let mut ctrl = build_stack(s, model, k, false)?;
             ctrl.reserve_weight_log((s.timing.duration / s.timing.control_period) as u64);
             let r = sim::run(plant.as_mut(), &mut ctrl, &opts);
-            (r, ctrl.weight_log().to_vec(), ctrl.critic().nodes(), ctrl.modifier().clamped_steps())
+            (
+                r,
+                ctrl.weight_log().to_vec(),
+                ctrl.critic().nodes(),
+                ctrl.modifier().clamped_steps(),
+            )
         }
         super::ControllerKind::OpenLoop => {
             let mut ctrl = SinusoidTorque {
@@ -365,7 +411,10 @@ fn summarise(
     }
     let contact = col("contact");
     let onset_idx = contact.iter().position(|&c| c > 0.5);
-    let transitions = contact.windows(2).filter(|w| (w[0] > 0.5) != (w[1] > 0.5)).count() as u64;
+    let transitions = contact
+        .windows(2)
+        .filter(|w| (w[0] > 0.5) != (w[1] > 0.5))
+        .count() as u64;
     let fx = col("fx");
     let x = col("x");
     let y = col("y");
@@ -376,8 +425,17 @@ fn summarise(
         (x.clone(), y.clone(), x.clone())
     };
     let last5 = t.last().map(|&te| te - 5.0).unwrap_or(0.0);
-    let pen: Vec<f64> = t.iter().zip(&x).filter(|(tt, _)| **tt >= last5).map(|(_, x)| s.surface.x0 - x).collect();
-    let steady = if pen.is_empty() { f64::NAN } else { pen.iter().sum::<f64>() / pen.len() as f64 };
+    let pen: Vec<f64> = t
+        .iter()
+        .zip(&x)
+        .filter(|(tt, _)| **tt >= last5)
+        .map(|(_, x)| s.surface.x0 - x)
+        .collect();
+    let steady = if pen.is_empty() {
+        f64::NAN
+    } else {
+        pen.iter().sum::<f64>() / pen.len() as f64
+    };
     let stats = |from: usize, to: usize| {
         let mut sum = [0.0; 2];
         let mut max = [0.0f64; 2];
@@ -391,7 +449,9 @@ fn summarise(
         }
         ([(sum[0] / cnt).sqrt(), (sum[1] / cnt).sqrt()], max)
     };
-    let (rms, max) = onset_idx.map(|i| stats(i, rows)).unwrap_or(([f64::NAN; 2], [f64::NAN; 2]));
+    let (rms, max) = onset_idx
+        .map(|i| stats(i, rows))
+        .unwrap_or(([f64::NAN; 2], [f64::NAN; 2]));
     let before = onset_idx
         .map(|i| stats(i.saturating_sub((1.0 / dt) as usize), i))
         .map(|(r, _)| r)
@@ -402,7 +462,11 @@ fn summarise(
         cost_adm += (s.admittance.q_e1 * e * e + s.admittance.r_e * fx[i] * fx[i]) * dt;
     }
     let cost_critic = if has("psi") {
-        col("psi").iter().zip(col("control_cost")).map(|(p, u)| (p + u) * dt).sum()
+        col("psi")
+            .iter()
+            .zip(col("control_cost"))
+            .map(|(p, u)| (p + u) * dt)
+            .sum()
     } else {
         f64::NAN
     };
@@ -416,7 +480,12 @@ fn summarise(
             .find(|row| row[0] <= t_end - 1.0 + 1e-9)
             .unwrap_or(&weights[..width]);
         let norm = last[1..].iter().map(|v| v * v).sum::<f64>().sqrt();
-        let rate = last[1..].iter().zip(&earlier[1..]).map(|(a, b)| (a - b) * (a - b)).sum::<f64>().sqrt();
+        let rate = last[1..]
+            .iter()
+            .zip(&earlier[1..])
+            .map(|(a, b)| (a - b) * (a - b))
+            .sum::<f64>()
+            .sqrt();
         (norm, rate)
     } else {
         (0.0, 0.0)

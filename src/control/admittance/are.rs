@@ -49,8 +49,17 @@ pub fn lyapunov(a: &DMatrix<f64>, q: &DMatrix<f64>) -> Option<DMatrix<f64>> {
 }
 
 /// The ARE residual `P A + Aᵀ P + Q − P B R⁻¹ Bᵀ P` (max-abs entry).
-pub fn residual(a: &DMatrix<f64>, b: &DMatrix<f64>, q: &DMatrix<f64>, r: &DMatrix<f64>, p: &DMatrix<f64>) -> f64 {
-    let rinv = r.clone().try_inverse().unwrap_or_else(|| DMatrix::from_element(r.nrows(), r.ncols(), f64::NAN));
+pub fn residual(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+    p: &DMatrix<f64>,
+) -> f64 {
+    let rinv = r
+        .clone()
+        .try_inverse()
+        .unwrap_or_else(|| DMatrix::from_element(r.nrows(), r.ncols(), f64::NAN));
     let res = p * a + a.transpose() * p + q - p * b * rinv * b.transpose() * p;
     res.amax()
 }
@@ -70,8 +79,10 @@ fn stabilising_gain(a: &DMatrix<f64>, b: &DMatrix<f64>) -> Result<DMatrix<f64>, 
     let beta = a.norm() + 1.0;
     let shifted = a + DMatrix::<f64>::identity(n, n) * beta;
     // Lyapunov form: (−shiftedᵀ)ᵀ W + W (−shiftedᵀ) + 2BBᵀ = 0.
-    let w = lyapunov(&(-shifted.transpose()), &(b * b.transpose() * 2.0)).ok_or_else(|| AreError::NotStabilisable {
-        reason: "singular Lyapunov operator".into(),
+    let w = lyapunov(&(-shifted.transpose()), &(b * b.transpose() * 2.0)).ok_or_else(|| {
+        AreError::NotStabilisable {
+            reason: "singular Lyapunov operator".into(),
+        }
     })?;
     let winv = w.try_inverse().ok_or_else(|| AreError::NotStabilisable {
         reason: "(A, B) is not controllable".into(),
@@ -86,7 +97,12 @@ fn stabilising_gain(a: &DMatrix<f64>, b: &DMatrix<f64>) -> Result<DMatrix<f64>, 
 }
 
 /// Solve the ARE for `(A, B, Q, R)`: A n×n, B n×m, Q n×n (≥ 0), R m×m (> 0).
-pub fn solve_care(a: &DMatrix<f64>, b: &DMatrix<f64>, q: &DMatrix<f64>, r: &DMatrix<f64>) -> Result<AreSolution, AreError> {
+pub fn solve_care(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+) -> Result<AreSolution, AreError> {
     let n = a.nrows();
     let m = b.ncols();
     if a.ncols() != n || b.nrows() != n || q.shape() != (n, n) || r.shape() != (m, m) {
@@ -115,7 +131,10 @@ pub fn solve_care(a: &DMatrix<f64>, b: &DMatrix<f64>, q: &DMatrix<f64>, r: &DMat
         // Newton converges quadratically, then stalls at round-off: stop at
         // a tiny change, or when the change stops shrinking once small.
         let scale = p.amax().max(1.0);
-        let change = p_prev.as_ref().map(|pp| (&p - pp).amax()).unwrap_or(f64::INFINITY);
+        let change = p_prev
+            .as_ref()
+            .map(|pp| (&p - pp).amax())
+            .unwrap_or(f64::INFINITY);
         let done = change <= 1e-14 * scale || (change >= prev_change && change < 1e-9 * scale);
         prev_change = change;
         if done {
@@ -143,7 +162,11 @@ mod tests {
     #[test]
     fn scalar_are_matches_closed_form() {
         // ẋ = a x + b u, cost q x² + r u²: p = r (a + sqrt(a² + b² q / r)) / b².
-        for &(a, b, q, r) in &[(1.0, 1.0, 1.0, 1.0), (-2.0, 0.5, 3.0, 0.1), (0.3, -2.0, 1.0, 5.0)] {
+        for &(a, b, q, r) in &[
+            (1.0, 1.0, 1.0, 1.0),
+            (-2.0, 0.5, 3.0, 0.1),
+            (0.3, -2.0, 1.0, 5.0),
+        ] {
             let s = solve_care(
                 &DMatrix::from_element(1, 1, a),
                 &DMatrix::from_element(1, 1, b),
@@ -152,7 +175,11 @@ mod tests {
             )
             .unwrap();
             let p = r * (a + (a * a + b * b * q / r).sqrt()) / (b * b);
-            assert!((s.p[(0, 0)] - p).abs() < 1e-10 * p.max(1.0), "{a} {b}: {} vs {p}", s.p[(0, 0)]);
+            assert!(
+                (s.p[(0, 0)] - p).abs() < 1e-10 * p.max(1.0),
+                "{a} {b}: {} vs {p}",
+                s.p[(0, 0)]
+            );
         }
     }
 

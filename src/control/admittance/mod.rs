@@ -120,7 +120,10 @@ impl TrajectoryModifier {
     /// A modifier with the given settings; `K_e1 = 0` is refused.
     pub fn new(cfg: ModifierConfig) -> Result<Self, String> {
         if !(cfg.k[0].is_finite() && cfg.k[1].is_finite()) || cfg.k[0] == 0.0 {
-            return Err(format!("gain K_e = {:?} cannot be used in law (16): K_e1 must be finite and non-zero", cfg.k));
+            return Err(format!(
+                "gain K_e = {:?} cannot be used in law (16): K_e1 must be finite and non-zero",
+                cfg.k
+            ));
         }
         Ok(Self {
             cfg,
@@ -142,13 +145,24 @@ impl TrajectoryModifier {
     }
 
     /// One control step at time `t` (s).
-    pub fn step(&mut self, t: f64, x_d: [f64; 2], xd_dot: [f64; 2], force: f64, contact: bool) -> ModifierOutput {
+    pub fn step(
+        &mut self,
+        t: f64,
+        x_d: [f64; 2],
+        xd_dot: [f64; 2],
+        force: f64,
+        contact: bool,
+    ) -> ModifierOutput {
         let [k1, k2] = self.cfg.k;
         if self.cfg.enabled && contact && !self.latched {
             self.latched = true;
             self.latched_at = Some(t);
         }
-        let law = if self.latched { -force / k1 - k2 / k1 * x_d[0] } else { x_d[0] };
+        let law = if self.latched {
+            -force / k1 - k2 / k1 * x_d[0]
+        } else {
+            x_d[0]
+        };
         let target = law - x_d[0];
         let prev = self.filtered;
         let tau = self.cfg.filter_time_constant;
@@ -158,7 +172,11 @@ impl TrajectoryModifier {
         } else {
             target
         };
-        let rate = if self.cfg.feedforward { (self.filtered - prev) / self.cfg.dt } else { 0.0 };
+        let rate = if self.cfg.feedforward {
+            (self.filtered - prev) / self.cfg.dt
+        } else {
+            0.0
+        };
         let mut x_r = [x_d[0] + self.filtered, x_d[1]];
         let mut xr_dot = [xd_dot[0] + rate, xd_dot[1]];
         let radius = x_r[0].hypot(x_r[1]);
@@ -167,8 +185,16 @@ impl TrajectoryModifier {
         if clamped {
             self.clamped_steps += 1;
             let target_r = radius.clamp(lo, hi);
-            let scale = if radius > 1e-12 && radius.is_finite() { target_r / radius } else { 0.0 };
-            x_r = if scale > 0.0 { [x_r[0] * scale, x_r[1] * scale] } else { [target_r, 0.0] };
+            let scale = if radius > 1e-12 && radius.is_finite() {
+                target_r / radius
+            } else {
+                0.0
+            };
+            x_r = if scale > 0.0 {
+                [x_r[0] * scale, x_r[1] * scale]
+            } else {
+                [target_r, 0.0]
+            };
             xr_dot = [0.0, 0.0];
         }
         ModifierOutput {
@@ -244,6 +270,10 @@ mod tests {
         let r = out.x_r[0].hypot(out.x_r[1]);
         assert!((r - 0.99).abs() < 1e-12 && out.x_r.iter().all(|v| v.is_finite()));
         assert_eq!(m.clamped_steps(), 1);
-        assert!(TrajectoryModifier::new(ModifierConfig { k: [0.0, 1.0], ..cfg() }).is_err());
+        assert!(TrajectoryModifier::new(ModifierConfig {
+            k: [0.0, 1.0],
+            ..cfg()
+        })
+        .is_err());
     }
 }

@@ -64,7 +64,11 @@ impl IntervalData {
         let mut ixx = vec![0.0; n * n];
         let mut ixu = vec![0.0; n * m];
         for s in 0..samples {
-            let w = if s == 0 || s == samples - 1 { 0.5 * h } else { h };
+            let w = if s == 0 || s == samples - 1 {
+                0.5 * h
+            } else {
+                h
+            };
             let x = &xs[s * n..(s + 1) * n];
             let u = &us[s * m..(s + 1) * m];
             for i in 0..n {
@@ -209,7 +213,10 @@ pub fn policy_iteration(
                 idx += 1;
             }
         }
-        let change = p_hat_prev.as_ref().map(|pp| (&p_hat - pp).norm()).unwrap_or(f64::INFINITY);
+        let change = p_hat_prev
+            .as_ref()
+            .map(|pp| (&p_hat - pp).norm())
+            .unwrap_or(f64::INFINITY);
         residuals.push(change);
         if change < eps {
             return Ok(PiResult {
