@@ -54,6 +54,28 @@ fn control_period(c: &mut Criterion) {
     }
 }
 
+/// The paper's controller alone (modifier → CLIK → critic, weight update
+/// included) on a fixed observation in contact.
+fn controller(c: &mut Criterion) {
+    let s = Scenario::default();
+    let model = s.load_model().unwrap();
+    let k = task::optimal_gain(&s).unwrap();
+    let mut ctrl = task::build_stack(&s, &model, k, false).unwrap();
+    let mut obs = adpsim::plant::Observation::zeros(2);
+    obs.q = vec![0.3, 1.9];
+    obs.qd = vec![0.05, -0.1];
+    obs.force.x = 0.01;
+    obs.contact = true;
+    let mut tau = [0.0; 2];
+    c.bench_function("controller/adp_stack", |b| {
+        b.iter(|| {
+            use adpsim::control::Controller;
+            obs.t += 1e-3;
+            ctrl.compute(black_box(&obs), &mut tau);
+        })
+    });
+}
+
 fn paper_scenario(c: &mut Criterion) {
     let mut s = Scenario::default();
     s.output.plots = false;
@@ -77,5 +99,11 @@ fn paper_scenario(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, dynamics, control_period, paper_scenario);
+criterion_group!(
+    benches,
+    dynamics,
+    control_period,
+    controller,
+    paper_scenario
+);
 criterion_main!(benches);
