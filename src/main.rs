@@ -88,6 +88,29 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Run a parameter sweep in parallel; writes sweep.csv, sweep.png and one summary per run.
+    Sweep {
+        /// Sweep file (see sweeps/surface_stiffness.toml).
+        sweep: PathBuf,
+        /// Parallel runs (default: all cores).
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// Run only every N-th run starting at K, as K/N (for array jobs).
+        #[arg(long, value_name = "K/N")]
+        shard: Option<String>,
+        /// Output folder (default runs/sweep-<name>/). Runs already complete there are skipped.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Join the sweep.csv of shard folders into one.
+    Merge {
+        /// Shard output folders.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Output folder for the merged sweep.csv.
+        #[arg(long)]
+        out: PathBuf,
+    },
     /// Print the default scenario (the paper's values) as TOML.
     Scenario,
 }
@@ -229,6 +252,76 @@ fn run(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
             println!(
                 "  wrote {} (report.md, fig4_tracking.png, fig5_control.png, fig6_gains.png)",
                 out.display()
+            );
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Sweep {
+            sweep,
+            jobs,
+            shard,
+            out,
+        } => {
+            use adpsim::scenario::sweep::{run_sweep, SweepFile, SweepOptions};
+            use std::io::IsTerminal;
+            let file = SweepFile::load(&sweep)?;
+            let shard = match shard {
+                None => (0, 1),
+                Some(s) => {
+                    let bad = || format!("--shard {s}: expected K/N with 0 ≤ K < N");
+                    let (k, n) = s.split_once('/').ok_or_else(bad)?;
+                    let (k, n): (usize, usize) = (
+                        k.trim().parse().map_err(|_| bad())?,
+                        n.trim().parse().map_err(|_| bad())?,
+                    );
+                    if n == 0 || k >= n {
+                        return Err(bad().into());
+                    }
+                    (k, n)
+                }
+            };
+            let out =
+                out.unwrap_or_else(|| PathBuf::from("runs").join(format!("sweep-{}", file.name)));
+            let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+            let flag = stop.clone();
+            let _ = ctrlc::set_handler(move || {
+                eprintln!("interrupted: finishing the runs in progress, starting no new ones");
+                flag.store(true, std::sync::atomic::Ordering::Relaxed);
+            });
+            let jobs = jobs.unwrap_or_else(|| {
+                std::thread::available_parallelism()
+                    .map(|n| n.get())
+                    .unwrap_or(1)
+            });
+            let opts = SweepOptions {
+                jobs,
+                shard,
+                progress_bar: std::io::stderr().is_terminal(),
+            };
+            let t0 = std::time::Instant::now();
+            let o = run_sweep(&file, &out, opts, &stop)?;
+            let failed = o.rows.iter().filter(|r| r.status != "ok").count();
+            println!(
+                "sweep `{}`: {} runs in this shard ({} run now, {} already complete, {} not ok) in {:.1} s with {jobs} jobs",
+                file.name,
+                o.rows.len(),
+                o.executed,
+                o.skipped,
+                failed,
+                t0.elapsed().as_secs_f64()
+            );
+            println!("  wrote {}", out.join("sweep.csv").display());
+            Ok(if o.interrupted {
+                ExitCode::from(130)
+            } else {
+                ExitCode::SUCCESS
+            })
+        }
+        Command::Merge { dirs, out } => {
+            let n = adpsim::scenario::sweep::merge(&dirs, &out)?;
+            println!(
+                "merged {n} runs from {} folders into {}",
+                dirs.len(),
+                out.join("sweep.csv").display()
             );
             Ok(ExitCode::SUCCESS)
         }

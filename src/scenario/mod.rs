@@ -7,6 +7,7 @@
 mod error;
 pub mod jobs;
 pub mod reproduce;
+pub mod sweep;
 pub mod task;
 
 pub use error::ScenarioError;

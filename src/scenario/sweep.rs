@@ -1,0 +1,590 @@
+//! Parameter sweeps: a base scenario, a grid or a seeded random sample over
+//! any scenario keys, run in parallel, one `sweep.csv` row per run.
+//!
+//! A sweep file:
+//!
+//! ```toml
+//! name = "surface_stiffness"
+//! base = "scenarios/paper.toml"   # optional: the built-in paper scenario
+//! plant = "analytic"              # or "rapier" (default)
+//! set = ["timing.duration=10"]    # optional overrides applied to every run
+//! [grid]                          # every combination, keys in sorted order
+//! "surface.stiffness" = [0.5, 1.0, 5.0, 50.0]
+//! # or, instead of [grid]:
+//! # [random]
+//! # samples = 16
+//! # seed = 1
+//! # ranges = { "surface.stiffness" = [0.5, 50.0] }   # uniform in [lo, hi]
+//! ```
+//!
+//! Runs are numbered in a fixed order, so `--shard K/N` (every N-th run from
+//! K) and `merge` give the same table as one unsharded sweep; a run whose
+//! `runs/run_NNNNN/summary.json` exists is not run again.
+
+use super::task;
+use super::{PlantKind, Scenario, ScenarioError};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+
+/// Errors of the sweep jobs.
+#[derive(Debug, thiserror::Error)]
+pub enum SweepError {
+    /// The sweep file is unreadable or malformed.
+    #[error("sweep file: {0}")]
+    File(String),
+    /// The base scenario is invalid.
+    #[error(transparent)]
+    Scenario(#[from] ScenarioError),
+    /// Output could not be written or read.
+    #[error("sweep output: {0}")]
+    Io(#[from] std::io::Error),
+}
+
+/// `[random]` of a sweep file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RandomSample {
+    /// Number of runs.
+    pub samples: usize,
+    /// Seed of the sample (default 0).
+    #[serde(default)]
+    pub seed: u64,
+    /// Uniform range `[lo, hi]` per key.
+    pub ranges: BTreeMap<String, [f64; 2]>,
+}
+
+/// A sweep file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SweepFile {
+    /// Name (default output folder `runs/sweep-<name>/`).
+    #[serde(default = "default_name")]
+    pub name: String,
+    /// Base scenario file; the built-in paper scenario when absent.
+    #[serde(default)]
+    pub base: Option<PathBuf>,
+    /// Plant for every run (default rapier).
+    #[serde(default = "default_plant")]
+    pub plant: PlantKind,
+    /// Overrides applied to every run before the swept values.
+    #[serde(default)]
+    pub set: Vec<String>,
+    /// Values per key; every combination is run.
+    #[serde(default)]
+    pub grid: BTreeMap<String, Vec<toml::Value>>,
+    /// A seeded random sample instead of a grid.
+    #[serde(default)]
+    pub random: Option<RandomSample>,
+}
+
+fn default_name() -> String {
+    "sweep".into()
+}
+fn default_plant() -> PlantKind {
+    PlantKind::Rapier
+}
+
+/// One planned run: its index and the `key=value` overrides it sweeps.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlannedRun {
+    /// Index in the full sweep (0-based).
+    pub index: usize,
+    /// `(key, value as TOML)` pairs, in key order.
+    pub values: Vec<(String, String)>,
+}
+
+impl SweepFile {
+    /// Read a sweep file.
+    pub fn load(path: &Path) -> Result<SweepFile, SweepError> {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| SweepError::File(format!("{}: {e}", path.display())))?;
+        let mut f: SweepFile = toml::from_str(&text)
+            .map_err(|e| SweepError::File(format!("{}: {e}", path.display())))?;
+        // A relative base is relative to the sweep file's folder, then the working directory.
+        if let Some(b) = &f.base {
+            if b.is_relative() && !b.exists() {
+                if let Some(dir) = path.parent() {
+                    f.base = Some(dir.join(b));
+                }
+            }
+        }
+        Ok(f)
+    }
+
+    /// The swept keys, in column order.
+    pub fn keys(&self) -> Vec<String> {
+        match &self.random {
+            Some(r) => r.ranges.keys().cloned().collect(),
+            None => self.grid.keys().cloned().collect(),
+        }
+    }
+
+    /// Every run of the sweep, in a fixed order.
+    pub fn plan(&self) -> Result<Vec<PlannedRun>, SweepError> {
+        if self.random.is_some() && !self.grid.is_empty() {
+            return Err(SweepError::File(
+                "give either [grid] or [random], not both".into(),
+            ));
+        }
+        if let Some(r) = &self.random {
+            let mut rng = SplitMix(r.seed);
+            return Ok((0..r.samples)
+                .map(|index| PlannedRun {
+                    index,
+                    values: r
+                        .ranges
+                        .iter()
+                        .map(|(k, [lo, hi])| {
+                            (k.clone(), format!("{:?}", lo + (hi - lo) * rng.unit()))
+                        })
+                        .collect(),
+                })
+                .collect());
+        }
+        if self.grid.is_empty() {
+            return Err(SweepError::File(
+                "no [grid] and no [random]: nothing to sweep".into(),
+            ));
+        }
+        let keys: Vec<&String> = self.grid.keys().collect();
+        let mut runs = vec![Vec::new()];
+        for k in &keys {
+            let vals = &self.grid[*k];
+            if vals.is_empty() {
+                return Err(SweepError::File(format!("grid key `{k}` has no values")));
+            }
+            let mut next = Vec::new();
+            for r in &runs {
+                for v in vals {
+                    let mut r2: Vec<(String, String)> = r.clone();
+                    r2.push(((*k).clone(), v.to_string()));
+                    next.push(r2);
+                }
+            }
+            runs = next;
+        }
+        Ok(runs
+            .into_iter()
+            .enumerate()
+            .map(|(index, values)| PlannedRun { index, values })
+            .collect())
+    }
+
+    /// The base scenario text.
+    pub fn base_text(&self) -> Result<String, SweepError> {
+        match &self.base {
+            Some(p) => std::fs::read_to_string(p)
+                .map_err(|e| SweepError::File(format!("base `{}`: {e}", p.display()))),
+            None => Ok(String::new()),
+        }
+    }
+}
+
+/// splitmix64: a small, seeded, platform-independent generator.
+struct SplitMix(u64);
+impl SplitMix {
+    fn unit(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^= z >> 31;
+        (z >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+/// The headline numbers of one run (a `sweep.csv` row), or why it failed.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunRow {
+    /// Run index.
+    pub index: usize,
+    /// Swept values, as TOML text.
+    pub values: Vec<String>,
+    /// `ok`, `diverged` or `error`.
+    pub status: String,
+    /// Stop reason or error message (empty when ok).
+    pub message: String,
+    /// The numbers (NaN when the run did not produce them; `null` in JSON).
+    #[serde(serialize_with = "nan_as_null", deserialize_with = "null_as_nan")]
+    pub numbers: Vec<f64>,
+}
+
+fn nan_as_null<S: serde::Serializer>(v: &[f64], s: S) -> Result<S::Ok, S::Error> {
+    use serde::ser::SerializeSeq;
+    let mut seq = s.serialize_seq(Some(v.len()))?;
+    for x in v {
+        seq.serialize_element(&x.is_finite().then_some(*x))?;
+    }
+    seq.end()
+}
+
+fn null_as_nan<'de, D: serde::Deserializer<'de>>(d: D) -> Result<Vec<f64>, D::Error> {
+    let v: Vec<Option<f64>> = Vec::deserialize(d)?;
+    Ok(v.into_iter().map(|x| x.unwrap_or(f64::NAN)).collect())
+}
+
+/// Names of the numeric `sweep.csv` columns, in order.
+pub const NUMBER_COLUMNS: &[&str] = &[
+    "steps",
+    "contact_onset_s",
+    "contact_transitions",
+    "peak_force_n",
+    "steady_penetration_m",
+    "predicted_penetration_m",
+    "tracking_rms_x_m",
+    "tracking_rms_y_m",
+    "tracking_max_x_m",
+    "max_abs_torque_max",
+    "saturated_fraction",
+    "cost_admittance",
+    "cost_critic",
+    "ke1",
+    "ke2",
+    "weights_norm_final",
+    "weights_rate_final",
+    "workspace_clamped_steps",
+];
+
+fn numbers(s: &task::Summary) -> Vec<f64> {
+    vec![
+        s.steps as f64,
+        s.contact_onset_s.unwrap_or(f64::NAN),
+        s.contact_transitions as f64,
+        s.peak_force_n,
+        s.steady_penetration_m,
+        s.predicted_penetration_m.unwrap_or(f64::NAN),
+        s.tracking_rms_m[0],
+        s.tracking_rms_m[1],
+        s.tracking_max_m[0],
+        s.max_abs_torque.iter().cloned().fold(0.0, f64::max),
+        s.saturated_fraction,
+        s.cost_admittance,
+        s.cost_critic,
+        s.ke[0],
+        s.ke[1],
+        s.weights_norm_final,
+        s.weights_rate_final,
+        s.workspace_clamped_steps as f64,
+    ]
+}
+
+/// Run one planned run in its folder; returns its row. Never panics on a
+/// bad value: that is a row with status `error`.
+fn run_one(sweep: &SweepFile, base: &str, run: &PlannedRun, dir: &Path) -> RunRow {
+    let values: Vec<String> = run.values.iter().map(|(_, v)| v.clone()).collect();
+    let row = |status: &str, message: String, numbers: Vec<f64>| RunRow {
+        index: run.index,
+        values: values.clone(),
+        status: status.into(),
+        message,
+        numbers,
+    };
+    let mut sets = sweep.set.clone();
+    sets.extend(run.values.iter().map(|(k, v)| format!("{k}={v}")));
+    sets.push("output.plots=false".into());
+    let result = (|| -> Result<task::TaskRun, Box<dyn std::error::Error>> {
+        let s = Scenario::from_toml_str(base, &sets)?;
+        let model = s.load_model()?;
+        let (k, learned) = task::resolve_gain(&s, sweep.plant, &model)?;
+        Ok(task::run_task(&s, sweep.plant, &model, k, learned)?)
+    })();
+    match result {
+        Ok(r) => {
+            let status = if r.summary.completed {
+                "ok"
+            } else {
+                "diverged"
+            };
+            let out = row(
+                status,
+                r.summary.stop_reason.clone().unwrap_or_default(),
+                numbers(&r.summary),
+            );
+            let _ = std::fs::create_dir_all(dir)
+                .and_then(|_| super::jobs::write_json(&dir.join("summary.json"), &out));
+            out
+        }
+        Err(e) => {
+            let out = row("error", e.to_string(), vec![f64::NAN; NUMBER_COLUMNS.len()]);
+            let _ = std::fs::create_dir_all(dir)
+                .and_then(|_| super::jobs::write_json(&dir.join("summary.json"), &out));
+            out
+        }
+    }
+}
+
+/// What a sweep did.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SweepOutcome {
+    /// Rows of this shard (complete, sorted by index).
+    pub rows: Vec<RunRow>,
+    /// Runs skipped because they were already complete.
+    pub skipped: usize,
+    /// Runs executed now.
+    pub executed: usize,
+    /// Stopped by Ctrl-C before every run finished.
+    pub interrupted: bool,
+}
+
+/// Options of [`run_sweep`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SweepOptions {
+    /// Parallel runs (≥ 1).
+    pub jobs: usize,
+    /// `(K, N)`: run only indices `i` with `i mod N = K`.
+    pub shard: (usize, usize),
+    /// Show a progress bar (on a terminal) instead of plain lines.
+    pub progress_bar: bool,
+}
+
+/// Run the sweep into `out`: `out/runs/run_NNNNN/summary.json` per run,
+/// `out/sweep.csv` for this shard, and `out/sweep.png`.
+pub fn run_sweep(
+    sweep: &SweepFile,
+    out: &Path,
+    opts: SweepOptions,
+    stop: &AtomicBool,
+) -> Result<SweepOutcome, SweepError> {
+    let (k, n) = opts.shard;
+    if n == 0 || k >= n {
+        return Err(SweepError::File(format!("--shard {k}/{n}: need 0 ≤ K < N")));
+    }
+    let base = sweep.base_text()?;
+    // Fail early on a broken base scenario.
+    Scenario::from_toml_str(&base, &sweep.set)?;
+    let plan: Vec<PlannedRun> = sweep
+        .plan()?
+        .into_iter()
+        .filter(|r| r.index % n == k)
+        .collect();
+    std::fs::create_dir_all(out.join("runs"))?;
+    let dir_of = |r: &PlannedRun| out.join("runs").join(format!("run_{:05}", r.index));
+    let mut done: Vec<RunRow> = Vec::new();
+    let mut todo = Vec::new();
+    for r in &plan {
+        let f = dir_of(r).join("summary.json");
+        match std::fs::read_to_string(&f)
+            .ok()
+            .and_then(|t| serde_json::from_str::<RunRow>(&t).ok())
+        {
+            Some(row) => done.push(row),
+            None => todo.push(r.clone()),
+        }
+    }
+    let skipped = done.len();
+    let total = todo.len();
+    let bar = if opts.progress_bar {
+        let b = indicatif::ProgressBar::new(total as u64);
+        b.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{bar:40} {pos}/{len} runs, {elapsed} elapsed, ETA {eta}",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        Some(b)
+    } else {
+        None
+    };
+    let finished = AtomicUsize::new(0);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(opts.jobs.max(1))
+        .build()
+        .map_err(|e| SweepError::File(e.to_string()))?;
+    let new_rows: Vec<Option<RunRow>> = pool.install(|| {
+        use rayon::prelude::*;
+        todo.par_iter()
+            .map(|r| {
+                if stop.load(Ordering::Relaxed) {
+                    return None;
+                }
+                let row = run_one(sweep, &base, r, &dir_of(r));
+                let i = finished.fetch_add(1, Ordering::Relaxed) + 1;
+                match &bar {
+                    Some(b) => b.inc(1),
+                    None => eprintln!(
+                        "run {:>5} ({i}/{total}) {}: {}",
+                        r.index,
+                        row.status,
+                        describe(&r.values)
+                    ),
+                }
+                Some(row)
+            })
+            .collect()
+    });
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    let interrupted = new_rows.iter().any(|r| r.is_none());
+    let executed = new_rows.iter().filter(|r| r.is_some()).count();
+    done.extend(new_rows.into_iter().flatten());
+    done.sort_by_key(|r| r.index);
+    write_csv(&out.join("sweep.csv"), &sweep.keys(), &done)?;
+    if !done.is_empty() {
+        let _ = plot_sweep(&out.join("sweep.png"), &sweep.keys(), &done);
+    }
+    Ok(SweepOutcome {
+        rows: done,
+        skipped,
+        executed,
+        interrupted,
+    })
+}
+
+fn describe(values: &[(String, String)]) -> String {
+    values
+        .iter()
+        .map(|(k, v)| format!("{k}={v}"))
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+fn csv_field(s: &str) -> String {
+    if s.contains(',') || s.contains('"') || s.contains('\n') {
+        format!("\"{}\"", s.replace('"', "\"\"").replace('\n', " "))
+    } else {
+        s.to_string()
+    }
+}
+
+/// Write `sweep.csv`: `run`, the swept keys, `status`, `message`, the numbers.
+pub fn write_csv(path: &Path, keys: &[String], rows: &[RunRow]) -> std::io::Result<()> {
+    crate::sim::write_atomic(path, |w| {
+        let mut header = vec!["run".to_string()];
+        header.extend(keys.iter().cloned());
+        header.extend(["status".to_string(), "message".to_string()]);
+        header.extend(NUMBER_COLUMNS.iter().map(|s| s.to_string()));
+        writeln!(
+            w,
+            "{}",
+            header
+                .iter()
+                .map(|h| csv_field(h))
+                .collect::<Vec<_>>()
+                .join(",")
+        )?;
+        for r in rows {
+            let mut f = vec![r.index.to_string()];
+            f.extend(r.values.iter().map(|v| csv_field(v)));
+            f.push(r.status.clone());
+            f.push(csv_field(&r.message));
+            f.extend(r.numbers.iter().map(|v| v.to_string()));
+            writeln!(w, "{}", f.join(","))?;
+        }
+        Ok(())
+    })
+}
+
+/// `adpsim merge`: join the `sweep.csv` of several shard folders into one,
+/// sorted by run index (a run present twice is kept once).
+pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<usize, SweepError> {
+    let mut header: Option<String> = None;
+    let mut rows: BTreeMap<usize, String> = BTreeMap::new();
+    for d in dirs {
+        let p = d.join("sweep.csv");
+        let text = std::fs::read_to_string(&p)
+            .map_err(|e| SweepError::File(format!("{}: {e}", p.display())))?;
+        let mut lines = text.lines();
+        let h = lines.next().unwrap_or_default().to_string();
+        match &header {
+            None => header = Some(h),
+            Some(existing) if *existing != h => {
+                return Err(SweepError::File(format!(
+                    "{}: its columns differ from the first shard's",
+                    p.display()
+                )))
+            }
+            Some(_) => {}
+        }
+        for line in lines.filter(|l| !l.is_empty()) {
+            let idx: usize = line
+                .split(',')
+                .next()
+                .and_then(|v| v.parse().ok())
+                .ok_or_else(|| {
+                    SweepError::File(format!("{}: a row without a run index", p.display()))
+                })?;
+            rows.insert(idx, line.to_string());
+        }
+    }
+    std::fs::create_dir_all(out)?;
+    let header = header.unwrap_or_default();
+    crate::sim::write_atomic(&out.join("sweep.csv"), |w| {
+        writeln!(w, "{header}")?;
+        for line in rows.values() {
+            writeln!(w, "{line}")?;
+        }
+        Ok(())
+    })?;
+    Ok(rows.len())
+}
+
+/// `sweep.png`: headline numbers against the first swept key.
+fn plot_sweep(path: &Path, keys: &[String], rows: &[RunRow]) -> Result<(), crate::plot::PlotError> {
+    use crate::plot::{Panel, Series, COLORS};
+    let Some(key) = keys.first() else {
+        return Ok(());
+    };
+    let mut ok: Vec<&RunRow> = rows.iter().filter(|r| r.status == "ok").collect();
+    let x_of = |r: &RunRow| {
+        r.values
+            .first()
+            .and_then(|v| v.parse::<f64>().ok())
+            .unwrap_or(f64::NAN)
+    };
+    ok.sort_by(|a, b| x_of(a).total_cmp(&x_of(b)));
+    let xs: Vec<f64> = ok.iter().map(|r| x_of(r)).collect();
+    let col = |name: &str| {
+        let i = NUMBER_COLUMNS.iter().position(|c| *c == name).unwrap_or(0);
+        ok.iter().map(|r| r.numbers[i]).collect::<Vec<f64>>()
+    };
+    fn panel<'a>(key: &str, title: &str, y_label: &str, series: Vec<Series<'a>>) -> Panel<'a> {
+        Panel {
+            title: title.into(),
+            x_label: key.into(),
+            y_label: y_label.into(),
+            series,
+            legend: true,
+        }
+    }
+    let s = |label: &str, y: Vec<f64>, c: usize| Series {
+        label: label.into(),
+        x: &xs,
+        y,
+        color: COLORS[c],
+        dashed: false,
+    };
+    crate::plot::figure(
+        path,
+        1000,
+        320,
+        &[
+            panel(
+                key,
+                "Steady penetration (last 5 s)",
+                "m",
+                vec![
+                    s("measured", col("steady_penetration_m"), 0),
+                    s("law (16) prediction", col("predicted_penetration_m"), 1),
+                ],
+            ),
+            panel(
+                key,
+                "Tracking RMS from contact",
+                "m",
+                vec![
+                    s("x − x_r", col("tracking_rms_x_m"), 0),
+                    s("y − y_r", col("tracking_rms_y_m"), 2),
+                ],
+            ),
+            panel(
+                key,
+                "Cost (9)",
+                "cost",
+                vec![s("cost (9)", col("cost_admittance"), 3)],
+            ),
+        ],
+    )
+}

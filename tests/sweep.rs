@@ -1,0 +1,141 @@
+//! Sweeps: parallel equals serial, shards merge to the whole, resume skips.
+
+use adpsim::scenario::sweep::{merge, run_sweep, SweepFile, SweepOptions};
+use std::path::PathBuf;
+use std::sync::atomic::AtomicBool;
+
+fn tmp(name: &str) -> PathBuf {
+    let p = std::env::temp_dir().join(format!("adpsim-sweep-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&p);
+    p
+}
+
+/// 8 short runs on both plants' cheaper one: 4 stiffnesses × 2 λ, 1.5 s each.
+fn sweep_file() -> SweepFile {
+    toml::from_str(
+        r#"
+        name = "small"
+        plant = "analytic"
+        set = ["timing.duration=1.5", "reference.x_start=0.05"]
+        [grid]
+        "surface.stiffness" = [0.5, 1.0, 5.0, 50.0]
+        "controller.lambda" = [5.0, 10.0]
+        "#,
+    )
+    .unwrap()
+}
+
+fn opts(jobs: usize, shard: (usize, usize)) -> SweepOptions {
+    SweepOptions {
+        jobs,
+        shard,
+        progress_bar: false,
+    }
+}
+
+#[test]
+fn parallel_sweep_equals_serial_and_shards_merge_to_the_whole() {
+    let f = sweep_file();
+    assert_eq!(f.plan().unwrap().len(), 8);
+    let stop = AtomicBool::new(false);
+    let (a, b) = (tmp("jobs2"), tmp("jobs1"));
+    let par = run_sweep(&f, &a, opts(2, (0, 1)), &stop).unwrap();
+    let ser = run_sweep(&f, &b, opts(1, (0, 1)), &stop).unwrap();
+    assert_eq!(par.rows.len(), 8);
+    assert!(par.rows.iter().all(|r| r.status == "ok"), "{:?}", par.rows);
+    // (Debug text: rows hold NaN for runs without contact, and NaN ≠ NaN.)
+    assert_eq!(format!("{:?}", par.rows), format!("{:?}", ser.rows));
+    let csv_a = std::fs::read_to_string(a.join("sweep.csv")).unwrap();
+    assert_eq!(csv_a, std::fs::read_to_string(b.join("sweep.csv")).unwrap());
+    assert_eq!(csv_a.lines().count(), 9);
+    // The runs differ from each other: the sweep really changed the scenario.
+    let ke1 = csv_a
+        .lines()
+        .next()
+        .unwrap()
+        .split(',')
+        .position(|h| h == "ke1")
+        .unwrap();
+    let pen: Vec<String> = csv_a
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(ke1).unwrap().to_string())
+        .collect();
+    assert!(pen.windows(2).any(|w| w[0] != w[1]));
+
+    let (s0, s1, merged) = (tmp("shard0"), tmp("shard1"), tmp("merged"));
+    let o0 = run_sweep(&f, &s0, opts(1, (0, 2)), &stop).unwrap();
+    let o1 = run_sweep(&f, &s1, opts(1, (1, 2)), &stop).unwrap();
+    assert_eq!((o0.rows.len(), o1.rows.len()), (4, 4));
+    assert_eq!(merge(&[s0.clone(), s1.clone()], &merged).unwrap(), 8);
+    assert_eq!(
+        std::fs::read_to_string(merged.join("sweep.csv")).unwrap(),
+        csv_a
+    );
+
+    // Resume: everything is complete, nothing runs again.
+    let again = run_sweep(&f, &a, opts(2, (0, 1)), &stop).unwrap();
+    assert_eq!((again.executed, again.skipped), (0, 8));
+    assert_eq!(format!("{:?}", again.rows), format!("{:?}", par.rows));
+    // Remove one run's summary: only that one runs.
+    std::fs::remove_file(a.join("runs/run_00003/summary.json")).unwrap();
+    let again = run_sweep(&f, &a, opts(2, (0, 1)), &stop).unwrap();
+    assert_eq!((again.executed, again.skipped), (1, 7));
+    assert_eq!(format!("{:?}", again.rows), format!("{:?}", par.rows));
+}
+
+#[test]
+fn a_bad_value_is_a_row_and_the_sweep_goes_on() {
+    let f: SweepFile = toml::from_str(
+        r#"
+        plant = "analytic"
+        set = ["timing.duration=0.2"]
+        [grid]
+        "surface.stiffness" = [-1.0, 1.0]
+        "#,
+    )
+    .unwrap();
+    let out = tmp("bad");
+    let o = run_sweep(&f, &out, opts(2, (0, 1)), &AtomicBool::new(false)).unwrap();
+    assert_eq!(o.rows.len(), 2);
+    assert_eq!(o.rows[0].status, "error");
+    assert!(
+        o.rows[0].message.contains("surface.stiffness"),
+        "{}",
+        o.rows[0].message
+    );
+    assert_eq!(o.rows[1].status, "ok");
+}
+
+#[test]
+fn random_samples_are_seeded() {
+    let f: SweepFile = toml::from_str(
+        r#"
+        [random]
+        samples = 5
+        seed = 7
+        ranges = { "surface.stiffness" = [0.5, 50.0], "controller.lambda" = [5.0, 20.0] }
+        "#,
+    )
+    .unwrap();
+    let p1 = f.plan().unwrap();
+    assert_eq!(p1, f.plan().unwrap());
+    assert_eq!(p1.len(), 5);
+    for r in &p1 {
+        let v: f64 = r.values[1].1.parse().unwrap();
+        assert!((0.5..=50.0).contains(&v));
+    }
+    let mut g = f.clone();
+    g.random.as_mut().unwrap().seed = 8;
+    assert_ne!(g.plan().unwrap(), p1);
+}
+
+#[test]
+fn shipped_example_sweep_parses() {
+    let f = SweepFile::load(&PathBuf::from(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/sweeps/surface_stiffness.toml"
+    )))
+    .unwrap();
+    assert_eq!(f.plan().unwrap().len(), 7);
+}
