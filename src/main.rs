@@ -59,6 +59,12 @@ enum Command {
         /// Write every k-th control step to timeseries.csv (overrides output.log_every).
         #[arg(long)]
         log_every: Option<usize>,
+        /// Render PNG frames into frames/ ([render] section: size, rate, camera).
+        #[arg(long)]
+        render: bool,
+        /// Write video.mp4 (H.264); without --render no PNGs are kept.
+        #[arg(long)]
+        video: bool,
         /// Output folder (default runs/<name>/).
         #[arg(long)]
         out: Option<PathBuf>,
@@ -87,6 +93,9 @@ enum Command {
         /// Output folder (default runs/reproduce/).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Skip the video of the K_e^opt run.
+        #[arg(long)]
+        no_video: bool,
     },
     /// Run a parameter sweep in parallel; writes sweep.csv, sweep.png and one summary per run.
     Sweep {
@@ -190,6 +199,8 @@ fn run(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
             ke,
             mut set,
             log_every,
+            render,
+            video,
             out,
         } => {
             if let Some(k) = ke {
@@ -200,7 +211,15 @@ fn run(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
             }
             let s = Scenario::load(scenario.as_deref(), &set)?;
             let out = out.unwrap_or_else(|| PathBuf::from("runs").join(&s.name));
-            let summary = jobs::run(&s, plant, &out)?;
+            let summary = jobs::run(
+                &s,
+                plant,
+                &out,
+                jobs::RenderRequest {
+                    frames: render,
+                    video,
+                },
+            )?;
             print!("{}", jobs::describe(&summary));
             println!("  wrote {}", out.display());
             Ok(if summary.completed {
@@ -233,10 +252,11 @@ fn run(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
             set,
             plant,
             out,
+            no_video,
         } => {
             let s = Scenario::load(scenario.as_deref(), &set)?;
             let out = out.unwrap_or_else(|| PathBuf::from("runs/reproduce"));
-            let rep = adpsim::scenario::reproduce::reproduce(&s, plant, &out)?;
+            let rep = adpsim::scenario::reproduce::reproduce(&s, plant, &out, !no_video)?;
             println!(
                 "reproduction of Sec. 4.2 on the {} plant ({:.1} s wall):",
                 rep.plant, rep.wall_time_s
@@ -250,8 +270,9 @@ fn run(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
                 );
             }
             println!(
-                "  wrote {} (report.md, fig4_tracking.png, fig5_control.png, fig6_gains.png)",
-                out.display()
+                "  wrote {} (report.md, fig4_tracking.png, fig5_control.png, fig6_gains.png{})",
+                out.display(),
+                if no_video { "" } else { ", video.mp4" }
             );
             Ok(ExitCode::SUCCESS)
         }

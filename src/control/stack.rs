@@ -152,7 +152,8 @@ impl AdpAdmittance {
     /// Reserve room for the weight log of a run of `steps` steps.
     pub fn reserve_weight_log(&mut self, steps: u64) {
         if let Some(rows) = (steps as usize).checked_div(self.cfg.weight_log_every) {
-            self.weight_log.reserve((rows + 2) * (1 + self.critic.nodes()));
+            self.weight_log
+                .reserve((rows + 2) * (1 + self.critic.nodes()));
         }
     }
 }

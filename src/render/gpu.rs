@@ -3,11 +3,12 @@
 
 use super::camera::Camera;
 use super::mesh::{self, MeshData, Vertex};
-use super::scene::{InstanceRaw, Item, Scene};
+use super::scene::{InstanceRaw, Item, Pass, Scene};
 use super::{overlay, AdapterSummary, FrameState, RenderConfig, RenderError};
 use crate::model::Model;
 use image::RgbaImage;
 use std::sync::{Arc, Mutex};
+use std::time::Instant;
 
 const COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
 const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
@@ -31,9 +32,24 @@ struct MeshRange {
 #[derive(Debug, Clone, Copy)]
 struct Draw {
     mesh: usize,
-    translucent: bool,
+    pass: Pass,
     first_instance: u32,
     instance_count: u32,
+}
+
+/// Where [`Renderer`]'s time went, summed over the frames rendered, s.
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct RenderTimings {
+    /// Frames rendered.
+    pub frames: u64,
+    /// Posing the scene (forward kinematics, instances) and uploading it, s.
+    pub scene_s: f64,
+    /// Drawing on the adapter and waiting for the readback buffer, s.
+    pub gpu_s: f64,
+    /// Copying the mapped rows into the image, s.
+    pub copy_s: f64,
+    /// Drawing the text overlay, s.
+    pub overlay_s: f64,
 }
 
 /// Off-screen renderer of one model's scene.
@@ -52,6 +68,7 @@ pub struct Renderer {
     device: wgpu::Device,
     queue: wgpu::Queue,
     opaque: wgpu::RenderPipeline,
+    lines: wgpu::RenderPipeline,
     translucent: wgpu::RenderPipeline,
     bind_group: wgpu::BindGroup,
     vertex_buf: wgpu::Buffer,
@@ -69,7 +86,7 @@ pub struct Renderer {
     instances: Vec<InstanceRaw>,
     draws: Vec<Draw>,
     errors: Arc<Mutex<Vec<String>>>,
-    frames: u64,
+    timings: RenderTimings,
 }
 
 /// Parse the `backends` setting.
@@ -238,7 +255,6 @@ impl Renderer {
             mesh::cylinder(32),
             mesh::sphere(16, 24),
             mesh::cone(24),
-            mesh::disk(96),
         ];
         let scene = Scene::new(model, cfg, &mut mesh_data);
         for w in &scene.warnings {
@@ -321,7 +337,7 @@ impl Renderer {
         let instance_attrs = wgpu::vertex_attr_array![
             2 => Float32x4, 3 => Float32x4, 4 => Float32x4, 5 => Float32x4,
             6 => Float32x4, 7 => Float32x4, 8 => Float32x4,
-            9 => Float32x4, 10 => Float32x4
+            9 => Float32x4
         ];
         let buffers = [
             Some(wgpu::VertexBufferLayout {
@@ -335,7 +351,8 @@ impl Renderer {
                 attributes: &instance_attrs,
             }),
         ];
-        let make_pipeline = |translucent: bool| {
+        let make_pipeline = |pass: Pass| {
+            let translucent = pass == Pass::Translucent;
             let blend = if translucent {
                 wgpu::BlendState {
                     color: wgpu::BlendComponent {
@@ -353,7 +370,11 @@ impl Renderer {
                 wgpu::BlendState::REPLACE
             };
             device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                label: Some(if translucent { "translucent" } else { "opaque" }),
+                label: Some(match pass {
+                    Pass::Opaque => "opaque",
+                    Pass::Lines => "lines",
+                    Pass::Translucent => "translucent",
+                }),
                 layout: Some(&layout),
                 vertex: wgpu::VertexState {
                     module: &shader,
@@ -362,7 +383,11 @@ impl Renderer {
                     buffers: &buffers,
                 },
                 primitive: wgpu::PrimitiveState {
-                    topology: wgpu::PrimitiveTopology::TriangleList,
+                    topology: if pass == Pass::Lines {
+                        wgpu::PrimitiveTopology::LineList
+                    } else {
+                        wgpu::PrimitiveTopology::TriangleList
+                    },
                     front_face: wgpu::FrontFace::Ccw,
                     // Two-sided: loaded meshes may be wound either way; the
                     // shader flips back-facing normals.
@@ -396,8 +421,9 @@ impl Renderer {
                 cache: None,
             })
         };
-        let opaque = make_pipeline(false);
-        let translucent = make_pipeline(true);
+        let opaque = make_pipeline(Pass::Opaque);
+        let lines = make_pipeline(Pass::Lines);
+        let translucent = make_pipeline(Pass::Translucent);
 
         let size = wgpu::Extent3d {
             width: cfg.width,
@@ -461,6 +487,7 @@ impl Renderer {
             device,
             queue,
             opaque,
+            lines,
             translucent,
             bind_group,
             vertex_buf,
@@ -478,7 +505,7 @@ impl Renderer {
             instances: Vec::new(),
             draws: Vec::new(),
             errors,
-            frames: 0,
+            timings: RenderTimings::default(),
         };
         r.take_errors()?;
         Ok(r)
@@ -507,7 +534,12 @@ impl Renderer {
 
     /// Number of frames rendered so far.
     pub fn frames_rendered(&self) -> u64 {
-        self.frames
+        self.timings.frames
+    }
+
+    /// Time spent per stage so far (for benchmarks and progress reports).
+    pub fn timings(&self) -> RenderTimings {
+        self.timings
     }
 
     /// Pixel coordinates `[x, y]` (origin top-left, y down, pixel centres at
@@ -545,22 +577,18 @@ impl Renderer {
         frame: &FrameState,
         img: &mut RgbaImage,
     ) -> Result<(), RenderError> {
+        let t0 = Instant::now();
         self.scene.build(&self.model, frame, &mut self.items)?;
-        for it in &mut self.items {
-            it.translucent |= it.inst.color[3] < 0.999;
-        }
-        // Opaque first, translucent last; grouped by mesh for instancing.
-        self.items.sort_by_key(|it| (it.translucent, it.mesh));
+        // Opaque, then lines, then translucent; grouped by mesh for instancing.
+        self.items.sort_by_key(|it| (it.pass, it.mesh));
         self.instances.clear();
         self.draws.clear();
         for it in &self.items {
             match self.draws.last_mut() {
-                Some(d) if d.mesh == it.mesh && d.translucent == it.translucent => {
-                    d.instance_count += 1
-                }
+                Some(d) if d.mesh == it.mesh && d.pass == it.pass => d.instance_count += 1,
                 _ => self.draws.push(Draw {
                     mesh: it.mesh,
-                    translucent: it.translucent,
+                    pass: it.pass,
                     first_instance: self.instances.len() as u32,
                     instance_count: 1,
                 }),
@@ -576,6 +604,7 @@ impl Renderer {
                 .write_buffer(&self.instance_buf, 0, bytemuck::cast_slice(&self.instances));
         }
 
+        let t1 = Instant::now();
         let bg = self.cfg.background;
         let mut encoder = self
             .device
@@ -623,15 +652,15 @@ impl Renderer {
             pass.set_vertex_buffer(0, self.vertex_buf.slice(..));
             pass.set_vertex_buffer(1, self.instance_buf.slice(..));
             pass.set_index_buffer(self.index_buf.slice(..), wgpu::IndexFormat::Uint32);
-            let mut current: Option<bool> = None;
+            let mut current: Option<Pass> = None;
             for d in &self.draws {
-                if current != Some(d.translucent) {
-                    pass.set_pipeline(if d.translucent {
-                        &self.translucent
-                    } else {
-                        &self.opaque
+                if current != Some(d.pass) {
+                    pass.set_pipeline(match d.pass {
+                        Pass::Opaque => &self.opaque,
+                        Pass::Lines => &self.lines,
+                        Pass::Translucent => &self.translucent,
                     });
-                    current = Some(d.translucent);
+                    current = Some(d.pass);
                 }
                 let m = self.meshes[d.mesh];
                 pass.draw_indexed(
@@ -682,6 +711,7 @@ impl Renderer {
                 "mapping the readback buffer: {e}"
             )));
         }
+        let t2 = Instant::now();
         if img.width() != w || img.height() != h {
             *img = RgbaImage::new(w, h);
         }
@@ -690,7 +720,7 @@ impl Renderer {
                 .get_mapped_range()
                 .map_err(|e| RenderError::Gpu(format!("reading the readback buffer: {e}")))?;
             let row = (w * 4) as usize;
-            let dst: &mut [u8] = &mut **img;
+            let dst: &mut [u8] = img;
             for (y, out) in dst.chunks_exact_mut(row).enumerate() {
                 let start = y * self.padded_row as usize;
                 out.copy_from_slice(&view[start..start + row]);
@@ -698,10 +728,16 @@ impl Renderer {
         }
         self.readback.unmap();
         self.take_errors()?;
+        let t3 = Instant::now();
         if self.cfg.overlay {
             overlay::draw_overlay(img, frame);
         }
-        self.frames += 1;
+        let t = &mut self.timings;
+        t.frames += 1;
+        t.scene_s += (t1 - t0).as_secs_f64();
+        t.gpu_s += (t2 - t1).as_secs_f64();
+        t.copy_s += (t3 - t2).as_secs_f64();
+        t.overlay_s += t3.elapsed().as_secs_f64();
         Ok(())
     }
 }

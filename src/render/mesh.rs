@@ -198,20 +198,6 @@ pub(crate) fn cone(segments: u32) -> MeshData {
     m
 }
 
-/// Flat disc of radius 1 in the plane `z = 0`, facing `+z`.
-pub(crate) fn disk(segments: u32) -> MeshData {
-    let mut m = MeshData::default();
-    let centre = m.push([0.0, 0.0, 0.0], [0.0, 0.0, 1.0]);
-    for k in 0..=segments {
-        let a = k as f32 / segments as f32 * TAU;
-        m.push([a.cos(), a.sin(), 0.0], [0.0, 0.0, 1.0]);
-    }
-    for k in 0..segments {
-        m.tri(centre, 1 + k, 2 + k);
-    }
-    m
-}
-
 /// Read an STL (binary or ASCII) or Wavefront OBJ file as a flat-shaded mesh
 /// in the file's own units (the URDF `scale` is applied by the caller).
 pub(crate) fn load_mesh_file(path: &Path) -> Result<MeshData, String> {
@@ -336,7 +322,6 @@ mod tests {
         check_winding(&cylinder(16), "cylinder");
         check_winding(&sphere(8, 12), "sphere");
         check_winding(&cone(16), "cone");
-        check_winding(&disk(16), "disk");
     }
 
     #[test]

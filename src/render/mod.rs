@@ -8,8 +8,10 @@
 //!
 //! - [`Renderer`]: the scene for one [`Model`](crate::model::Model) — its
 //!   visuals posed by forward kinematics, the contact plate, markers for the
-//!   desired point `x_d` and the modified reference `x_r`, the sensed force as
-//!   an arrow, a ground grid and a text overlay — rendered for a
+//!   desired point `x_d` ([`X_D_COLOR`], green) and the modified reference
+//!   `x_r` ([`X_R_COLOR`], magenta), the sensed force as an arrow
+//!   ([`FORCE_COLOR`], yellow), a ground grid (0.1 m lines just below the
+//!   model) and a text overlay — rendered for a
 //!   [`FrameState`] into an [`image::RgbaImage`].
 //! - [`VideoWriter`]: RGBA frames → H.264 (openh264, YUV 4:2:0) → MP4 (`avc1`,
 //!   moov before mdat), written under a temporary name and renamed on
@@ -31,7 +33,7 @@ mod sink;
 mod video;
 
 pub use camera::Camera;
-pub use gpu::Renderer;
+pub use gpu::{RenderTimings, Renderer};
 pub use overlay::draw_text;
 pub use scene::{FORCE_COLOR, X_D_COLOR, X_R_COLOR};
 pub use sink::{FrameSink, SinkSummary, DEFAULT_SINK_CAPACITY};
@@ -43,9 +45,12 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum CameraKind {
-    /// Perspective view from above and in front of the arm (the `+x`, `−y`,
-    /// `+z` side of the base), framing the whole workspace (a disc of the
-    /// arm's reach around its base) and the contact plate. The default.
+    /// Perspective view from above and in front of the arm — from the side it
+    /// reaches towards in the task (`+x`, `+y`, `+z` of the base), looking
+    /// back at the base, so the end effector's outer half and the plate's
+    /// `+x` face are in view — framing the whole workspace (a disc of the
+    /// arm's reach around its base) and the contact plate. World `+x` points
+    /// to the left of the image. The default.
     #[default]
     Perspective,
     /// Orthographic view straight down the `−z` axis: world `+x` to the right
@@ -79,7 +84,8 @@ pub struct RenderConfig {
     /// `opengl`, `metal`, `dx12`. The best adapter found is used (a real GPU
     /// before a software one, Vulkan before GL).
     pub backends: String,
-    /// Background (clear) colour, RGBA 0–1. Default `[0.96, 0.97, 0.99, 1]`.
+    /// Background (clear) colour, RGBA 0–1; alpha is ignored (images are
+    /// opaque). Default `[0.96, 0.97, 0.99, 1]`.
     pub background: [f32; 4],
     /// Draw the text overlay (time and force) in the top-left corner. Default true.
     pub overlay: bool,

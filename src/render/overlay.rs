@@ -74,7 +74,7 @@ pub(crate) fn draw_overlay(img: &mut RgbaImage, frame: &FrameState) {
     let f = frame.force;
     let fnorm = (f[0] * f[0] + f[1] * f[1] + f[2] * f[2]).sqrt();
     let line1 = format!("t = {:8.3} s", frame.t);
-    let line2 = format!("|F| = {fnorm:.4} N  Fx = {:+.4} N", f[0]);
+    let line2 = format!("F = {fnorm:.4} N  Fx = {:+.4} N", f[0]);
     let cw = 8 * scale;
     let pad = 3 * scale;
     let lines = 3;

@@ -12,7 +12,6 @@ pub(crate) const CUBE: usize = 0;
 pub(crate) const CYLINDER: usize = 1;
 pub(crate) const SPHERE: usize = 2;
 pub(crate) const CONE: usize = 3;
-pub(crate) const DISK: usize = 4;
 
 /// Colour of the desired-point marker `x_d` (green).
 pub const X_D_COLOR: [f32; 4] = [0.1, 0.75, 0.2, 1.0];
@@ -20,11 +19,14 @@ pub const X_D_COLOR: [f32; 4] = [0.1, 0.75, 0.2, 1.0];
 pub const X_R_COLOR: [f32; 4] = [0.85, 0.15, 0.85, 1.0];
 /// Colour of the force arrow (yellow).
 pub const FORCE_COLOR: [f32; 4] = [0.95, 0.8, 0.05, 1.0];
-const GROUND_COLOR: [f32; 4] = [0.84, 0.85, 0.87, 1.0];
-/// Grid line spacing on the ground, m.
-const GRID_SPACING: f32 = 0.1;
+/// Colour of the minor (0.1 m) ground grid lines.
+const GRID_MINOR_COLOR: [f32; 4] = [0.72, 0.73, 0.76, 1.0];
+/// Colour of the major (0.5 m) ground grid lines and the axes through the base.
+const GRID_MAJOR_COLOR: [f32; 4] = [0.5, 0.52, 0.56, 1.0];
+/// Grid line spacing on the ground, m; every 5th line is a major one.
+const GRID_SPACING: f64 = 0.1;
 
-/// Per-instance data as the vertex shader reads it (144 bytes).
+/// Per-instance data as the vertex shader reads it (128 bytes).
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub(crate) struct InstanceRaw {
@@ -34,15 +36,24 @@ pub(crate) struct InstanceRaw {
     pub normal: [[f32; 4]; 3],
     /// RGBA colour.
     pub color: [f32; 4],
-    /// `x`: material (0 Lambert, 1 ground grid); `y`: grid spacing, m.
-    pub params: [f32; 4],
+}
+
+/// How an instance is drawn; passes run in this order.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub(crate) enum Pass {
+    /// Opaque triangles, depth written.
+    Opaque,
+    /// Opaque line list (the ground grid), depth written.
+    Lines,
+    /// Alpha-blended triangles, depth tested but not written.
+    Translucent,
 }
 
 /// One instance to draw.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Item {
     pub mesh: usize,
-    pub translucent: bool,
+    pub pass: Pass,
     pub inst: InstanceRaw,
 }
 
@@ -73,6 +84,8 @@ pub(crate) struct Scene {
     /// Height of the ground grid, m.
     pub ground_z: f64,
     cfg: RenderConfig,
+    /// The ground grid's line instances (fixed).
+    grid: Vec<Item>,
     /// Problems met while preparing (missing mesh files, …).
     pub warnings: Vec<String>,
 }
@@ -179,6 +192,7 @@ impl Scene {
             reach,
             ground_z: 0.0,
             cfg: cfg.clone(),
+            grid: Vec::new(),
             warnings,
         };
         // Ground: just below the lowest point of the model at q = 0.
@@ -202,6 +216,25 @@ impl Scene {
             min_z = base.z;
         }
         scene.ground_z = min_z - 0.01;
+        let (minor, major) = grid_meshes(scene.reach * 1.1);
+        let at =
+            Matrix4::new_translation(&Vector3::new(scene.base.x, scene.base.y, scene.ground_z));
+        for (m, color, dz) in [
+            (minor, GRID_MINOR_COLOR, 0.0),
+            (major, GRID_MAJOR_COLOR, 0.0005),
+        ] {
+            if m.indices.is_empty() {
+                continue;
+            }
+            meshes.push(m);
+            let mut it = item(
+                meshes.len() - 1,
+                Matrix4::new_translation(&Vector3::new(0.0, 0.0, dz)) * at,
+                color,
+            );
+            it.pass = Pass::Lines;
+            scene.grid.push(it);
+        }
         scene
     }
 
@@ -249,7 +282,7 @@ impl Scene {
             };
             let pm = pose.to_homogeneous();
             for p in &v.parts {
-                out.push(item(p.mesh, pm * p.local, v.color, 0.0));
+                out.push(item(p.mesh, pm * p.local, v.color));
             }
         }
     }
@@ -273,17 +306,7 @@ impl Scene {
             return Err(RenderError::Frame(format!("q[{i}] is not finite")));
         }
         out.clear();
-        // Ground.
-        let gr = self.reach * 1.1;
-        out.push(item(
-            DISK,
-            scale_translate(
-                Vector3::new(self.base.x, self.base.y, self.ground_z),
-                Vector3::new(gr, gr, 1.0),
-            ),
-            GROUND_COLOR,
-            1.0,
-        ));
+        out.extend_from_slice(&self.grid);
         self.pose_visuals(model, &frame.q, out);
         let ee = self.data.ee_position;
 
@@ -293,9 +316,7 @@ impl Scene {
             let [z0, z1] = self.cfg.surface_z;
             let c = Vector3::new(xs - 0.5 * t, 0.5 * (y0 + y1), 0.5 * (z0 + z1));
             let s = Vector3::new(t, (y1 - y0).abs().max(1e-4), (z1 - z0).abs().max(1e-4));
-            let mut it = item(CUBE, scale_translate(c, s), self.cfg.surface_color, 0.0);
-            it.translucent = self.cfg.surface_color[3] < 1.0;
-            out.push(it);
+            out.push(item(CUBE, scale_translate(c, s), self.cfg.surface_color));
         }
         for (p, color) in [(frame.x_d, X_D_COLOR), (frame.x_r, X_R_COLOR)] {
             if let Some(p) = p.filter(|p| p.iter().all(|v| v.is_finite())) {
@@ -311,7 +332,7 @@ impl Scene {
     }
 }
 
-fn item(mesh: usize, m: Matrix4<f64>, color: [f32; 4], material: f32) -> Item {
+fn item(mesh: usize, m: Matrix4<f64>, color: [f32; 4]) -> Item {
     let m3: Matrix3<f64> = m.fixed_view::<3, 3>(0, 0).into_owned();
     let nm = m3
         .try_inverse()
@@ -331,14 +352,51 @@ fn item(mesh: usize, m: Matrix4<f64>, color: [f32; 4], material: f32) -> Item {
     }
     Item {
         mesh,
-        translucent: false,
+        pass: if color[3] < 0.999 {
+            Pass::Translucent
+        } else {
+            Pass::Opaque
+        },
         inst: InstanceRaw {
             model,
             normal,
             color,
-            params: [material, GRID_SPACING, 0.0, 0.0],
         },
     }
+}
+
+/// The ground grid as two line-list meshes (minor lines every
+/// `GRID_SPACING` m, major ones every 5th), parallel to x and y, clipped to
+/// a disc of `radius` around the origin in the plane `z = 0`. Drawn as lines
+/// (1 pixel wide), which costs a software rasteriser far less than a filled
+/// floor or thin quads.
+fn grid_meshes(radius: f64) -> (MeshData, MeshData) {
+    let (mut minor, mut major) = (MeshData::default(), MeshData::default());
+    let n = (radius / GRID_SPACING).floor() as i64;
+    let up = [0.0, 0.0, 1.0];
+    for axis in 0..2 {
+        for k in -n..=n {
+            let off = k as f64 * GRID_SPACING;
+            let half = (radius * radius - off * off).max(0.0).sqrt();
+            if half < 0.5 * GRID_SPACING {
+                continue;
+            }
+            let m = if k % 5 == 0 { &mut major } else { &mut minor };
+            let (a, b) = if axis == 0 {
+                ([off, -half], [off, half])
+            } else {
+                ([-half, off], [half, off])
+            };
+            for p in [a, b] {
+                m.vertices.push(mesh::Vertex {
+                    pos: [p[0] as f32, p[1] as f32, 0.0],
+                    normal: up,
+                });
+                m.indices.push((m.vertices.len() - 1) as u32);
+            }
+        }
+    }
+    (minor, major)
 }
 
 fn push_cross(out: &mut Vec<Item>, p: Vector3<f64>, color: [f32; 4]) {
@@ -348,13 +406,12 @@ fn push_cross(out: &mut Vec<Item>, p: Vector3<f64>, color: [f32; 4]) {
         Vector3::new(w, l, w),
         Vector3::new(w, w, l),
     ] {
-        out.push(item(CUBE, scale_translate(p, s), color, 0.0));
+        out.push(item(CUBE, scale_translate(p, s), color));
     }
     out.push(item(
         SPHERE,
         scale_translate(p, Vector3::repeat(0.011)),
         color,
-        0.0,
     ));
 }
 
@@ -381,7 +438,6 @@ fn push_arrow(
                     Vector3::new(r_shaft, r_shaft, shaft),
                 ),
             color,
-            0.0,
         ));
     }
     out.push(item(
@@ -392,6 +448,5 @@ fn push_arrow(
                 Vector3::new(r_head, r_head, head),
             ),
         color,
-        0.0,
     ));
 }

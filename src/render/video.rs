@@ -46,6 +46,12 @@ pub struct VideoInfo {
 /// dropped without `finish` removes it, so no half-written video is left.
 /// The muxer keeps the encoded frames in memory until `finish` (a few MB per
 /// minute at the default bit rate).
+///
+/// Encoder settings: openh264's quality rate control at the target bit rate
+/// with frame skipping allowed (a skipped frame is counted in
+/// [`VideoInfo::skipped_frames`] and the previous one stays on screen),
+/// `max_frame_rate = fps`, an IDR frame every 2 s, QP 4–36, BT.601
+/// limited-range colour (matching openh264's RGB → YUV conversion).
 pub struct VideoWriter {
     encoder: Encoder,
     muxer: Option<muxide::api::Muxer<BufWriter<File>>>,

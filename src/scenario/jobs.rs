@@ -224,12 +224,61 @@ pub fn run(
     s: &Scenario,
     kind: PlantKind,
     out: &Path,
+    render: RenderRequest,
 ) -> Result<task::Summary, Box<dyn std::error::Error>> {
     let model = s.load_model()?;
     let (k, learned) = task::resolve_gain(s, kind, &model)?;
-    let run = task::run_task(s, kind, &model, k, learned)?;
+    let mut run = task::run_task(s, kind, &model, k, learned)?;
     write_task_outputs(s, &run, out)?;
+    if render.frames || render.video {
+        run.summary.render = Some(render_run(s, &model, &run.result.record, out, render));
+        write_json(&out.join("summary.json"), &run.summary)?;
+    }
     Ok(run.summary)
+}
+
+/// What to render after a run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct RenderRequest {
+    /// Keep PNG frames in `frames/`.
+    pub frames: bool,
+    /// Write `video.mp4`.
+    pub video: bool,
+}
+
+/// Render a run's record; a renderer failure (no adapter, …) is reported in
+/// the returned value and on stderr, and the run's data stay as written.
+pub fn render_run(
+    s: &Scenario,
+    model: &crate::model::Model,
+    record: &crate::sim::Record,
+    out: &Path,
+    render: RenderRequest,
+) -> serde_json::Value {
+    #[cfg(feature = "render")]
+    {
+        match super::video::render_record(s, model, record, out, render.frames, render.video) {
+            Ok(rep) => {
+                eprintln!(
+                    "  rendered {} frames in {:.1} s ({:.1} frames/s) on {}",
+                    rep.frames, rep.wall_time_s, rep.frames_per_second, rep.adapter.name
+                );
+                serde_json::to_value(&rep).unwrap_or(serde_json::Value::Null)
+            }
+            Err(e) => {
+                eprintln!("warning: no frames or video: {e}");
+                serde_json::json!({ "error": e.to_string() })
+            }
+        }
+    }
+    #[cfg(not(feature = "render"))]
+    {
+        let _ = (s, model, record, out, render);
+        let msg =
+            "this adpsim was built without the `render` feature: rebuild with `--features render`";
+        eprintln!("warning: no frames or video: {msg}");
+        serde_json::json!({ "error": msg })
+    }
 }
 
 /// A short human summary of a run.

@@ -9,6 +9,8 @@ pub mod jobs;
 pub mod reproduce;
 pub mod sweep;
 pub mod task;
+#[cfg(feature = "render")]
+pub mod video;
 
 pub use error::ScenarioError;
 
@@ -366,6 +368,37 @@ impl Default for OutputSection {
     }
 }
 
+/// `[render]`: frames and video (`adpsim run --render/--video`, `reproduce`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RenderSection {
+    /// Image width, pixels (even). Default 1280.
+    pub width: u32,
+    /// Image height, pixels (even). Default 720.
+    pub height: u32,
+    /// Frames per second of simulated time, also the video's rate. Default 50.
+    pub fps: f64,
+    /// `perspective` (default) or `top_down`.
+    pub camera: String,
+    /// Force arrow length per newton, m/N. Default 5.
+    pub force_scale: f64,
+    /// Graphics backends: `auto` (default), `all`, `gl`, `vulkan`, …
+    pub backends: String,
+}
+
+impl Default for RenderSection {
+    fn default() -> Self {
+        Self {
+            width: 1280,
+            height: 720,
+            fps: 50.0,
+            camera: "perspective".into(),
+            force_scale: 5.0,
+            backends: "auto".into(),
+        }
+    }
+}
+
 /// Which plant to build.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
@@ -419,6 +452,8 @@ pub struct Scenario {
     pub open_loop: OpenLoopSection,
     /// What to write.
     pub output: OutputSection,
+    /// Frames and video.
+    pub render: RenderSection,
 }
 
 impl Default for Scenario {
@@ -438,6 +473,7 @@ impl Default for Scenario {
             controller: ControllerSection::default(),
             open_loop: OpenLoopSection::default(),
             output: OutputSection::default(),
+            render: RenderSection::default(),
         }
     }
 }

@@ -36,6 +36,8 @@ pub struct Reproduction {
     pub runs: Vec<(String, Summary)>,
     /// The claim table.
     pub claims: Vec<Claim>,
+    /// The video of the K_e^opt run (or why there is none).
+    pub render: Option<serde_json::Value>,
     /// Wall time of the whole job, s.
     pub wall_time_s: f64,
 }
@@ -49,6 +51,7 @@ pub fn reproduce(
     s: &Scenario,
     kind: PlantKind,
     out: &Path,
+    video: bool,
 ) -> Result<Reproduction, Box<dyn std::error::Error>> {
     let start = std::time::Instant::now();
     let model = s.load_model()?;
@@ -105,6 +108,18 @@ pub fn reproduce(
         )?;
     }
     let claims = claims(s, &runs);
+    let render = video.then(|| {
+        super::jobs::render_run(
+            s,
+            &model,
+            &runs[0].1.result.record,
+            out,
+            super::jobs::RenderRequest {
+                frames: false,
+                video: true,
+            },
+        )
+    });
     let rep = Reproduction {
         plant: kind.as_str().into(),
         ke_opt: k_opt,
@@ -114,6 +129,7 @@ pub fn reproduce(
             .map(|(l, r)| (l.clone(), r.summary.clone()))
             .collect(),
         claims,
+        render,
         wall_time_s: start.elapsed().as_secs_f64(),
     };
     write_json(&out.join("reproduce.json"), &rep)?;

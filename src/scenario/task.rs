@@ -377,6 +377,10 @@ pub struct Summary {
     pub workspace_clamped_steps: u64,
     /// Wall time of the control loop, s.
     pub wall_time_s: f64,
+    /// Frames and video, when rendered: the adapter, frame count, video info
+    /// (or `{"error": …}` when no adapter could render).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub render: Option<serde_json::Value>,
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -526,5 +530,6 @@ fn summarise(
         weights_rate_final: wr,
         workspace_clamped_steps: clamped,
         wall_time_s: r.wall_time_s,
+        render: None,
     })
 }

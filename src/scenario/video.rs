@@ -1,0 +1,147 @@
+//! Frames and videos of a recorded run (feature `render`): the recorded
+//! states are replayed through the off-screen renderer at the scenario's
+//! frame rate; PNG writing and H.264 encoding run on a worker thread.
+
+use super::{RenderSection, Scenario};
+use crate::model::Model;
+use crate::render::{CameraKind, FrameSink, FrameState, RenderConfig, RenderError, Renderer};
+use crate::sim::Record;
+use serde::Serialize;
+use std::path::Path;
+
+/// What rendering a run produced (`summary.json`'s `render`).
+#[derive(Debug, Clone, Serialize)]
+pub struct RenderReport {
+    /// The adapter used.
+    pub adapter: crate::render::AdapterSummary,
+    /// Frames rendered.
+    pub frames: u64,
+    /// Folder of the PNG frames, if kept.
+    pub frames_dir: Option<String>,
+    /// The MP4, if written.
+    pub video: Option<crate::render::VideoInfo>,
+    /// Wall time of rendering and writing, s.
+    pub wall_time_s: f64,
+    /// Frames per second achieved (render + readback + writing).
+    pub frames_per_second: f64,
+}
+
+/// The renderer settings of a scenario's `[render]` section.
+pub fn render_config(r: &RenderSection) -> RenderConfig {
+    RenderConfig {
+        width: r.width,
+        height: r.height,
+        fps: r.fps,
+        camera: if r.camera == "top_down" {
+            CameraKind::TopDown
+        } else {
+            CameraKind::Perspective
+        },
+        force_scale: r.force_scale,
+        backends: r.backends.clone(),
+        ..RenderConfig::default()
+    }
+}
+
+/// Render `record` into `out/frames/` (if `frames`) and `out/video.mp4`
+/// (if `video`), with a progress bar on a terminal.
+pub fn render_record(
+    s: &Scenario,
+    model: &Model,
+    record: &Record,
+    out: &Path,
+    frames: bool,
+    video: bool,
+) -> Result<RenderReport, RenderError> {
+    let cfg = render_config(&s.render);
+    let start = std::time::Instant::now();
+    let mut renderer = Renderer::new(model, &cfg)?;
+    eprintln!(
+        "rendering with {} ({}, {})",
+        renderer.adapter().name,
+        renderer.adapter().backend,
+        renderer.adapter().device_type
+    );
+    let frames_dir = out.join("frames");
+    let video_path = out.join("video.mp4");
+    let mut sink = FrameSink::new(
+        frames.then_some(frames_dir.as_path()),
+        video.then_some(video_path.as_path()),
+        cfg.width,
+        cfg.height,
+        cfg.fps,
+    )?;
+    let col = |n: &str| record.column(n);
+    let n = model.dof();
+    let t = col("t").unwrap_or_default();
+    let qs: Vec<Vec<f64>> = (0..n)
+        .map(|i| col(&format!("q{i}")).unwrap_or_default())
+        .collect();
+    let (fx, fy, fz) = (
+        col("fx").unwrap_or_default(),
+        col("fy").unwrap_or_default(),
+        col("fz").unwrap_or_default(),
+    );
+    let sx = col("surface_x").unwrap_or_default();
+    let xd = col("x_d").zip(col("y_d"));
+    let xr = col("x_r").zip(col("y_r"));
+    let rows = t.len();
+    let dt = if rows > 1 {
+        t[1] - t[0]
+    } else {
+        s.timing.control_period
+    };
+    let end = t.last().copied().unwrap_or(0.0);
+    let count = (end * cfg.fps).floor() as u64 + 1;
+    let bar = if std::io::IsTerminal::is_terminal(&std::io::stderr()) {
+        let b = indicatif::ProgressBar::new(count);
+        b.set_style(
+            indicatif::ProgressStyle::with_template(
+                "{bar:40} {pos}/{len} frames, {per_sec}, ETA {eta}",
+            )
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        );
+        Some(b)
+    } else {
+        None
+    };
+    let mut frame = FrameState {
+        q: vec![0.0; n],
+        ..FrameState::default()
+    };
+    for k in 0..count {
+        let tf = k as f64 / cfg.fps;
+        let i = ((tf / dt).round() as usize).min(rows.saturating_sub(1));
+        if rows == 0 {
+            break;
+        }
+        frame.t = t[i];
+        for j in 0..n {
+            frame.q[j] = qs[j][i];
+        }
+        frame.surface_x = sx.get(i).copied().filter(|v| v.is_finite());
+        frame.x_d = xd.as_ref().map(|(x, y)| [x[i], y[i], 0.0]);
+        frame.x_r = xr.as_ref().map(|(x, y)| [x[i], y[i], 0.0]);
+        frame.force = [fx[i], fy[i], fz[i]];
+        let img = renderer.render(&frame)?;
+        sink.push(img)?;
+        if let Some(b) = &bar {
+            b.inc(1);
+        } else if k % 250 == 0 {
+            eprintln!("  frame {k}/{count}");
+        }
+    }
+    let summary = sink.finish()?;
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    let wall = start.elapsed().as_secs_f64();
+    Ok(RenderReport {
+        adapter: renderer.adapter().clone(),
+        frames: summary.frames,
+        frames_dir: summary.frames_dir.map(|p| p.display().to_string()),
+        video: summary.video,
+        wall_time_s: wall,
+        frames_per_second: summary.frames as f64 / wall.max(1e-9),
+    })
+}
