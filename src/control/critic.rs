@@ -93,10 +93,6 @@ pub struct Critic {
     n: usize,
     /// Node centres, l × n row-major.
     centres: Vec<f64>,
-    /// For each node and axis, the index of its coordinate in `cfg.centres`, l × n.
-    centre_idx: Vec<usize>,
-    /// Per-axis Gaussian factors `exp(−(s_d − v_k)²/η²)`, n × k.
-    axis_exp: Vec<f64>,
     /// Weights ŵ, l.
     w: Vec<f64>,
     // Scratch: S (l), ∇S (l × n), ∇Sᵀŵ (n), B2 (n), tanh B2 (n), u = f − A g tanh B2 (n), φ (l), ẇ (l).
@@ -118,23 +114,19 @@ impl Critic {
         let k = cfg.centres.len();
         let l = k.pow(n as u32);
         let mut centres = Vec::with_capacity(l * n);
-        let mut centre_idx = Vec::with_capacity(l * n);
         for idx in 0..l {
             let mut rest = idx;
-            let mut c = vec![0usize; n];
+            let mut c = vec![0.0; n];
             for d in (0..n).rev() {
-                c[d] = rest % k;
+                c[d] = cfg.centres[rest % k];
                 rest /= k;
             }
-            centres.extend(c.iter().map(|&i| cfg.centres[i]));
-            centre_idx.extend(c);
+            centres.extend(c);
         }
         Self {
             w: vec![cfg.w0; l],
             n,
             centres,
-            centre_idx,
-            axis_exp: vec![0.0; n * k],
             s_val: vec![0.0; l],
             grad: vec![0.0; l * n],
             grad_w: vec![0.0; n],
@@ -169,25 +161,14 @@ impl Critic {
         &self.centres
     }
 
-    /// Evaluate `S(s)` and `∇S(s)` into the scratch buffers. The centres
-    /// are a grid, so each Gaussian is a product of per-axis factors: n·k
-    /// exponentials instead of kⁿ.
+    /// Evaluate `S(s)` and `∇S(s)` into the scratch buffers.
     fn basis(&mut self, s: &[f64]) {
         let n = self.n;
-        let k = self.cfg.centres.len();
         let inv = 1.0 / (self.cfg.eta * self.cfg.eta);
-        for d in 0..n {
-            for (i, v) in self.cfg.centres.iter().enumerate() {
-                self.axis_exp[d * k + i] = (-(s[d] - v) * (s[d] - v) * inv).exp();
-            }
-        }
         for j in 0..self.w.len() {
             let c = &self.centres[j * n..(j + 1) * n];
-            let idx = &self.centre_idx[j * n..(j + 1) * n];
-            let mut sj = 1.0;
-            for d in 0..n {
-                sj *= self.axis_exp[d * k + idx[d]];
-            }
+            let d2: f64 = s.iter().zip(c).map(|(a, b)| (a - b) * (a - b)).sum();
+            let sj = (-d2 * inv).exp();
             self.s_val[j] = sj;
             for i in 0..n {
                 self.grad[j * n + i] = -2.0 * (s[i] - c[i]) * inv * sj;
