@@ -2,7 +2,9 @@
 //! optimal trajectory modifier (16) → CLIK (17)–(18) → saturated ADP
 //! critic (39)–(46) → joint torques.
 
-use super::admittance::{ModifierConfig, ModifierOutput, TrajectoryModifier};
+use super::admittance::{
+    FixedAdmittance, FixedAdmittanceConfig, ModifierConfig, ModifierOutput, TrajectoryModifier,
+};
 use super::clik::{inverse_kinematics, Clik, ClikConfig};
 use super::critic::{Critic, CriticConfig, CriticStep};
 use super::Controller;
@@ -54,6 +56,31 @@ pub struct ProbeTerm {
     pub phase: f64,
 }
 
+/// Which block turns `x_d` and the sensed force into `x_r`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum OuterLoop {
+    /// The optimal modifier (16) with [`StackConfig::modifier`] (the paper's).
+    Optimal,
+    /// A fixed mass–damper–spring admittance (baseline).
+    Fixed(FixedAdmittanceConfig),
+}
+
+/// Which block turns the joint reference into torques.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum InnerLoop {
+    /// The saturated ADP critic (39)–(46) (the paper's).
+    Critic,
+    /// Computed torque, saturated at `±A` (baseline):
+    /// `τ = sat_A(M(q)(q̈_r − K_d q̇_e − K_p q_e) + C(q, q̇) q̇ + G(q))`,
+    /// `q_e = q − q_r`, `K_p = ω²`, `K_d = 2ζω`.
+    ComputedTorque {
+        /// Natural frequency `ω` of the error dynamics, rad/s (> 0).
+        natural_frequency: f64,
+        /// Damping ratio `ζ` (> 0).
+        damping_ratio: f64,
+    },
+}
+
 /// Settings of the whole stack.
 #[derive(Debug, Clone, PartialEq)]
 pub struct StackConfig {
@@ -61,6 +88,10 @@ pub struct StackConfig {
     pub reference: ReferenceConfig,
     /// Trajectory modifier (gain, filter, workspace).
     pub modifier: ModifierConfig,
+    /// The outer loop (default [`OuterLoop::Optimal`]).
+    pub outer: OuterLoop,
+    /// The inner loop (default [`InnerLoop::Critic`]).
+    pub inner: InnerLoop,
     /// CLIK gains.
     pub clik: ClikConfig,
     /// Critic.
@@ -73,10 +104,13 @@ pub struct StackConfig {
     pub weight_log_every: usize,
 }
 
-/// The paper's controller as one [`Controller`].
+/// The paper's controller as one [`Controller`], and its two baselines
+/// (a fixed admittance in place of (16), computed torque in place of the
+/// critic) by [`StackConfig::outer`] and [`StackConfig::inner`].
 ///
 /// In: the observation (`q`, `q̇`, sensed `F`, contact). Out: `τ` (n, N·m,
-/// `|τ_i| ≤ A` by construction). Signals: `x_d, y_d, x_r, y_r, x_r_law`,
+/// `|τ_i| ≤ A` by construction). With computed torque the critic is still
+/// built but neither stepped nor used: its signals read its initial state. Signals: `x_d, y_d, x_r, y_r, x_r_law`,
 /// `q_r{i}`, `qd_r{i}`, `s{i}`, `w_norm`, `h`, `hamiltonian`, `psi`,
 /// `control_cost`, `modified`, `clamped`.
 pub struct AdpAdmittance {
@@ -84,6 +118,7 @@ pub struct AdpAdmittance {
     model: Arc<Model>,
     data: Data,
     modifier: TrajectoryModifier,
+    fixed: Option<FixedAdmittance>,
     clik: Clik,
     critic: Critic,
     n: usize,
@@ -109,11 +144,27 @@ impl AdpAdmittance {
         let (xd0, _) = cfg.reference.at(0.0);
         let q_r0 = inverse_kinematics(&model, xd0, q_guess)?;
         let modifier = TrajectoryModifier::new(cfg.modifier)?;
+        let fixed = match cfg.outer {
+            OuterLoop::Optimal => None,
+            OuterLoop::Fixed(f) => Some(FixedAdmittance::new(f)?),
+        };
+        if let InnerLoop::ComputedTorque {
+            natural_frequency: w,
+            damping_ratio: z,
+        } = cfg.inner
+        {
+            if !(w.is_finite() && w > 0.0 && z.is_finite() && z > 0.0) {
+                return Err(format!(
+                    "computed torque ω = {w} rad/s, ζ = {z}: both must be positive"
+                ));
+            }
+        }
         let clik = Clik::new(model.clone(), cfg.clik, q_r0.clone());
         let critic = Critic::new(cfg.critic.clone(), n);
         Ok(Self {
             data: Data::new(&model),
             modifier,
+            fixed,
             clik,
             critic,
             n,
@@ -143,6 +194,14 @@ impl AdpAdmittance {
         &self.modifier
     }
 
+    /// Steps at which the outer loop clamped `x_r` to the workspace.
+    pub fn clamped_steps(&self) -> u64 {
+        match &self.fixed {
+            Some(f) => f.clamped_steps(),
+            None => self.modifier.clamped_steps(),
+        }
+    }
+
     /// Weights recorded every `weight_log_every` steps: rows of `1 + l`
     /// values `[t, ŵ_1 … ŵ_l]`.
     pub fn weight_log(&self) -> &[f64] {
@@ -169,7 +228,10 @@ impl Controller for AdpAdmittance {
         let t = obs.t;
         let (xd, xd_dot) = self.cfg.reference.at(t);
         self.last_xd = xd;
-        let mo = self.modifier.step(t, xd, xd_dot, obs.force.x, obs.contact);
+        let mo = match self.fixed.as_mut() {
+            None => self.modifier.step(t, xd, xd_dot, obs.force.x, obs.contact),
+            Some(f) => f.step(xd, xd_dot, obs.force.x, obs.contact),
+        };
         let (mut p, mut pdot) = (0.0, 0.0);
         for term in &self.cfg.probe {
             let w = std::f64::consts::TAU * term.frequency;
@@ -192,6 +254,29 @@ impl Controller for AdpAdmittance {
         }
         model::bias_torques(&self.model, &mut self.data, &obs.q, &obs.qd);
         model::crba_after_fk(&self.model, &mut self.data);
+        if let InnerLoop::ComputedTorque {
+            natural_frequency: w,
+            damping_ratio: z,
+        } = self.cfg.inner
+        {
+            let (kp, kd) = (w * w, 2.0 * z * w);
+            for i in 0..n {
+                let qe = obs.q[i] - out.q_r[i];
+                let qde = obs.qd[i] - out.qd_r[i];
+                self.col[i] = out.qdd_r[i] - kd * qde - kp * qe;
+            }
+            let a = self.cfg.critic.torque_bound;
+            let m = &self.data.mass_matrix;
+            for i in 0..n {
+                let mut v = self.data.tau[i];
+                for j in 0..n {
+                    v += m[(i, j)] * self.col[j];
+                }
+                tau[i] = v.clamp(-a, a);
+            }
+            self.steps += 1;
+            return;
+        }
         let ok = linalg::cholesky_in_place(&mut self.data.mass_matrix);
         if !ok {
             tau.fill(f64::NAN); // the runner stops on a non-finite command

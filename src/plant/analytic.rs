@@ -56,6 +56,8 @@ pub struct AnalyticPlant {
     tau: Vec<f64>,
     /// Right-hand side / acceleration scratch, n.
     rhs: Vec<f64>,
+    /// Viscous damping per joint (URDF damping + joint friction), N·m·s/rad, n.
+    damping: Vec<f64>,
     obs: Observation,
     steps: u64,
 }
@@ -89,6 +91,7 @@ impl AnalyticPlant {
             stage: z,
             tau: vec![0.0; n],
             rhs: vec![0.0; n],
+            damping: (0..n).map(|i| cfg.joint_damping(&model, i)).collect(),
             obs: Observation::zeros(n),
             steps: 0,
             model,
@@ -144,6 +147,7 @@ fn derivative(
     model: &Model,
     data: &mut Data,
     surface: Option<&Surface>,
+    damping: &[f64],
     tau: &[f64],
     y: &[f64],
     rhs: &mut [f64],
@@ -171,7 +175,7 @@ fn derivative(
     // Bias C q̇ + G by RNEA with q̈ = 0.
     model::rnea_after_fk(model, data, Some(qd), None, model.gravity);
     for i in 0..n {
-        rhs[i] += tau[i] - data.tau[i] - model.joints[i].damping * qd[i];
+        rhs[i] += tau[i] - data.tau[i] - damping[i] * qd[i];
     }
     model::crba_after_fk(model, data);
     if !linalg::solve_spd_in_place(&mut data.mass_matrix, rhs) {
@@ -214,6 +218,7 @@ impl Plant for AnalyticPlant {
                         m,
                         &mut self.data,
                         surface,
+                        &self.damping,
                         &self.tau,
                         &self.state,
                         &mut self.rhs,
@@ -226,6 +231,7 @@ impl Plant for AnalyticPlant {
                         m,
                         &mut self.data,
                         surface,
+                        &self.damping,
                         &self.tau,
                         &self.stage,
                         &mut self.rhs,
@@ -238,6 +244,7 @@ impl Plant for AnalyticPlant {
                         m,
                         &mut self.data,
                         surface,
+                        &self.damping,
                         &self.tau,
                         &self.stage,
                         &mut self.rhs,
@@ -254,6 +261,7 @@ impl Plant for AnalyticPlant {
                         m,
                         &mut self.data,
                         surface,
+                        &self.damping,
                         &self.tau,
                         &self.state,
                         &mut self.rhs,
@@ -266,6 +274,7 @@ impl Plant for AnalyticPlant {
                         m,
                         &mut self.data,
                         surface,
+                        &self.damping,
                         &self.tau,
                         &self.stage,
                         &mut self.rhs,
@@ -278,6 +287,7 @@ impl Plant for AnalyticPlant {
                         m,
                         &mut self.data,
                         surface,
+                        &self.damping,
                         &self.tau,
                         &self.stage,
                         &mut self.rhs,
@@ -290,6 +300,7 @@ impl Plant for AnalyticPlant {
                         m,
                         &mut self.data,
                         surface,
+                        &self.damping,
                         &self.tau,
                         &self.stage,
                         &mut self.rhs,

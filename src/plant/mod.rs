@@ -9,12 +9,15 @@
 //!
 //! Both clamp the commanded torque to `±A` (the actuator, [`Actuator`]),
 //! advance one control period per [`Plant::step`], and report an
-//! [`Observation`].
+//! [`Observation`]. [`Imperfect`] wraps either one in a noisy, biased,
+//! filtered force sensor and a delayed actuator.
 
 pub mod analytic;
+pub mod imperfect;
 pub mod rapier;
 
 pub use analytic::{AnalyticConfig, AnalyticPlant, Integrator};
+pub use imperfect::{Imperfect, ImperfectConfig};
 pub use rapier::{RapierConfig, RapierPlant};
 
 use crate::model::ModelError;
@@ -121,6 +124,10 @@ pub struct PlantConfig {
     pub q0: Vec<f64>,
     /// Initial joint rates, rad/s, n.
     pub qd0: Vec<f64>,
+    /// Viscous joint friction `b_i` (torque `−b_i q̇_i`), added to the URDF's
+    /// `<dynamics damping>`, N·m·s/rad, n ≥ 0 each; empty (the default)
+    /// means none.
+    pub joint_friction: Vec<f64>,
 }
 
 /// Errors from building or stepping a plant.
@@ -142,6 +149,12 @@ pub enum PlantError {
 }
 
 impl PlantConfig {
+    /// Total viscous damping of joint `i`: the URDF's `<dynamics damping>`
+    /// plus [`joint_friction`](PlantConfig::joint_friction), N·m·s/rad.
+    pub fn joint_damping(&self, model: &crate::model::Model, i: usize) -> f64 {
+        model.joints[i].damping + self.joint_friction.get(i).copied().unwrap_or(0.0)
+    }
+
     /// Check sizes and ranges against `n` joints.
     pub fn validate(&self, n: usize) -> Result<(), PlantError> {
         let bad = |key, value: String, expected: &str| {
@@ -178,6 +191,18 @@ impl PlantConfig {
                 "qd0",
                 format!("{:?}", self.qd0),
                 &format!("{n} finite rates, rad/s"),
+            );
+        }
+        if !(self.joint_friction.is_empty() || self.joint_friction.len() == n)
+            || self
+                .joint_friction
+                .iter()
+                .any(|b| !(b.is_finite() && *b >= 0.0))
+        {
+            return bad(
+                "joint_friction",
+                format!("{:?}", self.joint_friction),
+                &format!("none, or {n} values ≥ 0 N·m·s/rad"),
             );
         }
         if let Some(s) = &self.surface {

@@ -415,7 +415,7 @@ impl RapierPlant {
             for (i, &l) in links.iter().enumerate() {
                 let a = mb.link(l).expect("arm link").assembly_id();
                 disp[a] = cfg.q0[i];
-                mb.damping_mut()[a] = model.joints[i].damping;
+                mb.damping_mut()[a] = cfg.joint_damping(&model, i);
                 mb.generalized_velocity_mut()[a] = cfg.qd0[i];
             }
             mb.apply_displacements(&disp);

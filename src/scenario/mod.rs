@@ -18,8 +18,8 @@ use crate::control::critic::CriticConfig;
 use crate::control::{ProbeTerm, ReferenceConfig, SineTerm};
 use crate::model::Model;
 use crate::plant::{
-    AnalyticConfig, AnalyticPlant, Integrator, Plant, PlantConfig, RapierConfig, RapierPlant,
-    Surface,
+    AnalyticConfig, AnalyticPlant, Imperfect, ImperfectConfig, Integrator, Plant, PlantConfig,
+    RapierConfig, RapierPlant, Surface,
 };
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -323,15 +323,125 @@ impl Default for ClikSection {
 pub enum ControllerKind {
     /// The paper's scheme: optimal admittance + CLIK + saturated ADP critic.
     Adp,
+    /// Baseline: optimal admittance + CLIK + computed torque
+    /// (`[computed_torque]`), saturated at `±A`.
+    ComputedTorque,
+    /// Baseline: fixed mass–damper–spring admittance (`[fixed_admittance]`)
+    /// + CLIK + the ADP critic.
+    FixedAdmittance,
     /// `[open_loop]` torque profile.
     OpenLoop,
+}
+
+impl ControllerKind {
+    /// The scenario spelling (`adp`, `computed_torque`, …).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            ControllerKind::Adp => "adp",
+            ControllerKind::ComputedTorque => "computed_torque",
+            ControllerKind::FixedAdmittance => "fixed_admittance",
+            ControllerKind::OpenLoop => "open_loop",
+        }
+    }
+}
+
+/// `[computed_torque]`: the computed-torque baseline's gains.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ComputedTorqueSection {
+    /// Natural frequency `ω` of the joint error dynamics, rad/s
+    /// (`K_p = ω²`, `K_d = 2ζω`). Default 30.
+    pub natural_frequency: f64,
+    /// Damping ratio `ζ`. Default 1 (critical).
+    pub damping_ratio: f64,
+}
+
+impl Default for ComputedTorqueSection {
+    fn default() -> Self {
+        Self {
+            natural_frequency: 30.0,
+            damping_ratio: 1.0,
+        }
+    }
+}
+
+/// `[fixed_admittance]`: the fixed-admittance baseline,
+/// `M_a ë + D_a ė + K_a e = F`, `x_r = x_d + e`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FixedAdmittanceSection {
+    /// Virtual mass `M_a`, kg. Default 0.1.
+    pub mass: f64,
+    /// Virtual damping `D_a`, N·s/m. Default 0.7 (ζ ≈ 1.1 with the defaults).
+    pub damping: f64,
+    /// Virtual stiffness `K_a`, N/m. Default 1.
+    pub stiffness: f64,
+}
+
+impl Default for FixedAdmittanceSection {
+    fn default() -> Self {
+        Self {
+            mass: 0.1,
+            damping: 0.7,
+            stiffness: 1.0,
+        }
+    }
+}
+
+/// `[sensor]`: force-sensor imperfections, all off by default.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SensorSection {
+    /// Standard deviation of Gaussian noise on each force axis, per
+    /// control-step sample, N. Default 0 (none).
+    pub noise_std: f64,
+    /// Constant bias added to the sensed force `[x, y, z]`, N. Default zeros.
+    pub bias: [f64; 3],
+    /// Time constant of a first-order low-pass filter on the sensed force,
+    /// s. Default 0 (no filter).
+    pub filter_time_constant: f64,
+    /// Seed of the noise generator. Default 0.
+    pub seed: u64,
+}
+
+impl Default for SensorSection {
+    fn default() -> Self {
+        Self {
+            noise_std: 0.0,
+            bias: [0.0; 3],
+            filter_time_constant: 0.0,
+            seed: 0,
+        }
+    }
+}
+
+/// `[actuator]`: actuator and joint imperfections, all off by default.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ActuatorSection {
+    /// Control steps between a torque command and its application. Default 0.
+    pub delay_steps: usize,
+    /// Viscous friction at every joint (torque `−b q̇`), added to the URDF's
+    /// `<dynamics damping>`, N·m·s/rad. Default 0. The controllers do not
+    /// know it.
+    pub joint_friction: f64,
+}
+
+impl Default for ActuatorSection {
+    fn default() -> Self {
+        Self {
+            delay_steps: 0,
+            joint_friction: 0.0,
+        }
+    }
 }
 
 /// `[controller]`.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct ControllerSection {
-    /// `adp` (default) or `open_loop`.
+    /// `adp` (default, the paper's), `computed_torque`, `fixed_admittance`
+    /// (the baselines) or `open_loop`.
     pub kind: ControllerKind,
     /// `Λ = λ I` of the sliding variable, 1/s. Default 10 (spec §1 [choice]).
     pub lambda: f64,
@@ -448,8 +558,16 @@ pub struct Scenario {
     pub critic: CriticConfig,
     /// Which controller.
     pub controller: ControllerSection,
+    /// Computed-torque baseline.
+    pub computed_torque: ComputedTorqueSection,
+    /// Fixed-admittance baseline.
+    pub fixed_admittance: FixedAdmittanceSection,
     /// Open-loop profile.
     pub open_loop: OpenLoopSection,
+    /// Force-sensor imperfections.
+    pub sensor: SensorSection,
+    /// Actuator imperfections.
+    pub actuator: ActuatorSection,
     /// What to write.
     pub output: OutputSection,
     /// Frames and video.
@@ -471,7 +589,11 @@ impl Default for Scenario {
             clik: ClikSection::default(),
             critic: CriticConfig::default(),
             controller: ControllerSection::default(),
+            computed_torque: ComputedTorqueSection::default(),
+            fixed_admittance: FixedAdmittanceSection::default(),
             open_loop: OpenLoopSection::default(),
+            sensor: SensorSection::default(),
+            actuator: ActuatorSection::default(),
             output: OutputSection::default(),
             render: RenderSection::default(),
         }
@@ -711,6 +833,63 @@ impl Scenario {
             |v| v > 0.0,
             "> 0 1/s",
         )?;
+        check(
+            "computed_torque.natural_frequency",
+            self.computed_torque.natural_frequency,
+            |v| v > 0.0,
+            "> 0 rad/s",
+        )?;
+        check(
+            "computed_torque.damping_ratio",
+            self.computed_torque.damping_ratio,
+            |v| v > 0.0,
+            "> 0",
+        )?;
+        check(
+            "fixed_admittance.mass",
+            self.fixed_admittance.mass,
+            |v| v > 0.0,
+            "> 0 kg",
+        )?;
+        check(
+            "fixed_admittance.damping",
+            self.fixed_admittance.damping,
+            |v| v >= 0.0,
+            "≥ 0 N·s/m",
+        )?;
+        check(
+            "fixed_admittance.stiffness",
+            self.fixed_admittance.stiffness,
+            |v| v >= 0.0,
+            "≥ 0 N/m",
+        )?;
+        check(
+            "sensor.noise_std",
+            self.sensor.noise_std,
+            |v| v >= 0.0,
+            "≥ 0 N",
+        )?;
+        for (i, b) in self.sensor.bias.iter().enumerate() {
+            check(&format!("sensor.bias[{i}]"), *b, |_| true, "finite, N")?;
+        }
+        check(
+            "sensor.filter_time_constant",
+            self.sensor.filter_time_constant,
+            |v| v >= 0.0,
+            "≥ 0 s",
+        )?;
+        error::check_count(
+            "actuator.delay_steps",
+            self.actuator.delay_steps,
+            0,
+            100_000,
+        )?;
+        check(
+            "actuator.joint_friction",
+            self.actuator.joint_friction,
+            |v| v >= 0.0,
+            "≥ 0 N·m·s/rad",
+        )?;
         error::check_count("output.log_every", self.output.log_every, 1, 1_000_000)?;
         error::check_count(
             "output.weight_log_every",
@@ -795,6 +974,22 @@ impl Scenario {
             }),
             q0: self.robot.q0.clone(),
             qd0: self.robot.qd0.clone(),
+            joint_friction: if self.actuator.joint_friction > 0.0 {
+                vec![self.actuator.joint_friction; model.dof()]
+            } else {
+                Vec::new()
+            },
+        }
+    }
+
+    /// The sensor and actuator imperfections of `[sensor]` and `[actuator]`.
+    pub fn imperfections(&self) -> ImperfectConfig {
+        ImperfectConfig {
+            force_noise_std: self.sensor.noise_std,
+            force_bias: self.sensor.bias,
+            force_filter_time_constant: self.sensor.filter_time_constant,
+            torque_delay_steps: self.actuator.delay_steps,
+            seed: self.sensor.seed,
         }
     }
 
@@ -805,7 +1000,7 @@ impl Scenario {
         model: &Arc<Model>,
     ) -> Result<Box<dyn Plant + Send>, ScenarioError> {
         let cfg = self.plant_config(model);
-        Ok(match kind {
+        let plant: Box<dyn Plant + Send> = match kind {
             PlantKind::Analytic => Box::new(AnalyticPlant::new(
                 model.clone(),
                 cfg,
@@ -824,6 +1019,12 @@ impl Scenario {
                     contact_frequency: self.rapier.contact_frequency,
                 },
             )?),
+        };
+        let imperfect = self.imperfections();
+        Ok(if imperfect.is_ideal() {
+            plant
+        } else {
+            Box::new(Imperfect::new(plant, imperfect)?)
         })
     }
 }

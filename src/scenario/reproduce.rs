@@ -3,7 +3,7 @@
 
 use super::jobs::{write_json, write_task_outputs};
 use super::task::{self, LearnedGain, Summary, TaskRun};
-use super::{Coordinates, PlantKind, Scenario};
+use super::{ControllerKind, Coordinates, PlantKind, Scenario};
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -36,6 +36,10 @@ pub struct Reproduction {
     pub runs: Vec<(String, Summary)>,
     /// The claim table.
     pub claims: Vec<Claim>,
+    /// The baselines (`computed_torque`, `fixed_admittance`) on the same
+    /// plant and task, beside the ADP scheme with `K_e^opt`, by controller
+    /// kind; a baseline that failed to run holds its error.
+    pub baselines: Vec<(String, Result<Summary, String>)>,
     /// The video of the K_e^opt run (or why there is none).
     pub render: Option<serde_json::Value>,
     /// Wall time of the whole job, s.
@@ -108,6 +112,24 @@ pub fn reproduce(
         )?;
     }
     let claims = claims(s, &runs);
+    // 4. The baselines a reviewer asks for, on the same plant and task.
+    let mut baselines = Vec::new();
+    for kind_b in [
+        ControllerKind::ComputedTorque,
+        ControllerKind::FixedAdmittance,
+    ] {
+        let mut sb = s.clone();
+        sb.controller.kind = kind_b;
+        let label = kind_b.as_str().to_string();
+        let r = task::run_task(&sb, kind, &model, k_opt, None)
+            .map_err(|e| e.to_string())
+            .and_then(|run| {
+                write_task_outputs(&sb, &run, &out.join("baselines").join(&label))
+                    .map_err(|e| e.to_string())?;
+                Ok(run.summary)
+            });
+        baselines.push((label, r));
+    }
     let render = video.then(|| {
         super::jobs::render_run(
             s,
@@ -129,6 +151,7 @@ pub fn reproduce(
             .map(|(l, r)| (l.clone(), r.summary.clone()))
             .collect(),
         claims,
+        baselines,
         render,
         wall_time_s: start.elapsed().as_secs_f64(),
     };
@@ -371,6 +394,65 @@ fn report_markdown(s: &Scenario, r: &Reproduction) -> String {
             sm.cost_critic,
             sm.weights_norm_final
         );
+    }
+    let _ = writeln!(o, "\n## Baselines\n");
+    let _ = writeln!(
+        o,
+        "The same task on the same plant with the ADP scheme's blocks swapped for the usual alternatives: \
+         `computed_torque` keeps the optimal modifier (K_e^opt) and CLIK but replaces the critic by computed torque \
+         (ω = {} rad/s, ζ = {}) saturated at ±A; `fixed_admittance` keeps CLIK and the critic but replaces (16) by \
+         M_a ë + D_a ė + K_a e = F (M_a = {} kg, D_a = {} N·s/m, K_a = {} N/m). Outputs in `baselines/<kind>/`.\n",
+        s.computed_torque.natural_frequency,
+        s.computed_torque.damping_ratio,
+        s.fixed_admittance.mass,
+        s.fixed_admittance.damping,
+        s.fixed_admittance.stiffness
+    );
+    let _ = writeln!(o, "| controller | completed | contact onset (s) | steady penetration (mm) | predicted (mm) | tracking RMS x, y (mm) | peak F (N) | cost (9) | max \\|τ\\| (N·m) | saturated (%) |");
+    let _ = writeln!(o, "|---|---|---|---|---|---|---|---|---|---|");
+    let adp = r
+        .runs
+        .first()
+        .map(|(_, sm)| ("adp (K_e^opt)".to_string(), Ok(sm.clone())));
+    for (label, res) in adp.into_iter().chain(r.baselines.iter().cloned()) {
+        match res {
+            Ok(sm) => {
+                let _ = writeln!(
+                    o,
+                    "| {} | {} | {} | {:.3} | {} | {:.3}, {:.3} | {:.4} | {:.6e} | {} | {:.2} |",
+                    label,
+                    if sm.completed {
+                        "yes".to_string()
+                    } else {
+                        format!("no: {}", sm.stop_reason.clone().unwrap_or_default())
+                    },
+                    sm.contact_onset_s
+                        .map(|t| format!("{t:.3}"))
+                        .unwrap_or("—".into()),
+                    sm.steady_penetration_m * 1e3,
+                    sm.predicted_penetration_m
+                        .map(|p| format!("{:.3}", p * 1e3))
+                        .unwrap_or("—".into()),
+                    sm.tracking_rms_m[0] * 1e3,
+                    sm.tracking_rms_m[1] * 1e3,
+                    sm.peak_force_n,
+                    sm.cost_admittance,
+                    sm.max_abs_torque
+                        .iter()
+                        .map(|v| format!("{v:.3}"))
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                    sm.saturated_fraction * 100.0
+                );
+            }
+            Err(e) => {
+                let _ = writeln!(
+                    o,
+                    "| {label} | failed: {} | | | | | | | | |",
+                    e.replace('|', "\\|")
+                );
+            }
+        }
     }
     let _ = writeln!(
         o,

@@ -3,8 +3,9 @@
 
 use super::{Coordinates, GainChoice, PlantKind, Scenario, ScenarioError};
 use crate::control::admittance::pi::{policy_iteration, IntervalData};
-use crate::control::admittance::{AdmittanceDesign, ModifierConfig};
+use crate::control::admittance::{AdmittanceDesign, FixedAdmittanceConfig, ModifierConfig};
 use crate::control::clik::ClikConfig;
+use crate::control::stack::{InnerLoop, OuterLoop};
 use crate::control::{AdpAdmittance, SinusoidTorque, StackConfig};
 use crate::model::Model;
 use crate::sim::{self, Record, RunOptions, RunResult};
@@ -76,8 +77,10 @@ pub fn optimal_gain(s: &Scenario) -> Result<[f64; 2], TaskError> {
     Ok([sol.k[(0, 0)], sol.k[(0, 1)]])
 }
 
-/// Build the paper's controller for the scenario with gain `k`; `probing`
-/// turns the modification off and adds the probe to the x reference.
+/// Build the paper's controller for the scenario with gain `k` — or, by
+/// `controller.kind`, one of its baselines (computed torque in place of the
+/// critic, a fixed admittance in place of (16)); `probing` turns the
+/// modification off and adds the probe to the x reference.
 pub fn build_stack(
     s: &Scenario,
     model: &Arc<Model>,
@@ -108,6 +111,25 @@ pub fn build_stack(
             dt: s.timing.control_period,
             workspace: (inner + margin, (reach - margin).max(inner + margin)),
             enabled: !probing,
+        },
+        outer: match s.controller.kind {
+            super::ControllerKind::FixedAdmittance if !probing => {
+                OuterLoop::Fixed(FixedAdmittanceConfig {
+                    mass: s.fixed_admittance.mass,
+                    damping: s.fixed_admittance.damping,
+                    stiffness: s.fixed_admittance.stiffness,
+                    dt: s.timing.control_period,
+                    workspace: (inner + margin, (reach - margin).max(inner + margin)),
+                })
+            }
+            _ => OuterLoop::Optimal,
+        },
+        inner: match s.controller.kind {
+            super::ControllerKind::ComputedTorque => InnerLoop::ComputedTorque {
+                natural_frequency: s.computed_torque.natural_frequency,
+                damping_ratio: s.computed_torque.damping_ratio,
+            },
+            _ => InnerLoop::Critic,
         },
         clik: ClikConfig {
             kf: s.clik.kf,
@@ -292,15 +314,21 @@ pub fn run_task(
         max_joint_speed: s.timing.max_joint_speed,
     };
     let (result, weights, nodes, clamped) = match s.controller.kind {
-        super::ControllerKind::Adp => {
+        super::ControllerKind::Adp
+        | super::ControllerKind::ComputedTorque
+        | super::ControllerKind::FixedAdmittance => {
             let mut ctrl = build_stack(s, model, k, false)?;
             ctrl.reserve_weight_log((s.timing.duration / s.timing.control_period) as u64);
             let r = sim::run(plant.as_mut(), &mut ctrl, &opts);
             (
                 r,
                 ctrl.weight_log().to_vec(),
-                ctrl.critic().nodes(),
-                ctrl.modifier().clamped_steps(),
+                if s.controller.kind == super::ControllerKind::ComputedTorque {
+                    0
+                } else {
+                    ctrl.critic().nodes()
+                },
+                ctrl.clamped_steps(),
             )
         }
         super::ControllerKind::OpenLoop => {
@@ -361,7 +389,8 @@ pub struct Summary {
     pub tracking_rms_before_contact_m: [f64; 2],
     /// `∫ (Q_E1 (x − x_d)² + R_E F²) dt` over the run, eq. (9).
     pub cost_admittance: f64,
-    /// `∫ (ψ(s) + U(τ)) dt` over the run, eq. (19).
+    /// `∫ (ψ(s) + U(τ)) dt` over the run, eq. (19) (NaN, `null` in JSON,
+    /// for controllers without the critic).
     pub cost_critic: f64,
     /// The gain used, `[K_e1, K_e2]`.
     pub ke: [f64; 2],
@@ -465,7 +494,7 @@ fn summarise(
         let e = x[i] - xd[i];
         cost_adm += (s.admittance.q_e1 * e * e + s.admittance.r_e * fx[i] * fx[i]) * dt;
     }
-    let cost_critic = if has("psi") {
+    let cost_critic = if has("psi") && nodes > 0 {
         col("psi")
             .iter()
             .zip(col("control_cost"))
@@ -496,8 +525,14 @@ fn summarise(
     };
     let ke_opt = optimal_gain(s)?;
     // Steady contact with x_d → 0: K1 x = −F = −G_E (x0 − x)  ⇒  x = G_E x0 / (G_E − K1).
-    let predicted = if s.surface.stiffness - k[0] != 0.0 {
-        let xs = s.surface.stiffness * s.surface.x0 / (s.surface.stiffness - k[0]);
+    // With the fixed admittance: K_a x = G_E (x0 − x)  ⇒  x = G_E x0 / (G_E + K_a).
+    let k1 = if s.controller.kind == super::ControllerKind::FixedAdmittance {
+        -s.fixed_admittance.stiffness
+    } else {
+        k[0]
+    };
+    let predicted = if s.surface.stiffness - k1 != 0.0 {
+        let xs = s.surface.stiffness * s.surface.x0 / (s.surface.stiffness - k1);
         Some(s.surface.x0 - xs)
     } else {
         None
@@ -505,7 +540,7 @@ fn summarise(
     Ok(Summary {
         plant: kind.as_str().into(),
         scenario: s.name.clone(),
-        controller: format!("{:?}", s.controller.kind).to_lowercase(),
+        controller: s.controller.kind.as_str().into(),
         duration_s: s.timing.duration,
         control_period_s: dt,
         steps: r.steps,

@@ -6,9 +6,14 @@
 //!   `K_e^pro` from measured `ξ` and `F`.
 //! - [`TrajectoryModifier`]: the law (16), latched at first contact and
 //!   low-pass filtered.
+//! - [`FixedAdmittance`]: the baseline a reviewer asks for, a fixed
+//!   mass–damper–spring admittance in place of (16).
 
 pub mod are;
+pub mod fixed;
 pub mod pi;
+
+pub use fixed::{FixedAdmittance, FixedAdmittanceConfig};
 
 use nalgebra::DMatrix;
 
@@ -177,25 +182,11 @@ impl TrajectoryModifier {
         } else {
             0.0
         };
-        let mut x_r = [x_d[0] + self.filtered, x_d[1]];
-        let mut xr_dot = [xd_dot[0] + rate, xd_dot[1]];
-        let radius = x_r[0].hypot(x_r[1]);
-        let (lo, hi) = self.cfg.workspace;
-        let clamped = !(lo..=hi).contains(&radius) || !radius.is_finite();
+        let x_r = [x_d[0] + self.filtered, x_d[1]];
+        let xr_dot = [xd_dot[0] + rate, xd_dot[1]];
+        let (x_r, xr_dot, clamped) = clamp_to_workspace(x_r, xr_dot, self.cfg.workspace);
         if clamped {
             self.clamped_steps += 1;
-            let target_r = radius.clamp(lo, hi);
-            let scale = if radius > 1e-12 && radius.is_finite() {
-                target_r / radius
-            } else {
-                0.0
-            };
-            x_r = if scale > 0.0 {
-                [x_r[0] * scale, x_r[1] * scale]
-            } else {
-                [target_r, 0.0]
-            };
-            xr_dot = [0.0, 0.0];
         }
         ModifierOutput {
             x_r,
@@ -205,6 +196,34 @@ impl TrajectoryModifier {
             clamped,
         }
     }
+}
+
+/// Pull a task-space reference `x_r` (m) that lies outside the reachable
+/// annulus `workspace = (r_min, r_max)` about the base (m) back onto it,
+/// radially; a clamped reference gets zero rate. Returns `(x_r, ẋ_r,
+/// clamped)`. A non-finite `x_r` is clamped to `(r_min, 0)`.
+pub fn clamp_to_workspace(
+    x_r: [f64; 2],
+    xr_dot: [f64; 2],
+    workspace: (f64, f64),
+) -> ([f64; 2], [f64; 2], bool) {
+    let radius = x_r[0].hypot(x_r[1]);
+    let (lo, hi) = workspace;
+    if (lo..=hi).contains(&radius) {
+        return (x_r, xr_dot, false);
+    }
+    let target_r = radius.clamp(lo, hi);
+    let scale = if radius > 1e-12 && radius.is_finite() {
+        target_r / radius
+    } else {
+        0.0
+    };
+    let x = if scale > 0.0 {
+        [x_r[0] * scale, x_r[1] * scale]
+    } else {
+        [if target_r.is_finite() { target_r } else { lo }, 0.0]
+    };
+    (x, [0.0, 0.0], true)
 }
 
 #[cfg(test)]
