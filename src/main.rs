@@ -211,6 +211,10 @@ fn run(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
             }
             let s = Scenario::load(scenario.as_deref(), &set)?;
             let out = out.unwrap_or_else(|| PathBuf::from("runs").join(&s.name));
+            let _ = ctrlc::set_handler(|| {
+                eprintln!("interrupted: stopping the run and writing what it recorded");
+                adpsim::sim::request_stop();
+            });
             let summary = jobs::run(
                 &s,
                 plant,
@@ -224,6 +228,8 @@ fn run(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
             println!("  wrote {}", out.display());
             Ok(if summary.completed {
                 ExitCode::SUCCESS
+            } else if adpsim::sim::stop_requested() {
+                ExitCode::from(130)
             } else {
                 ExitCode::FAILURE
             })

@@ -10,6 +10,29 @@ use crate::control::Controller;
 use crate::plant::{Plant, PlantError};
 use std::io::Write;
 use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// Process-wide stop request (set by a Ctrl-C handler through
+/// [`request_stop`]); every [`run`] polls it every 64 control steps.
+static STOP_REQUESTED: AtomicBool = AtomicBool::new(false);
+
+/// Ask every [`run`] in progress (and every later one) to stop at its next
+/// check: it ends with `completed = false` and the stop reason
+/// `interrupted at t = … s`, keeping the rows recorded so far. Safe to call
+/// from a signal handler thread.
+pub fn request_stop() {
+    STOP_REQUESTED.store(true, Ordering::Relaxed);
+}
+
+/// Whether [`request_stop`] has been called (and not [`clear_stop`]).
+pub fn stop_requested() -> bool {
+    STOP_REQUESTED.load(Ordering::Relaxed)
+}
+
+/// Withdraw a stop request.
+pub fn clear_stop() {
+    STOP_REQUESTED.store(false, Ordering::Relaxed);
+}
 
 /// Runner settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -156,7 +179,8 @@ pub fn base_columns(n: usize) -> Vec<String> {
 /// Stops early, with `completed = false` and a `stop_reason` naming the
 /// signal and time, when the plant reports divergence, or when a command,
 /// a joint angle or a joint speed is non-finite or a speed exceeds
-/// `opts.max_joint_speed`; rows up to the stop are kept.
+/// `opts.max_joint_speed`, or when [`request_stop`] was called; rows up to
+/// the stop are kept.
 pub fn run(plant: &mut dyn Plant, controller: &mut dyn Controller, opts: &RunOptions) -> RunResult {
     let n = plant.dof();
     let dt = plant.control_period();
@@ -175,6 +199,10 @@ pub fn run(plant: &mut dyn Plant, controller: &mut dyn Controller, opts: &RunOpt
     let mut taken = 0;
     for k in 0..steps {
         let obs = plant.observation();
+        if k % 64 == 0 && stop_requested() {
+            stop_reason = Some(format!("interrupted at t = {:.4} s", obs.t));
+            break;
+        }
         if let Some(reason) = check_state(obs, opts.max_joint_speed) {
             stop_reason = Some(reason);
             break;

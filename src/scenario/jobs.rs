@@ -330,13 +330,9 @@ pub fn describe(s: &task::Summary) -> String {
     o
 }
 
-/// Write a task run's files (timeseries, weights, summary, Figs. 4–5) into `out`.
-pub fn write_task_outputs(
-    s: &Scenario,
-    run: &task::TaskRun,
-    out: &Path,
-) -> Result<(), Box<dyn std::error::Error>> {
-    std::fs::create_dir_all(out)?;
+/// The rows of a run that `timeseries.csv` holds: every
+/// `output.log_every`-th control step.
+pub fn logged_record(s: &Scenario, run: &task::TaskRun) -> crate::sim::Record {
     let mut record = run.result.record.clone();
     let every = s.output.log_every;
     if every > 1 {
@@ -349,10 +345,20 @@ pub fn write_task_outputs(
             .copied()
             .collect();
     }
-    record.write_csv(&out.join("timeseries.csv"))?;
+    record
+}
+
+/// Write a task run's files (timeseries, weights, summary, Figs. 4–5) into `out`.
+pub fn write_task_outputs(
+    s: &Scenario,
+    run: &task::TaskRun,
+    out: &Path,
+) -> Result<(), Box<dyn std::error::Error>> {
+    std::fs::create_dir_all(out)?;
+    logged_record(s, run).write_csv(&out.join("timeseries.csv"))?;
     write_weights(&out.join("weights.csv"), &run.weights, run.nodes)?;
     write_json(&out.join("summary.json"), &run.summary)?;
-    if s.output.plots && run.nodes > 0 {
+    if s.output.plots && s.controller.kind != super::ControllerKind::OpenLoop {
         let rec = &run.result.record;
         crate::plot::fig4_tracking(&out.join("fig4_tracking.png"), rec, &run.summary.plant)?;
         crate::plot::fig5_control(

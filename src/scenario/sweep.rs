@@ -77,6 +77,11 @@ pub struct SweepFile {
     /// A seeded random sample instead of a grid.
     #[serde(default)]
     pub random: Option<RandomSample>,
+    /// Also write each run's `timeseries.csv` into its run folder (default
+    /// false: a sweep keeps only the summaries). The file is byte-identical
+    /// to the one `adpsim run` writes for the same scenario.
+    #[serde(default)]
+    pub timeseries: bool,
 }
 
 fn default_name() -> String {
@@ -288,7 +293,12 @@ fn run_one(sweep: &SweepFile, base: &str, run: &PlannedRun, dir: &Path) -> RunRo
         let s = Scenario::from_toml_str(base, &sets)?;
         let model = s.load_model()?;
         let (k, learned) = task::resolve_gain(&s, sweep.plant, &model)?;
-        Ok(task::run_task(&s, sweep.plant, &model, k, learned)?)
+        let r = task::run_task(&s, sweep.plant, &model, k, learned)?;
+        if sweep.timeseries {
+            std::fs::create_dir_all(dir)?;
+            super::jobs::logged_record(&s, &r).write_csv(&dir.join("timeseries.csv"))?;
+        }
+        Ok(r)
     })();
     match result {
         Ok(r) => {

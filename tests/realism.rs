@@ -1,0 +1,504 @@
+//! Sensor and actuator imperfections, the baselines, reproducibility of
+//! noisy runs and Ctrl-C: issue 5's realism and robustness items.
+
+use adpsim::control::Controller;
+use adpsim::plant::{
+    AnalyticConfig, AnalyticPlant, Imperfect, ImperfectConfig, Observation, Plant,
+};
+use adpsim::scenario::{task, ControllerKind, PlantKind, Scenario};
+use std::path::PathBuf;
+use std::process::Command;
+use std::sync::Arc;
+
+fn adpsim() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_adpsim"))
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let p = std::env::temp_dir().join(format!("adpsim-realism-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&p);
+    p
+}
+
+fn model() -> Arc<adpsim::model::Model> {
+    Scenario::default().load_model().unwrap()
+}
+
+/// The analytic arm at rest, pressed 10 mm into a stiff surface (so the
+/// true force is a known constant `G_E · 0.01` while it holds still) or in
+/// free space.
+fn analytic(surface: bool) -> Box<dyn Plant + Send> {
+    let m = model();
+    let s = Scenario::default();
+    let mut cfg = s.plant_config(&m);
+    if !surface {
+        cfg.surface = None;
+    }
+    Box::new(AnalyticPlant::new(m, cfg, AnalyticConfig::default()).unwrap())
+}
+
+fn readings(p: &mut dyn Plant, steps: usize) -> Vec<[f64; 3]> {
+    let zero = vec![0.0; p.dof()];
+    (0..steps)
+        .map(|_| {
+            let f = p.observation().force;
+            p.step(&zero).unwrap();
+            [f.x, f.y, f.z]
+        })
+        .collect()
+}
+
+fn mean_std(v: &[f64]) -> (f64, f64) {
+    let n = v.len() as f64;
+    let m = v.iter().sum::<f64>() / n;
+    let var = v.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (n - 1.0);
+    (m, var.sqrt())
+}
+
+#[test]
+fn force_noise_has_its_std_bias_its_mean_and_the_filter_its_variance_ratio() {
+    let (sigma, bias) = (0.01, [0.003, -0.002, 0.0]);
+    let cfg = ImperfectConfig {
+        force_noise_std: sigma,
+        force_bias: bias,
+        seed: 42,
+        ..ImperfectConfig::default()
+    };
+    let mut p = Imperfect::new(analytic(false), cfg.clone()).unwrap();
+    let r = readings(&mut p, 20_000);
+    for a in 0..3 {
+        let (m, s) = mean_std(&r.iter().map(|v| v[a]).collect::<Vec<_>>());
+        // Mean within 4 standard errors, std within 3 %.
+        assert!(
+            (m - bias[a]).abs() < 4.0 * sigma / 20_000f64.sqrt(),
+            "axis {a}: mean {m}"
+        );
+        assert!((s / sigma - 1.0).abs() < 0.03, "axis {a}: std {s}");
+    }
+    // Axes are independent: correlation of x and y noise is small.
+    let (mx, sx) = mean_std(&r.iter().map(|v| v[0]).collect::<Vec<_>>());
+    let (my, sy) = mean_std(&r.iter().map(|v| v[1]).collect::<Vec<_>>());
+    let corr =
+        r.iter().map(|v| (v[0] - mx) * (v[1] - my)).sum::<f64>() / (r.len() as f64 * sx * sy);
+    assert!(corr.abs() < 0.05, "correlation {corr}");
+    // Same seed: the same sequence; another seed: another one.
+    let again = readings(
+        &mut Imperfect::new(analytic(false), cfg.clone()).unwrap(),
+        100,
+    );
+    assert_eq!(&again[..], &r[..100]);
+    let other = readings(
+        &mut Imperfect::new(
+            analytic(false),
+            ImperfectConfig {
+                seed: 43,
+                ..cfg.clone()
+            },
+        )
+        .unwrap(),
+        100,
+    );
+    assert_ne!(&other[..], &r[..100]);
+    // A first-order filter y += α (u − y) on white noise leaves variance
+    // α / (2 − α) of it; α = 1 − e^(−dt/τ).
+    let tau = 0.01;
+    let mut p = Imperfect::new(
+        analytic(false),
+        ImperfectConfig {
+            force_filter_time_constant: tau,
+            ..cfg
+        },
+    )
+    .unwrap();
+    let r = readings(&mut p, 40_000);
+    let alpha: f64 = 1.0 - (-1e-3f64 / tau).exp();
+    let (_, s) = mean_std(&r[1000..].iter().map(|v| v[0]).collect::<Vec<_>>());
+    let expect = sigma * (alpha / (2.0 - alpha)).sqrt();
+    assert!(
+        (s / expect - 1.0).abs() < 0.06,
+        "filtered std {s}, expected {expect}"
+    );
+}
+
+#[test]
+fn the_filter_lags_a_true_force_change_by_its_time_constant() {
+    // The arm starts on the surface face and sinks in: the true force rises.
+    // The filtered reading follows the true one, one time constant late.
+    let tau = 0.02;
+    let mut truth = analytic(true);
+    let mut filt = Imperfect::new(
+        analytic(true),
+        ImperfectConfig {
+            force_filter_time_constant: tau,
+            ..ImperfectConfig::default()
+        },
+    )
+    .unwrap();
+    let push = vec![3.0, 1.0];
+    let (mut ft, mut ff) = (Vec::new(), Vec::new());
+    for _ in 0..4000 {
+        ft.push(truth.observation().force.x);
+        ff.push(filt.observation().force.x);
+        truth.step(&push).unwrap();
+        filt.step(&push).unwrap();
+    }
+    assert!(ft.iter().any(|f| *f > 1e-3), "the arm reached the surface");
+    // Where the true force ramps, the filtered one is lower, and the filter
+    // output equals the discrete filter applied to the true force.
+    let alpha = 1.0 - (-1e-3f64 / tau).exp();
+    let mut y = ft[0];
+    for k in 1..ft.len() {
+        y += alpha * (ft[k] - y);
+        assert!((ff[k] - y).abs() < 1e-12, "step {k}: {} vs {y}", ff[k]);
+    }
+}
+
+#[test]
+fn torque_delay_applies_each_command_k_steps_late() {
+    let k = 3;
+    let mut p = Imperfect::new(
+        analytic(false),
+        ImperfectConfig {
+            torque_delay_steps: k,
+            ..ImperfectConfig::default()
+        },
+    )
+    .unwrap();
+    let cmds: Vec<Vec<f64>> = (0..20)
+        .map(|i| vec![0.1 * i as f64, -0.05 * i as f64])
+        .collect();
+    for (i, c) in cmds.iter().enumerate() {
+        p.step(c).unwrap();
+        let expect = if i >= k {
+            cmds[i - k].clone()
+        } else {
+            vec![0.0, 0.0]
+        };
+        assert_eq!(p.applied_torque(), &expect[..], "step {i}");
+    }
+}
+
+#[test]
+fn out_of_range_imperfections_are_refused() {
+    for cfg in [
+        ImperfectConfig {
+            force_noise_std: -1.0,
+            ..ImperfectConfig::default()
+        },
+        ImperfectConfig {
+            force_bias: [f64::NAN, 0.0, 0.0],
+            ..ImperfectConfig::default()
+        },
+        ImperfectConfig {
+            force_filter_time_constant: f64::INFINITY,
+            ..ImperfectConfig::default()
+        },
+    ] {
+        let e = Imperfect::new(analytic(false), cfg).err().expect("refused");
+        assert!(e.to_string().contains("force_"), "{e}");
+    }
+}
+
+/// Free swing from a start rate with joint friction, on both plants.
+fn swing(kind: PlantKind, friction: f64) -> (Vec<f64>, f64) {
+    let s = Scenario::from_toml_str(
+        "",
+        &[
+            "surface.enabled=false".into(),
+            "robot.qd0=[2.0, -3.0]".into(),
+            format!("actuator.joint_friction={friction}"),
+        ],
+    )
+    .unwrap();
+    let m = s.load_model().unwrap();
+    let mut p = s.build_plant(kind, &m).unwrap();
+    let zero = vec![0.0; 2];
+    for _ in 0..2000 {
+        p.step(&zero).unwrap();
+    }
+    let o: &Observation = p.observation();
+    let ke: f64 = o.qd.iter().map(|v| v * v).sum();
+    (o.q.clone(), ke)
+}
+
+#[test]
+fn joint_friction_slows_both_plants_alike() {
+    let (qa0, ka0) = swing(PlantKind::Analytic, 0.0);
+    let (qa, ka) = swing(PlantKind::Analytic, 0.05);
+    let (qr, kr) = swing(PlantKind::Rapier, 0.05);
+    // Friction matters: the swing ends elsewhere, slower.
+    let moved: f64 = qa0
+        .iter()
+        .zip(&qa)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    assert!(moved > 0.05, "friction changed q(2 s) by only {moved} rad");
+    assert!(ka < 0.8 * ka0, "rates² {ka} with friction vs {ka0} without");
+    // And the two plants agree on it (as they do without friction).
+    let diff: f64 = qa
+        .iter()
+        .zip(&qr)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    assert!(diff < 5e-3, "analytic vs Rapier with friction: {diff} rad");
+    assert!((ka - kr).abs() < 0.02 * ka, "{ka} vs {kr}");
+}
+
+#[test]
+fn baselines_complete_and_settle_where_their_laws_say() {
+    let m = model();
+    for kind in [
+        ControllerKind::ComputedTorque,
+        ControllerKind::FixedAdmittance,
+    ] {
+        let mut s = Scenario::default();
+        s.controller.kind = kind;
+        let k = task::optimal_gain(&s).unwrap();
+        let run = task::run_task(&s, PlantKind::Analytic, &m, k, None).unwrap();
+        let sm = &run.summary;
+        assert!(sm.completed, "{kind:?}: {:?}", sm.stop_reason);
+        assert_eq!(sm.controller, kind.as_str());
+        let onset = sm.contact_onset_s.expect("contact");
+        assert!((onset - 4.2).abs() < 0.05, "{kind:?}: onset {onset}");
+        // Law (16) with K_e^opt: x0 (1 − 1/√2); fixed admittance: x0 K_a / (K_a + G_E).
+        let x0 = s.surface.x0;
+        let expect = match kind {
+            ControllerKind::FixedAdmittance => {
+                let (ka, ge) = (s.fixed_admittance.stiffness, s.surface.stiffness);
+                x0 * ka / (ka + ge)
+            }
+            _ => x0 * (1.0 - 0.5f64.sqrt()),
+        };
+        let pen = sm.steady_penetration_m;
+        assert!(
+            ((pen - expect) / expect).abs() < 0.05,
+            "{kind:?}: {pen} vs {expect}"
+        );
+        assert!(sm.max_abs_torque.iter().all(|t| *t <= s.robot.torque_limit));
+        assert!(
+            sm.tracking_rms_m[0] < 2e-3,
+            "{kind:?}: {:?}",
+            sm.tracking_rms_m
+        );
+    }
+    // Computed torque does not use the critic: no cost (19), no weights.
+    let mut s = Scenario::default();
+    s.controller.kind = ControllerKind::ComputedTorque;
+    let run = task::run_task(
+        &s,
+        PlantKind::Analytic,
+        &m,
+        task::optimal_gain(&s).unwrap(),
+        None,
+    )
+    .unwrap();
+    assert!(run.summary.cost_critic.is_nan());
+    assert_eq!(run.nodes, 0);
+}
+
+#[test]
+fn computed_torque_alone_cancels_the_dynamics_on_the_reference() {
+    // The block alone, fixed inputs, no plant: with the arm on its joint
+    // reference (q = q_r, q̇ = q̇_r of the first step), computed torque
+    // commands C q̇ + G + M q̈_r (the PD terms vanish), and q̈_r starts
+    // near zero (filtered), so τ ≈ C(q, q̇) q̇ + G(q).
+    let mut s = Scenario::default();
+    s.controller.kind = ControllerKind::ComputedTorque;
+    let m = model();
+    let k = task::optimal_gain(&s).unwrap();
+    let q_r0 =
+        adpsim::control::clik::inverse_kinematics(&m, s.reference.at(0.0).0, &s.robot.q0).unwrap();
+    let first = |obs: &Observation| {
+        let mut ctrl = task::build_stack(&s, &m, k, false).unwrap();
+        let names = ctrl.signal_names();
+        let mut tau = vec![0.0; 2];
+        ctrl.compute(obs, &mut tau);
+        let mut sig = vec![0.0; names.len()];
+        ctrl.write_signals(&mut sig);
+        let at = |n: &str| sig[names.iter().position(|x| x == n).unwrap()];
+        (tau, [at("q_r0"), at("q_r1")], [at("qd_r0"), at("qd_r1")])
+    };
+    let mut obs = Observation::zeros(2);
+    obs.q = q_r0.clone();
+    let (_, qr, qdr) = first(&obs);
+    obs.q = qr.to_vec();
+    obs.qd = qdr.to_vec();
+    let (tau, qr2, qdr2) = first(&obs);
+    assert_eq!(
+        (qr, qdr),
+        (qr2, qdr2),
+        "the first CLIK step depends only on the reference"
+    );
+    let mut data = adpsim::model::Data::new(&m);
+    let bias = adpsim::model::bias_torques(&m, &mut data, &obs.q, &obs.qd).clone();
+    assert!(
+        bias.iter().any(|b| b.abs() > 1e-3),
+        "a test with C q̇ + G = 0 proves little"
+    );
+    for i in 0..2 {
+        assert!(
+            (tau[i] - bias[i]).abs() < 0.02,
+            "joint {i}: τ {} vs C q̇ + G = {}",
+            tau[i],
+            bias[i]
+        );
+    }
+    // Far off the reference, the command saturates at exactly ±A.
+    obs.q = vec![q_r0[0] + 1.0, q_r0[1] - 1.0];
+    obs.qd = vec![0.0; 2];
+    let (tau, _, _) = first(&obs);
+    assert!(
+        tau.iter().all(|t| t.abs() == s.robot.torque_limit),
+        "{tau:?}"
+    );
+}
+
+fn run_cli(dir: &std::path::Path, sets: &[&str]) -> std::process::Output {
+    let mut c = adpsim();
+    c.args(["run", "--plant", "analytic", "--out"]).arg(dir);
+    for s in sets {
+        c.args(["--set", s]);
+    }
+    c.output().unwrap()
+}
+
+#[test]
+fn seeded_noisy_runs_are_byte_identical_alone_and_in_a_parallel_sweep() {
+    let sets = [
+        "timing.duration=5.0",
+        "sensor.noise_std=0.002",
+        "sensor.filter_time_constant=0.005",
+        "sensor.bias=[0.001, 0.0, 0.0]",
+        "actuator.delay_steps=2",
+        "actuator.joint_friction=0.01",
+        "output.plots=false",
+    ];
+    let (a, b, c) = (tmp("noisy-a"), tmp("noisy-b"), tmp("noisy-c"));
+    let seeded = |seed: u64| {
+        let mut v: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+        v.push(format!("sensor.seed={seed}"));
+        v
+    };
+    for (dir, seed) in [(&a, 7), (&b, 7), (&c, 8)] {
+        let v = seeded(seed);
+        let out = run_cli(dir, &v.iter().map(String::as_str).collect::<Vec<_>>());
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    let ts = |d: &PathBuf| std::fs::read(d.join("timeseries.csv")).unwrap();
+    assert_eq!(ts(&a), ts(&b), "same seed, different bytes");
+    assert_ne!(ts(&a), ts(&c), "another seed gave the same run");
+    // The noise reaches the controller: the sensed force differs between
+    // seeds while the arm is still in free space.
+    let text = String::from_utf8(ts(&a)).unwrap();
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    let fx = header.iter().position(|h| *h == "fx").unwrap();
+    let first: f64 = text
+        .lines()
+        .nth(10)
+        .unwrap()
+        .split(',')
+        .nth(fx)
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!(first != 0.0 && first.abs() < 0.02, "fx = {first}");
+    // The same two seeds inside a parallel sweep give the same bytes.
+    let sweep_dir = tmp("noisy-sweep");
+    std::fs::create_dir_all(&sweep_dir).unwrap();
+    let file = sweep_dir.join("noisy.toml");
+    let set_list = sets
+        .iter()
+        .map(|s| format!("{s:?}"))
+        .collect::<Vec<_>>()
+        .join(", ");
+    std::fs::write(
+        &file,
+        format!(
+            "name = \"noisy\"\nplant = \"analytic\"\ntimeseries = true\nset = [{set_list}]\n[grid]\n\"sensor.seed\" = [7, 8]\n"
+        ),
+    )
+    .unwrap();
+    let out = adpsim()
+        .args(["sweep"])
+        .arg(&file)
+        .args(["--jobs", "2", "--out"])
+        .arg(sweep_dir.join("out"))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let mut found = Vec::new();
+    for e in std::fs::read_dir(sweep_dir.join("out").join("runs")).unwrap() {
+        let p = e.unwrap().path().join("timeseries.csv");
+        if p.exists() {
+            found.push(std::fs::read(p).unwrap());
+        }
+    }
+    assert_eq!(found.len(), 2, "one timeseries per run");
+    assert!(
+        found.contains(&ts(&a)),
+        "seed 7 in the sweep differs from the run alone"
+    );
+    assert!(
+        found.contains(&ts(&c)),
+        "seed 8 in the sweep differs from the run alone"
+    );
+}
+
+#[cfg(unix)]
+#[test]
+fn ctrl_c_stops_a_run_and_keeps_what_it_recorded() {
+    let dir = tmp("ctrl-c");
+    let child = adpsim()
+        .args([
+            "run",
+            "--plant",
+            "rapier",
+            "--set",
+            "timing.duration=600",
+            "--out",
+        ])
+        .arg(&dir)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    // SAFETY: sending SIGINT to our own child process.
+    let rc = unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGINT) };
+    assert_eq!(rc, 0);
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(130),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let sum: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(sum["completed"], false);
+    let reason = sum["stop_reason"].as_str().unwrap();
+    assert!(reason.starts_with("interrupted at t ="), "{reason}");
+    let rows = std::fs::read_to_string(dir.join("timeseries.csv"))
+        .unwrap()
+        .lines()
+        .count()
+        - 1;
+    assert!(rows > 10 && rows < 600_000, "{rows} rows");
+    assert_eq!(rows as u64, sum["steps"].as_u64().unwrap());
+    // No temporary files left behind.
+    for e in std::fs::read_dir(&dir).unwrap() {
+        let name = e.unwrap().file_name().to_string_lossy().to_string();
+        assert!(
+            !name.ends_with(".tmp") && !name.contains("partial"),
+            "{name}"
+        );
+    }
+}
