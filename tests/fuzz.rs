@@ -1,0 +1,251 @@
+//! Fuzzing the loaders: random bytes, random TOML and mutated URDF must
+//! give `Ok` or a clear error, never a panic — 10,000 cases each.
+//!
+//! Property tests with `proptest` (a failing case is shrunk and printed).
+//! Each case calls the loader inside `catch_unwind`, so a panic is reported
+//! as the failing input rather than aborting the run.
+
+use adpsim::model::Model;
+use adpsim::scenario::Scenario;
+use proptest::prelude::*;
+use std::panic::{catch_unwind, AssertUnwindSafe};
+
+const CASES: u32 = 10_000;
+
+const URDF: &str = include_str!("../urdf/two_link_planar.urdf");
+
+/// Every `section.key` of the default scenario, with its default value.
+fn scenario_keys() -> Vec<(String, String, toml::Value)> {
+    let t: toml::Table = toml::Value::try_from(Scenario::default())
+        .unwrap()
+        .as_table()
+        .unwrap()
+        .clone();
+    let mut out = Vec::new();
+    for (sec, v) in &t {
+        match v {
+            toml::Value::Table(sub) => {
+                for (k, v) in sub {
+                    out.push((sec.clone(), k.clone(), v.clone()));
+                }
+            }
+            other => out.push((String::new(), sec.clone(), other.clone())),
+        }
+    }
+    out
+}
+
+/// A random TOML value: numbers of every sign and size (NaN and inf
+/// included), strings, booleans, arrays, tables.
+fn value() -> impl Strategy<Value = String> {
+    let leaf = prop_oneof![
+        any::<i64>().prop_map(|v| v.to_string()),
+        any::<f64>().prop_map(|v| {
+            if v.is_nan() {
+                "nan".to_string()
+            } else if v.is_infinite() {
+                if v > 0.0 { "inf" } else { "-inf" }.to_string()
+            } else {
+                format!("{v:e}")
+            }
+        }),
+        (-10.0..10.0f64).prop_map(|v| format!("{v}")),
+        Just("0".to_string()),
+        Just("-1".to_string()),
+        Just("1e308".to_string()),
+        any::<bool>().prop_map(|b| b.to_string()),
+        "[a-z_]{0,12}".prop_map(|s| format!("{s:?}")),
+        Just("\"two_link_planar\"".to_string()),
+        Just("\"three_link_planar\"".to_string()),
+        Just("\"rk4\"".to_string()),
+        Just("\"computed_torque\"".to_string()),
+    ];
+    leaf.prop_recursive(2, 12, 4, |inner| {
+        prop_oneof![
+            prop::collection::vec(inner.clone(), 0..4).prop_map(|v| format!("[{}]", v.join(", "))),
+            prop::collection::vec(("[a-z_]{1,10}", inner), 0..3).prop_map(|kv| {
+                let body: Vec<String> = kv.iter().map(|(k, v)| format!("{k} = {v}")).collect();
+                format!("{{ {} }}", body.join(", "))
+            }),
+        ]
+    })
+}
+
+/// A random scenario: some real keys (sometimes misspelt) with random
+/// values, grouped under their sections, plus sometimes unknown sections.
+fn scenario_text() -> impl Strategy<Value = String> {
+    let keys = scenario_keys();
+    let n = keys.len();
+    prop::collection::vec((0..n, value(), 0..10u8), 0..8).prop_map(move |entries| {
+        let mut by_section: std::collections::BTreeMap<String, Vec<String>> = Default::default();
+        for (i, v, twist) in entries {
+            let (sec, key, default) = &keys[i];
+            let key = match twist {
+                0 => format!("{key}x"),
+                1 => key.chars().rev().collect(),
+                _ => key.clone(),
+            };
+            // Half the time a value of the right kind: the default, scaled.
+            let v = match (twist, default) {
+                (2..=4, toml::Value::Float(f)) => format!("{:e}", f * (twist as f64 - 3.0) * 7.3),
+                (2..=4, toml::Value::Integer(i)) => format!("{}", i * (twist as i64 - 3) * 1000),
+                _ => v,
+            };
+            let sec = if twist == 9 { format!("{sec}s") } else { sec.clone() };
+            by_section.entry(sec).or_default().push(format!("{key} = {v}"));
+        }
+        let mut text = String::new();
+        if let Some(top) = by_section.remove("") {
+            for l in top {
+                text += &l;
+                text += "\n";
+            }
+        }
+        for (sec, lines) in by_section {
+            text += &format!("[{sec}]\n");
+            for l in lines {
+                text += &l;
+                text += "\n";
+            }
+        }
+        text
+    })
+}
+
+fn load_scenario(text: &str, sets: &[String]) -> Result<(), String> {
+    match catch_unwind(AssertUnwindSafe(|| {
+        Scenario::from_toml_str(text, sets).map(|s| s.load_model().map(|m| s.plant_config(&m)))
+    })) {
+        Ok(_) => Ok(()),
+        Err(_) => Err(format!("panic on scenario {text:?} with {sets:?}")),
+    }
+}
+
+fn load_urdf(text: &str) -> Result<(), String> {
+    match catch_unwind(AssertUnwindSafe(|| Model::from_urdf_str(text, None))) {
+        Ok(_) => Ok(()),
+        Err(_) => Err(format!("panic on URDF {text:?}")),
+    }
+}
+
+/// Mutations of the shipped URDF: numbers replaced by random ones,
+/// attributes or elements cut out, bytes flipped.
+fn urdf_text() -> impl Strategy<Value = String> {
+    let nums: Vec<(usize, usize)> = {
+        let b = URDF.as_bytes();
+        let mut v = Vec::new();
+        let mut i = 0;
+        while i < b.len() {
+            if b[i].is_ascii_digit() || (b[i] == b'-' && i + 1 < b.len() && b[i + 1].is_ascii_digit())
+            {
+                let s = i;
+                while i < b.len() && (b[i].is_ascii_digit() || b"-.eE".contains(&b[i])) {
+                    i += 1;
+                }
+                v.push((s, i));
+            } else {
+                i += 1;
+            }
+        }
+        v
+    };
+    let k = nums.len();
+    let len = URDF.len();
+    prop_oneof![
+        // Replace up to 4 numbers.
+        prop::collection::vec((0..k, value()), 1..5).prop_map(move |reps| {
+            let mut text = URDF.to_string();
+            let mut reps = reps;
+            reps.sort_by_key(|(i, _)| std::cmp::Reverse(*i));
+            reps.dedup_by_key(|(i, _)| *i);
+            for (i, v) in reps {
+                let (a, b) = nums[i];
+                text.replace_range(a..b, v.trim_matches('"'));
+            }
+            text
+        }),
+        // Cut a random span.
+        (0..len, 0..400usize).prop_map(|(a, l)| {
+            let b = (a + l).min(URDF.len());
+            let (a, b) = (floor(a), floor(b));
+            format!("{}{}", &URDF[..a], &URDF[b..])
+        }),
+        // Duplicate a random span (duplicate links, joints, attributes).
+        (0..len, 0..400usize).prop_map(|(a, l)| {
+            let b = (a + l).min(URDF.len());
+            let (a, b) = (floor(a), floor(b));
+            format!("{}{}{}", &URDF[..b], &URDF[a..b], &URDF[b..])
+        }),
+    ]
+}
+
+fn floor(i: usize) -> usize {
+    let mut i = i.min(URDF.len());
+    while !URDF.is_char_boundary(i) {
+        i -= 1;
+    }
+    i
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: CASES, failure_persistence: None, ..ProptestConfig::default() })]
+
+    #[test]
+    fn random_bytes_never_panic_either_loader(bytes in prop::collection::vec(any::<u8>(), 0..512)) {
+        let text = String::from_utf8_lossy(&bytes);
+        prop_assert!(load_scenario(&text, &[]).is_ok(), "{}", load_scenario(&text, &[]).unwrap_err());
+        prop_assert!(load_urdf(&text).is_ok(), "{}", load_urdf(&text).unwrap_err());
+    }
+
+    #[test]
+    fn random_scenarios_never_panic(text in scenario_text()) {
+        prop_assert!(load_scenario(&text, &[]).is_ok(), "{}", load_scenario(&text, &[]).unwrap_err());
+    }
+
+    #[test]
+    fn random_set_overrides_never_panic(
+        i in 0..scenario_keys().len(),
+        v in value(),
+        raw in "[ -~]{0,30}",
+    ) {
+        let keys = scenario_keys();
+        let (sec, key, _) = &keys[i];
+        let full = if sec.is_empty() { key.clone() } else { format!("{sec}.{key}") };
+        for set in [format!("{full}={v}"), raw.clone(), format!("{full}{raw}")] {
+            let sets = vec![set];
+            prop_assert!(load_scenario("", &sets).is_ok(), "{}", load_scenario("", &sets).unwrap_err());
+        }
+    }
+
+    #[test]
+    fn mutated_urdfs_never_panic(text in urdf_text()) {
+        prop_assert!(load_urdf(&text).is_ok(), "{}", load_urdf(&text).unwrap_err());
+    }
+}
+
+#[test]
+fn the_fuzzers_reach_the_interesting_cases() {
+    // The strategies are only worth their 10,000 cases if they produce both
+    // valid and invalid inputs; count them on a sample.
+    use proptest::strategy::ValueTree;
+    use proptest::test_runner::TestRunner;
+    let mut runner = TestRunner::deterministic();
+    let (mut ok, mut err) = (0, 0);
+    for _ in 0..500 {
+        let t = scenario_text().new_tree(&mut runner).unwrap().current();
+        match Scenario::from_toml_str(&t, &[]) {
+            Ok(_) => ok += 1,
+            Err(_) => err += 1,
+        }
+    }
+    assert!(ok > 20 && err > 20, "scenarios: {ok} valid, {err} refused");
+    let (mut ok, mut err) = (0, 0);
+    for _ in 0..500 {
+        let t = urdf_text().new_tree(&mut runner).unwrap().current();
+        match Model::from_urdf_str(&t, None) {
+            Ok(_) => ok += 1,
+            Err(_) => err += 1,
+        }
+    }
+    assert!(ok > 20 && err > 20, "URDFs: {ok} valid, {err} refused");
+}
