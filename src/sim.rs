@@ -99,16 +99,146 @@ impl Record {
         write_atomic(path, |w| {
             writeln!(w, "{}", self.names.join(","))?;
             for row in self.values.chunks_exact(self.names.len()) {
-                for (i, v) in row.iter().enumerate() {
-                    if i > 0 {
-                        w.write_all(b",")?;
-                    }
-                    write!(w, "{v}")?;
-                }
-                w.write_all(b"\n")?;
+                write_csv_row(w, row)?;
             }
             Ok(())
         })
+    }
+}
+
+/// One CSV line of values (shortest round-trip formatting), as
+/// [`Record::write_csv`] and [`CsvStream`] write them.
+fn write_csv_row(w: &mut dyn Write, row: &[f64]) -> std::io::Result<()> {
+    for (i, v) in row.iter().enumerate() {
+        if i > 0 {
+            w.write_all(b",")?;
+        }
+        write!(w, "{v}")?;
+    }
+    w.write_all(b"\n")
+}
+
+/// Receives the rows of a [`run_with_sink`] as they are recorded.
+pub trait RowSink {
+    /// The column names, once, before any rows.
+    fn header(&mut self, names: &[String]);
+    /// Newly recorded rows, row-major, `names.len()` values each: called
+    /// every [`SINK_CHUNK_ROWS`] rows and once at the end with the rest.
+    fn rows(&mut self, rows: &[f64]);
+}
+
+/// Rows per [`RowSink::rows`] call (about 1 s of a 1 kHz run).
+pub const SINK_CHUNK_ROWS: usize = 1024;
+
+/// A CSV file written while the run goes: a background thread formats the
+/// rows [`run_with_sink`] hands over and appends them to `.<name>.partial`
+/// beside `path`, flushed after every chunk, so a crash leaves the data up
+/// to the last chunk (≤ [`SINK_CHUNK_ROWS`] rows short) in the partial
+/// file. [`CsvStream::finish`] syncs it and renames it to `path`; the
+/// bytes equal those of [`Record::write_csv`] for the same rows. Keeps
+/// every `every`-th row (row 0, `every`, `2·every`, …).
+pub struct CsvStream {
+    tx: Option<std::sync::mpsc::SyncSender<StreamMsg>>,
+    handle: Option<std::thread::JoinHandle<std::io::Result<()>>>,
+    partial: std::path::PathBuf,
+    path: std::path::PathBuf,
+    every: usize,
+}
+
+enum StreamMsg {
+    Header(Vec<String>),
+    Rows(Vec<f64>),
+}
+
+impl CsvStream {
+    /// Start a stream to `path` keeping every `every`-th row (≥ 1).
+    pub fn create(path: &Path, every: usize) -> std::io::Result<CsvStream> {
+        let name = path
+            .file_name()
+            .map(|n| n.to_string_lossy().to_string())
+            .unwrap_or_else(|| "stream.csv".into());
+        let partial = path.with_file_name(format!(".{name}.partial"));
+        let file = std::fs::File::create(&partial)?;
+        let (tx, rx) = std::sync::mpsc::sync_channel::<StreamMsg>(64);
+        let every = every.max(1);
+        let handle = std::thread::spawn(move || -> std::io::Result<()> {
+            let mut w = std::io::BufWriter::new(file);
+            let mut width = 0usize;
+            let mut index = 0usize;
+            for msg in rx {
+                match msg {
+                    StreamMsg::Header(names) => {
+                        width = names.len();
+                        writeln!(w, "{}", names.join(","))?;
+                    }
+                    StreamMsg::Rows(values) => {
+                        for row in values.chunks_exact(width.max(1)) {
+                            if index % every == 0 {
+                                write_csv_row(&mut w, row)?;
+                            }
+                            index += 1;
+                        }
+                    }
+                }
+                w.flush()?;
+            }
+            w.into_inner().map_err(|e| e.into_error())?.sync_all()
+        });
+        Ok(CsvStream {
+            tx: Some(tx),
+            handle: Some(handle),
+            partial,
+            path: path.to_path_buf(),
+            every,
+        })
+    }
+
+    /// Rows kept: every this many.
+    pub fn every(&self) -> usize {
+        self.every
+    }
+
+    /// Wait for the writer, then move the file to its final name. On error
+    /// the partial file is left for inspection and the error returned.
+    pub fn finish(mut self) -> std::io::Result<()> {
+        self.tx = None;
+        let r = match self.handle.take() {
+            Some(h) => h
+                .join()
+                .unwrap_or_else(|_| Err(std::io::Error::other("CSV writer thread panicked"))),
+            None => Ok(()),
+        };
+        r?;
+        std::fs::rename(&self.partial, &self.path)
+    }
+
+    fn send(&mut self, msg: StreamMsg) {
+        // A writer that failed has hung up; `finish` reports its error.
+        if let Some(tx) = &self.tx {
+            if tx.send(msg).is_err() {
+                self.tx = None;
+            }
+        }
+    }
+}
+
+impl RowSink for CsvStream {
+    fn header(&mut self, names: &[String]) {
+        self.send(StreamMsg::Header(names.to_vec()));
+    }
+    fn rows(&mut self, rows: &[f64]) {
+        self.send(StreamMsg::Rows(rows.to_vec()));
+    }
+}
+
+impl Drop for CsvStream {
+    fn drop(&mut self) {
+        // Not finished (an error path): stop the writer; the partial file
+        // keeps what was written.
+        self.tx = None;
+        if let Some(h) = self.handle.take() {
+            let _ = h.join();
+        }
     }
 }
 
@@ -182,6 +312,17 @@ pub fn base_columns(n: usize) -> Vec<String> {
 /// `opts.max_joint_speed`, or when [`request_stop`] was called; rows up to
 /// the stop are kept.
 pub fn run(plant: &mut dyn Plant, controller: &mut dyn Controller, opts: &RunOptions) -> RunResult {
+    run_with_sink(plant, controller, opts, None)
+}
+
+/// [`run`], handing the recorded rows to `sink` as they accumulate (every
+/// [`SINK_CHUNK_ROWS`] rows, and the rest at the end).
+pub fn run_with_sink(
+    plant: &mut dyn Plant,
+    controller: &mut dyn Controller,
+    opts: &RunOptions,
+    mut sink: Option<&mut dyn RowSink>,
+) -> RunResult {
     let n = plant.dof();
     let dt = plant.control_period();
     let steps = (opts.duration / dt).round().max(0.0) as u64;
@@ -194,6 +335,10 @@ pub fn run(plant: &mut dyn Plant, controller: &mut dyn Controller, opts: &RunOpt
     let mut values = Vec::with_capacity(width * (steps / log_every + 1) as usize);
     let mut row = vec![0.0; width];
     let mut tau = vec![0.0; n];
+    if let Some(k) = sink.as_deref_mut() {
+        k.header(&names);
+    }
+    let mut sent = 0usize;
     let start = std::time::Instant::now();
     let mut stop_reason = None;
     let mut taken = 0;
@@ -244,6 +389,17 @@ pub fn run(plant: &mut dyn Plant, controller: &mut dyn Controller, opts: &RunOpt
         if logging {
             row[1 + 3 * n..1 + 4 * n].copy_from_slice(plant.applied_torque());
             values.extend_from_slice(&row);
+            if let Some(k) = sink.as_deref_mut() {
+                if values.len() - sent >= SINK_CHUNK_ROWS * width {
+                    k.rows(&values[sent..]);
+                    sent = values.len();
+                }
+            }
+        }
+    }
+    if let Some(k) = sink {
+        if values.len() > sent {
+            k.rows(&values[sent..]);
         }
     }
     RunResult {

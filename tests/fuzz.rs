@@ -91,8 +91,15 @@ fn scenario_text() -> impl Strategy<Value = String> {
                 (2..=4, toml::Value::Integer(i)) => format!("{}", i * (twist as i64 - 3) * 1000),
                 _ => v,
             };
-            let sec = if twist == 9 { format!("{sec}s") } else { sec.clone() };
-            by_section.entry(sec).or_default().push(format!("{key} = {v}"));
+            let sec = if twist == 9 {
+                format!("{sec}s")
+            } else {
+                sec.clone()
+            };
+            by_section
+                .entry(sec)
+                .or_default()
+                .push(format!("{key} = {v}"));
         }
         let mut text = String::new();
         if let Some(top) = by_section.remove("") {
@@ -136,7 +143,8 @@ fn urdf_text() -> impl Strategy<Value = String> {
         let mut v = Vec::new();
         let mut i = 0;
         while i < b.len() {
-            if b[i].is_ascii_digit() || (b[i] == b'-' && i + 1 < b.len() && b[i + 1].is_ascii_digit())
+            if b[i].is_ascii_digit()
+                || (b[i] == b'-' && i + 1 < b.len() && b[i + 1].is_ascii_digit())
             {
                 let s = i;
                 while i < b.len() && (b[i].is_ascii_digit() || b"-.eE".contains(&b[i])) {

@@ -502,3 +502,101 @@ fn ctrl_c_stops_a_run_and_keeps_what_it_recorded() {
         );
     }
 }
+
+#[test]
+fn timeseries_streams_while_running_and_matches_the_record_byte_for_byte() {
+    use adpsim::sim::{CsvStream, Record, RowSink};
+    let dir = tmp("stream");
+    std::fs::create_dir_all(&dir).unwrap();
+    let names: Vec<String> = ["t", "a", "b"].iter().map(|s| s.to_string()).collect();
+    let values: Vec<f64> = (0..3000)
+        .flat_map(|i| [i as f64 * 1e-3, (i as f64).sin(), 1.0 / (i as f64 + 0.7)])
+        .collect();
+    // A "crash": rows handed over, the stream never finished.
+    let path = dir.join("crash.csv");
+    let mut st = CsvStream::create(&path, 1).unwrap();
+    st.header(&names);
+    st.rows(&values[..1024 * 3]);
+    let partial = dir.join(".crash.csv.partial");
+    let mut lines = 0;
+    for _ in 0..500 {
+        lines = std::fs::read_to_string(&partial)
+            .map(|t| t.lines().count())
+            .unwrap_or(0);
+        if lines == 1025 {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+    assert_eq!(
+        lines, 1025,
+        "header + the first chunk are on disk before the run ends"
+    );
+    drop(st);
+    assert!(
+        !path.exists(),
+        "an unfinished stream never takes the final name"
+    );
+    assert_eq!(
+        std::fs::read_to_string(&partial).unwrap().lines().count(),
+        1025
+    );
+    // Finished, in uneven chunks, keeping every 3rd row: the bytes of write_csv.
+    let path = dir.join("whole.csv");
+    let mut st = CsvStream::create(&path, 3).unwrap();
+    st.header(&names);
+    for chunk in values.chunks(3 * 777) {
+        st.rows(chunk);
+    }
+    st.finish().unwrap();
+    let kept: Vec<f64> = values
+        .chunks_exact(3)
+        .step_by(3)
+        .flatten()
+        .copied()
+        .collect();
+    let rec = Record {
+        names: names.clone(),
+        values: kept,
+    };
+    let expect = dir.join("expect.csv");
+    rec.write_csv(&expect).unwrap();
+    assert_eq!(
+        std::fs::read(&path).unwrap(),
+        std::fs::read(&expect).unwrap()
+    );
+    assert!(!dir.join(".whole.csv.partial").exists());
+    // `adpsim run` streams its timeseries: the same bytes as the record.
+    let s = Scenario::from_toml_str(
+        "",
+        &["timing.duration=3.0".into(), "output.log_every=7".into()],
+    )
+    .unwrap();
+    let m = s.load_model().unwrap();
+    let k = task::optimal_gain(&s).unwrap();
+    let run = task::run_task(&s, PlantKind::Analytic, &m, k, None).unwrap();
+    let lib = dir.join("lib.csv");
+    adpsim::scenario::jobs::logged_record(&s, &run)
+        .write_csv(&lib)
+        .unwrap();
+    let cli = dir.join("cli");
+    let out = run_cli(
+        &cli,
+        &[
+            "timing.duration=3.0",
+            "output.log_every=7",
+            "output.plots=false",
+        ],
+    );
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let a = std::fs::read(cli.join("timeseries.csv")).unwrap();
+    assert_eq!(a, std::fs::read(&lib).unwrap());
+    assert_eq!(
+        String::from_utf8(a).unwrap().lines().count(),
+        1 + 3000usize.div_ceil(7)
+    );
+}

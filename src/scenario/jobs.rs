@@ -228,8 +228,25 @@ pub fn run(
 ) -> Result<task::Summary, Box<dyn std::error::Error>> {
     let model = s.load_model()?;
     let (k, learned) = task::resolve_gain(s, kind, &model)?;
-    let mut run = task::run_task(s, kind, &model, k, learned)?;
-    write_task_outputs(s, &run, out)?;
+    // timeseries.csv is written as the run goes (a crash keeps the rows up
+    // to the last second in `.timeseries.csv.partial`).
+    let fresh = !out.exists();
+    std::fs::create_dir_all(out)?;
+    let path = out.join("timeseries.csv");
+    let mut stream = crate::sim::CsvStream::create(&path, s.output.log_every)?;
+    let mut run = match task::run_task_with_sink(s, kind, &model, k, learned, Some(&mut stream)) {
+        Ok(r) => r,
+        Err(e) => {
+            drop(stream);
+            let _ = std::fs::remove_file(path.with_file_name(".timeseries.csv.partial"));
+            if fresh {
+                let _ = std::fs::remove_dir(out);
+            }
+            return Err(e.into());
+        }
+    };
+    stream.finish()?;
+    write_run_files(s, &run, out)?;
     if render.frames || render.video {
         run.summary.render = Some(render_run(s, &model, &run.result.record, out, render));
         write_json(&out.join("summary.json"), &run.summary)?;
@@ -356,6 +373,17 @@ pub fn write_task_outputs(
 ) -> Result<(), Box<dyn std::error::Error>> {
     std::fs::create_dir_all(out)?;
     logged_record(s, run).write_csv(&out.join("timeseries.csv"))?;
+    write_run_files(s, run, out)
+}
+
+/// Write a task run's files other than `timeseries.csv` (weights, summary,
+/// Figs. 4–5) into `out`.
+pub fn write_run_files(
+    s: &Scenario,
+    run: &task::TaskRun,
+    out: &Path,
+) -> Result<(), Box<dyn std::error::Error>> {
+    std::fs::create_dir_all(out)?;
     write_weights(&out.join("weights.csv"), &run.weights, run.nodes)?;
     write_json(&out.join("summary.json"), &run.summary)?;
     if s.output.plots && s.controller.kind != super::ControllerKind::OpenLoop {

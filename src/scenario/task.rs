@@ -307,6 +307,19 @@ pub fn run_task(
     k: [f64; 2],
     learned: Option<LearnedGain>,
 ) -> Result<TaskRun, TaskError> {
+    run_task_with_sink(s, kind, model, k, learned, None)
+}
+
+/// [`run_task`], handing the recorded rows to `sink` as the run goes (e.g.
+/// a [`CsvStream`](crate::sim::CsvStream) writing `timeseries.csv`).
+pub fn run_task_with_sink(
+    s: &Scenario,
+    kind: PlantKind,
+    model: &Arc<Model>,
+    k: [f64; 2],
+    learned: Option<LearnedGain>,
+    sink: Option<&mut dyn sim::RowSink>,
+) -> Result<TaskRun, TaskError> {
     let mut plant = s.build_plant(kind, model)?;
     let opts = RunOptions {
         duration: s.timing.duration,
@@ -319,7 +332,7 @@ pub fn run_task(
         | super::ControllerKind::FixedAdmittance => {
             let mut ctrl = build_stack(s, model, k, false)?;
             ctrl.reserve_weight_log((s.timing.duration / s.timing.control_period) as u64);
-            let r = sim::run(plant.as_mut(), &mut ctrl, &opts);
+            let r = sim::run_with_sink(plant.as_mut(), &mut ctrl, &opts, sink);
             (
                 r,
                 ctrl.weight_log().to_vec(),
@@ -335,7 +348,12 @@ pub fn run_task(
             let mut ctrl = SinusoidTorque {
                 terms: s.open_loop.terms.clone(),
             };
-            (sim::run(plant.as_mut(), &mut ctrl, &opts), Vec::new(), 0, 0)
+            (
+                sim::run_with_sink(plant.as_mut(), &mut ctrl, &opts, sink),
+                Vec::new(),
+                0,
+                0,
+            )
         }
     };
     let summary = summarise(s, kind, &result, k, learned, &weights, nodes, clamped)?;
