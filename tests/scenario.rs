@@ -104,6 +104,26 @@ fn bad_values_name_their_key() {
         ("learning.sample_period=0.0001", "learning.sample_period"),
         ("reference.u_d=0.5", "reference.u_d"),
         ("critic.centres=[]", "critic.centres"),
+        ("sensor.noise_std=-0.001", "sensor.noise_std"),
+        ("sensor.bias=[0.0, nan, 0.0]", "sensor.bias[1]"),
+        (
+            "sensor.filter_time_constant=-1",
+            "sensor.filter_time_constant",
+        ),
+        ("actuator.joint_friction=-0.1", "actuator.joint_friction"),
+        ("fixed_admittance.mass=0", "fixed_admittance.mass"),
+        (
+            "fixed_admittance.stiffness=-1",
+            "fixed_admittance.stiffness",
+        ),
+        (
+            "computed_torque.natural_frequency=0",
+            "computed_torque.natural_frequency",
+        ),
+        (
+            "computed_torque.damping_ratio=-1",
+            "computed_torque.damping_ratio",
+        ),
     ];
     for (set, key) in cases {
         let e = Scenario::from_toml_str("", &[set.to_string()]).unwrap_err();
@@ -126,6 +146,22 @@ fn robot_dependent_values_are_checked_against_the_urdf() {
     let s = Scenario::from_toml_str("", &["robot.q0=[0.1, 4.0]".into()]).unwrap();
     let e = s.load_model().unwrap_err();
     assert!(e.to_string().contains("limits"), "{e}");
+    // A desired trajectory out of reach names the key that puts it there.
+    for (set, want) in [
+        ("reference.y=5.0", "reference.y"),
+        ("reference.x_start=1.5", "reference.x_start"),
+    ] {
+        let s = Scenario::from_toml_str("", &[set.into()]).unwrap();
+        let e = s.load_model().unwrap_err();
+        assert!(
+            matches!(e, ScenarioError::OutOfRange { ref key, .. } if key == key),
+            "{set}: {e}"
+        );
+        assert!(
+            e.to_string().contains(key) && e.to_string().contains("reach"),
+            "{set}: {e}"
+        );
+    }
     let s = Scenario::from_toml_str("", &["robot.urdf=\"no_such_arm\"".into()]).unwrap();
     assert!(s.load_model().is_err());
     let s = Scenario::from_toml_str(

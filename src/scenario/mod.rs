@@ -950,6 +950,28 @@ impl Scenario {
                 }
             }
         }
+        // The desired trajectory runs from (x_start, y) to (0, y): both ends
+        // (and so the segment, the annulus being convex outward) in reach.
+        let (inner, reach) = reach_radii(&model);
+        let base = model.joints[0].origin.translation.vector;
+        for (key, x) in [
+            ("reference.y", 0.0),
+            ("reference.x_start", self.reference.x_start),
+        ] {
+            let r = (x - base.x).hypot(self.reference.y - base.y);
+            if self.controller.kind != ControllerKind::OpenLoop && !(inner..=reach).contains(&r) {
+                return Err(ScenarioError::OutOfRange {
+                    key: key.into(),
+                    value: format!(
+                        "x_d = ({x}, {}) m, {r:.4} m from the base",
+                        self.reference.y
+                    ),
+                    expected: format!(
+                        "a desired trajectory within the arm's reach, {inner:.4}–{reach:.4} m from the base"
+                    ),
+                });
+            }
+        }
         for (i, t) in self.open_loop.terms.iter().enumerate() {
             if t.joint >= n {
                 return Err(ScenarioError::OutOfRange {
@@ -1027,6 +1049,25 @@ impl Scenario {
             Box::new(Imperfect::new(plant, imperfect)?)
         })
     }
+}
+
+/// The reachable annulus of a planar arm about its base, `(r_min, r_max)`, m:
+/// `r_max` = the sum of the link lengths and the end-effector offset;
+/// `r_min` = `|l1 − l2|` for two links, 0 for more.
+pub fn reach_radii(model: &Model) -> (f64, f64) {
+    let reach: f64 = model
+        .joints
+        .iter()
+        .skip(1)
+        .map(|j| j.origin.translation.vector.norm())
+        .sum::<f64>()
+        + model.ee.offset.norm();
+    let inner = if model.dof() == 2 {
+        (model.joints[1].origin.translation.vector.norm() - model.ee.offset.norm()).abs()
+    } else {
+        0.0
+    };
+    (inner, reach)
 }
 
 /// A URDF path, or a built-in arm's name.

@@ -87,19 +87,8 @@ pub fn build_stack(
     k: [f64; 2],
     probing: bool,
 ) -> Result<AdpAdmittance, TaskError> {
-    let reach: f64 = model
-        .joints
-        .iter()
-        .skip(1)
-        .map(|j| j.origin.translation.vector.norm())
-        .sum::<f64>()
-        + model.ee.offset.norm();
+    let (inner, reach) = super::reach_radii(model);
     let margin = s.admittance.workspace_margin;
-    let inner = if model.dof() == 2 {
-        (model.joints[1].origin.translation.vector.norm() - model.ee.offset.norm()).abs()
-    } else {
-        0.0
-    };
     let mut critic = s.critic.clone();
     critic.torque_bound = s.robot.torque_limit;
     let cfg = StackConfig {
