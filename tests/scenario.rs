@@ -158,7 +158,7 @@ fn robot_dependent_values_are_checked_against_the_urdf() {
             "{set}: {e}"
         );
         assert!(
-            e.to_string().contains(key) && e.to_string().contains("reach"),
+            e.to_string().contains(want) && e.to_string().contains("reach"),
             "{set}: {e}"
         );
     }
