@@ -600,3 +600,55 @@ fn timeseries_streams_while_running_and_matches_the_record_byte_for_byte() {
         1 + 3000usize.div_ceil(7)
     );
 }
+
+#[test]
+fn a_diverging_run_stops_at_once_keeps_its_rows_and_exits_non_zero() {
+    // A huge critic learning rate: the weights blow up within a fraction of
+    // a second and the torque command becomes non-finite.
+    let dir = tmp("diverge");
+    let out = run_cli(&dir, &["critic.alpha_h=1e9", "output.plots=false"]);
+    assert_eq!(
+        out.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let sum: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(sum["completed"], false);
+    let reason = sum["stop_reason"].as_str().unwrap();
+    assert!(
+        reason.contains("not finite") && reason.contains("t = "),
+        "{reason}"
+    );
+    let steps = sum["steps"].as_u64().unwrap();
+    assert!(steps > 0 && steps < 20_000, "{steps}");
+    let csv = std::fs::read_to_string(dir.join("timeseries.csv")).unwrap();
+    assert_eq!(
+        csv.lines().count() as u64,
+        1 + steps,
+        "every row up to the stop"
+    );
+    // A joint speed past the bound: an open-loop push with a huge torque bound.
+    let dir = tmp("overspeed");
+    let out = run_cli(
+        &dir,
+        &[
+            "controller.kind=\"open_loop\"",
+            "robot.torque_limit=1e6",
+            "open_loop.terms=[{joint = 0, amplitude = 1e5, frequency = 0.0, phase = 1.5707963}]",
+            "timing.max_joint_speed=50",
+            "surface.enabled=false",
+        ],
+    );
+    assert_eq!(
+        out.status.code(),
+        Some(1),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let sum: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("summary.json")).unwrap()).unwrap();
+    let reason = sum["stop_reason"].as_str().unwrap();
+    assert!(reason.contains("exceeds the bound 50"), "{reason}");
+}
