@@ -698,6 +698,40 @@ fn video_container_and_first_frame() {
     let psnr = psnr_rgb(&rgba, frames[0].as_raw());
     eprintln!("first frame PSNR {psnr:.1} dB, file {} bytes", file.len());
     assert!(psnr >= 30.0, "PSNR {psnr:.1} dB < 30 dB");
+
+    // Every frame, the predicted ones included, decodes close to what was
+    // rendered (the encoder runs at low complexity for speed).
+    let mut dec = openh264::decoder::Decoder::new().unwrap();
+    let mut pictures: Vec<Vec<u8>> = Vec::new();
+    let to_rgba = |y: &openh264::decoder::DecodedYUV| {
+        let mut rgba = vec![0u8; (w * h * 4) as usize];
+        y.write_rgba8(&mut rgba);
+        rgba
+    };
+    for (i, (&off, &size)) in offsets.iter().zip(&t.sample_sizes).enumerate() {
+        let mut nal = Vec::new();
+        if i == 0 {
+            for ps in [&t.sps, &t.pps] {
+                nal.extend_from_slice(&[0, 0, 0, 1]);
+                nal.extend_from_slice(ps);
+            }
+        }
+        to_annex_b(&file[off as usize..(off + size as u64) as usize], &mut nal);
+        if let Some(y) = dec.decode(&nal).unwrap() {
+            pictures.push(to_rgba(&y));
+        }
+    }
+    for y in dec.flush_remaining().unwrap() {
+        pictures.push(to_rgba(&y));
+    }
+    assert_eq!(pictures.len(), frames.len(), "decoded picture count");
+    let worst = pictures
+        .iter()
+        .zip(&frames)
+        .map(|(p, f)| psnr_rgb(p, f.as_raw()))
+        .fold(f64::INFINITY, f64::min);
+    eprintln!("worst frame PSNR {worst:.1} dB");
+    assert!(worst >= 30.0, "a frame decodes at {worst:.1} dB < 30 dB");
     let _ = std::fs::remove_dir_all(&dir);
 }
 

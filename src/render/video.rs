@@ -2,7 +2,9 @@
 
 use super::RenderError;
 use image::RgbaImage;
-use openh264::encoder::{Encoder, EncoderConfig, FrameType, IntraFramePeriod, QpRange, VuiConfig};
+use openh264::encoder::{
+    Complexity, Encoder, EncoderConfig, FrameType, IntraFramePeriod, QpRange, VuiConfig,
+};
 use openh264::formats::{RgbaSliceU8, YUVBuffer};
 use openh264::OpenH264API;
 use serde::{Deserialize, Serialize};
@@ -51,7 +53,14 @@ pub struct VideoInfo {
 /// with frame skipping allowed (a skipped frame is counted in
 /// [`VideoInfo::skipped_frames`] and the previous one stays on screen),
 /// `max_frame_rate = fps`, an IDR frame every 2 s, QP 4–36, BT.601
-/// limited-range colour (matching openh264's RGB → YUV conversion).
+/// limited-range colour (matching openh264's RGB → YUV conversion),
+/// low complexity, one encoder thread. Low complexity makes a frame
+/// (RGBA → YUV included) about 0.5 ms cheaper at 640×480 (3.4 instead of
+/// 3.9 ms) and 0.8 ms at 1280×720 (9.1 instead of 9.9 ms) on a 2-core
+/// Xeon, for a file about 5 % larger at the same picture quality (every
+/// frame of the tests decodes to ≥ 30 dB PSNR). openh264's automatic
+/// threading does not speed up these single-slice frames, so one thread it
+/// is: no extra threads competing with the renderer's.
 pub struct VideoWriter {
     encoder: Encoder,
     muxer: Option<muxide::api::Muxer<BufWriter<File>>>,
@@ -129,7 +138,9 @@ impl VideoWriter {
                 (2.0 * fps).round().max(1.0) as u32,
             ))
             .qp(QpRange::new(4, 36))
-            .vui(VuiConfig::bt601());
+            .vui(VuiConfig::bt601())
+            .complexity(Complexity::Low)
+            .num_threads(1);
         let encoder = Encoder::with_api_config(OpenH264API::from_source(), config)
             .map_err(|e| err(format!("creating the H.264 encoder: {e}")))?;
         let name = path
