@@ -8,7 +8,7 @@ use image::{ImageEncoder, RgbaImage};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
-use std::sync::mpsc::{sync_channel, SyncSender};
+use std::sync::mpsc::{sync_channel, Receiver, SyncSender};
 use std::sync::Arc;
 use std::thread::JoinHandle;
 
@@ -33,12 +33,17 @@ pub struct SinkSummary {
 ///
 /// [`push`](FrameSink::push) hands a frame over through a bounded channel
 /// (blocking while [`DEFAULT_SINK_CAPACITY`] frames are queued), so
-/// encoding overlaps with rendering and simulating.
+/// encoding overlaps with rendering and simulating. Images the worker has
+/// written come back through [`take_buffer`](FrameSink::take_buffer), so a
+/// render loop (`take_buffer`,
+/// [`Renderer::render_into`](super::Renderer::render_into), `push`)
+/// allocates only the few images in flight instead of one per frame.
 /// [`finish`](FrameSink::finish) waits for the queue to drain and closes the
 /// video. Dropping the sink without `finish` also drains the queue and closes
 /// the video (a valid file of the frames so far).
 pub struct FrameSink {
     tx: Option<SyncSender<RgbaImage>>,
+    spare: Receiver<RgbaImage>,
     worker: Option<JoinHandle<Result<SinkSummary, RenderError>>>,
     done: Arc<AtomicU64>,
     pushed: u64,
@@ -80,6 +85,9 @@ impl FrameSink {
         };
         let frames_dir = frames_dir.map(Path::to_path_buf);
         let (tx, rx) = sync_channel::<RgbaImage>(capacity.max(1));
+        // Written images go back for reuse; beyond what the queue can hold
+        // they are dropped.
+        let (spare_tx, spare) = sync_channel::<RgbaImage>(capacity.max(1) + 2);
         let done = Arc::new(AtomicU64::new(0));
         let done_w = done.clone();
         let worker = std::thread::Builder::new()
@@ -98,6 +106,7 @@ impl FrameSink {
                     }
                     n += 1;
                     done_w.store(n, Ordering::Release);
+                    let _ = spare_tx.try_send(img);
                 }
                 let video = match writer {
                     Some(w) => Some(w.finish()?),
@@ -112,6 +121,7 @@ impl FrameSink {
             .map_err(|e| RenderError::Sink(format!("cannot start the worker thread: {e}")))?;
         Ok(FrameSink {
             tx: Some(tx),
+            spare,
             worker: Some(worker),
             done,
             pushed: 0,
@@ -147,6 +157,16 @@ impl FrameSink {
         }
         self.pushed += 1;
         Ok(())
+    }
+
+    /// A `width × height` image to render the next frame into: one the
+    /// worker has finished writing (holding that old frame), or a new
+    /// (black, transparent) one if none has come back yet. Never blocks.
+    pub fn take_buffer(&mut self) -> RgbaImage {
+        match self.spare.try_recv() {
+            Ok(img) if img.width() == self.width && img.height() == self.height => img,
+            _ => RgbaImage::new(self.width, self.height),
+        }
     }
 
     /// Frames queued so far.

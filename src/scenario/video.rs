@@ -123,7 +123,8 @@ pub fn render_record(
         frame.x_d = xd.as_ref().map(|(x, y)| [x[i], y[i], 0.0]);
         frame.x_r = xr.as_ref().map(|(x, y)| [x[i], y[i], 0.0]);
         frame.force = [fx[i], fy[i], fz[i]];
-        let img = renderer.render(&frame)?;
+        let mut img = sink.take_buffer();
+        renderer.render_into(&frame, &mut img)?;
         sink.push(img)?;
         if let Some(b) = &bar {
             b.inc(1);
