@@ -777,6 +777,14 @@ fn frame_sink_writes_pngs_and_video() {
         "wrong size accepted"
     );
     assert_eq!(sink.frames_pushed(), 6);
+    // Written images come back for reuse, oldest first.
+    let start = std::time::Instant::now();
+    while sink.frames_done() < 6 && start.elapsed().as_secs() < 60 {
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    }
+    assert_eq!(sink.frames_done(), 6);
+    assert_eq!(sink.take_buffer(), frames[0], "first written frame back");
+    assert_eq!(sink.take_buffer().dimensions(), (96, 64));
     let summary = sink.finish().unwrap();
     assert_eq!(summary.frames, 6);
     assert_eq!(progress.load(std::sync::atomic::Ordering::Acquire), 6);
@@ -810,3 +818,4 @@ fn handles_can_move_to_other_threads() {
     send::<VideoWriter>();
     send::<FrameSink>();
 }
+
