@@ -4,13 +4,16 @@
 //! each configuration, 10 warm-up frames, then `ADPSIM_BENCH_FRAMES` (default
 //! 150) frames of a moving arm; prints frames/s and ms/frame.
 //!
-//! Configurations: render + readback at 640×480 and 1280×720; the same plus
-//! H.264 encoding in the rendering thread; 1280×720 with encoding (and with
-//! PNG frames) on the [`FrameSink`] worker thread; 1280×720 without MSAA.
+//! Configurations: render + readback at 640×480 and 1280×720; 1280×720
+//! without MSAA; H.264 encoding alone (of 50 pre-rendered frames, cycled);
+//! render plus H.264 encoding in the rendering thread; render with encoding
+//! (or PNG frames) on the [`FrameSink`] worker thread, the way `adpsim run
+//! --video` does it (buffers recycled through [`FrameSink::take_buffer`]).
 //! `ADPSIM_BENCH_ONLY=text` runs only the configurations whose name contains
-//! `text`. The note column gives the process's CPU time per frame (all
-//! threads; on a busy machine a steadier figure than frames/s) and splits
-//! the renderer's wall time per frame.
+//! `text`; `=name` matches a name exactly, and `a|b` runs either. The note
+//! column gives the process's CPU time per frame (all threads; on a busy
+//! machine a steadier figure than frames/s) and splits the renderer's wall
+//! time per frame.
 
 use adpsim::model::Model;
 use adpsim::render::{FrameSink, FrameState, RenderConfig, Renderer, VideoWriter};
@@ -19,6 +22,7 @@ use std::time::Instant;
 #[derive(Clone, Copy, PartialEq)]
 enum Output {
     None,
+    EncodeOnly,
     VideoInline,
     VideoSink,
     PngSink,
@@ -76,7 +80,14 @@ fn run(
     for i in 0..10 {
         r.render_into(&state(i, cfg.fps), &mut img).unwrap();
     }
-    let mut inline = (out == Output::VideoInline)
+    let pre: Vec<image::RgbaImage> = if out == Output::EncodeOnly {
+        (0..50)
+            .map(|i| r.render(&state(i, cfg.fps)).unwrap())
+            .collect()
+    } else {
+        Vec::new()
+    };
+    let mut inline = matches!(out, Output::VideoInline | Output::EncodeOnly)
         .then(|| VideoWriter::create(&video_path, width, height, cfg.fps).unwrap());
     let mut sink = match out {
         Output::VideoSink => {
@@ -93,7 +104,11 @@ fn run(
     for i in 0..frames {
         let s = state(i, cfg.fps);
         if let Some(sink) = sink.as_mut() {
-            sink.push(r.render(&s).unwrap()).unwrap();
+            let mut buf = sink.take_buffer();
+            r.render_into(&s, &mut buf).unwrap();
+            sink.push(buf).unwrap();
+        } else if let Some(v) = inline.as_mut().filter(|_| !pre.is_empty()) {
+            v.push(&pre[i % pre.len()]).unwrap();
         } else {
             r.render_into(&s, &mut img).unwrap();
             if let Some(v) = inline.as_mut() {
@@ -165,6 +180,14 @@ fn main() {
             1,
             Output::None,
         ),
+        ("640x480 H.264 encode only", 640, 480, 4, Output::EncodeOnly),
+        (
+            "1280x720 H.264 encode only",
+            1280,
+            720,
+            4,
+            Output::EncodeOnly,
+        ),
         (
             "640x480 + H.264 (same thread)",
             640,
@@ -178,6 +201,13 @@ fn main() {
             720,
             4,
             Output::VideoInline,
+        ),
+        (
+            "640x480 + H.264 (FrameSink thread)",
+            640,
+            480,
+            4,
+            Output::VideoSink,
         ),
         (
             "1280x720 + H.264 (FrameSink thread)",
@@ -196,7 +226,13 @@ fn main() {
     ];
     let only = std::env::var("ADPSIM_BENCH_ONLY").ok();
     for (name, w, h, msaa, out) in cases {
-        if only.as_deref().is_some_and(|o| !name.contains(o)) {
+        let wanted = |o: &str| {
+            o.split('|').any(|o| match o.strip_prefix('=') {
+                Some(exact) => name == exact,
+                None => name.contains(o),
+            })
+        };
+        if only.as_deref().is_some_and(|o| !wanted(o)) {
             continue;
         }
         let (fps, note) = run(&model, w, h, msaa, out, frames);
