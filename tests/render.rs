@@ -819,3 +819,141 @@ fn handles_can_move_to_other_threads() {
     send::<FrameSink>();
 }
 
+// ---- The command line: `adpsim run --video` ----
+
+fn adpsim_run(out: &Path, extra: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_adpsim"))
+        .args([
+            "run",
+            "--plant",
+            "analytic",
+            "--set",
+            "timing.duration=0.2",
+            "--set",
+            "output.plots=false",
+            "--set",
+            "render.width=160",
+            "--set",
+            "render.height=96",
+            "--set",
+            "render.fps=25",
+        ])
+        .args(extra)
+        .arg("--video")
+        .arg("--out")
+        .arg(out)
+        .output()
+        .unwrap()
+}
+
+fn summary_json(dir: &Path) -> serde_json::Value {
+    serde_json::from_slice(&std::fs::read(dir.join("summary.json")).unwrap()).unwrap()
+}
+
+/// Frames `adpsim run` renders at `fps` for the recorded times in
+/// `timeseries.csv`: one every `1/fps` s from 0 up to the last time.
+fn expected_frames(dir: &Path, fps: f64) -> u64 {
+    let csv = std::fs::read_to_string(dir.join("timeseries.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let ti = header.iter().position(|c| *c == "t").expect("no t column");
+    let last = lines.last().unwrap().split(',').nth(ti).unwrap();
+    let t_end: f64 = last.parse().unwrap();
+    assert!(t_end > 0.15 && t_end <= 0.2, "last time {t_end}");
+    (t_end * fps + 1e-9).floor() as u64 + 1
+}
+
+#[test]
+fn cli_run_writes_the_video() {
+    let dir = tmp_dir("cli-video");
+    let out = adpsim_run(&dir, &[]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert!(stderr.contains("rendering with"), "{stderr}");
+
+    let frames = expected_frames(&dir, 25.0);
+    assert_eq!(frames, 5, "0.2 s at 25 frames/s");
+    let file = std::fs::read(dir.join("video.mp4")).unwrap();
+    let (top, t) = read_mp4(&file);
+    assert!(top.contains(b"moov") && top.contains(b"mdat"), "{top:?}");
+    assert_eq!(&t.codec, b"avc1");
+    assert_eq!((t.width, t.height), (160, 96));
+    let summary = summary_json(&dir);
+    let r = &summary["render"];
+    assert!(r.get("error").is_none(), "{r}");
+    assert_eq!(r["frames"], frames);
+    let skipped = r["video"]["skipped_frames"].as_u64().unwrap();
+    assert_eq!(t.sample_sizes.len() as u64, frames - skipped, "samples");
+    assert_eq!(skipped, 0, "frames skipped by rate control");
+    for &(_, delta) in &t.stts {
+        let rate = t.timescale as f64 / delta as f64;
+        assert!((rate - 25.0).abs() < 1e-6, "frame rate {rate}");
+    }
+    let dur = t.duration as f64 / t.timescale as f64;
+    assert!((dur - frames as f64 / 25.0).abs() < 1e-3, "duration {dur}");
+    assert_eq!(r["video"]["width"], 160);
+    assert_eq!(r["video"]["height"], 96);
+    assert_eq!(r["video"]["bytes"], file.len() as u64);
+
+    // The adapter is recorded; only the video is kept.
+    let a = &r["adapter"];
+    assert!(!a["name"].as_str().unwrap().is_empty(), "{a}");
+    assert!(
+        ["vulkan", "gl", "metal", "dx12"].contains(&a["backend"].as_str().unwrap()),
+        "{a}"
+    );
+    assert!(a["device_type"].is_string(), "{a}");
+    assert!(r["frames_per_second"].as_f64().unwrap() > 0.0);
+    assert!(r["frames_dir"].is_null(), "{r}");
+    assert!(
+        !dir.join("frames").exists(),
+        "frames/ kept without --render"
+    );
+    let mut names: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert_eq!(
+        names,
+        ["summary.json", "timeseries.csv", "video.mp4", "weights.csv"],
+        "output files"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn cli_run_without_the_backend_still_writes_its_data() {
+    let dir = tmp_dir("cli-no-backend");
+    // Metal never exists on Linux; elsewhere pick what is surely absent.
+    let absent = if cfg!(target_os = "macos") {
+        "dx12"
+    } else {
+        "metal"
+    };
+    let setting = format!("render.backends=\"{absent}\"");
+    let out = adpsim_run(&dir, &["--set", &setting]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "exit {:?}: {stderr}", out.status);
+    assert!(stderr.contains("no frames or video"), "{stderr}");
+    assert!(stderr.contains("no graphics adapter"), "{stderr}");
+    assert!(stderr.contains(absent), "{stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+
+    let summary = summary_json(&dir);
+    assert_eq!(summary["completed"], true, "{summary}");
+    let err = summary["render"]["error"].as_str().expect("render.error");
+    assert!(err.contains("no graphics adapter"), "{err}");
+    assert!(err.contains(absent), "{err}");
+    assert!(expected_frames(&dir, 25.0) > 0, "timeseries written");
+    assert!(dir.join("weights.csv").is_file());
+    let names: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert!(
+        !names.iter().any(|n| n.contains("mp4") || n == "frames"),
+        "video or frames left: {names:?}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
