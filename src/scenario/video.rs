@@ -20,9 +20,10 @@ pub struct RenderReport {
     pub frames_dir: Option<String>,
     /// The MP4, if written.
     pub video: Option<crate::render::VideoInfo>,
-    /// Wall time of rendering and writing, s.
+    /// Wall time from creating the renderer to the closed video, s.
     pub wall_time_s: f64,
-    /// Frames per second achieved (render + readback + writing).
+    /// Frames per second achieved: `frames / wall_time_s` (start-up, render,
+    /// readback and writing).
     pub frames_per_second: f64,
 }
 
