@@ -20,9 +20,10 @@ pub struct RenderReport {
     pub frames_dir: Option<String>,
     /// The MP4, if written.
     pub video: Option<crate::render::VideoInfo>,
-    /// Wall time of rendering and writing, s.
+    /// Wall time from creating the renderer to the closed video, s.
     pub wall_time_s: f64,
-    /// Frames per second achieved (render + readback + writing).
+    /// Frames per second achieved: `frames / wall_time_s` (start-up, render,
+    /// readback and writing).
     pub frames_per_second: f64,
 }
 
@@ -123,7 +124,8 @@ pub fn render_record(
         frame.x_d = xd.as_ref().map(|(x, y)| [x[i], y[i], 0.0]);
         frame.x_r = xr.as_ref().map(|(x, y)| [x[i], y[i], 0.0]);
         frame.force = [fx[i], fy[i], fz[i]];
-        let img = renderer.render(&frame)?;
+        let mut img = sink.take_buffer();
+        renderer.render_into(&frame, &mut img)?;
         sink.push(img)?;
         if let Some(b) = &bar {
             b.inc(1);
