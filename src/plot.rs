@@ -269,7 +269,7 @@ pub fn fig4_tracking(path: &Path, rec: &Record, plant: &str) -> Result<(), PlotE
     )
 }
 
-/// Fig. 5: joint torques with the ±A bounds; the critic weights.
+/// Fig. 5: joint torques with the ±A bounds; the critic weights (when `nodes > 0`).
 pub fn fig5_control(
     path: &Path,
     rec: &Record,
@@ -316,27 +316,24 @@ pub fn fig5_control(
             dashed: false,
         });
     }
-    figure(
-        path,
-        1200,
-        420,
-        &[
-            Panel {
-                title: "Fig. 5a — joint torques (actuator bound dashed)".into(),
-                x_label: "time t (s)".into(),
-                y_label: "torque (N·m)".into(),
-                series: torque,
-                legend: true,
-            },
-            Panel {
-                title: format!("Fig. 5b — the {nodes} critic weights ŵ"),
-                x_label: "time t (s)".into(),
-                y_label: "weight".into(),
-                series: wseries,
-                legend: false,
-            },
-        ],
-    )
+    let mut panels = vec![Panel {
+        title: "Fig. 5a — joint torques (actuator bound dashed)".into(),
+        x_label: "time t (s)".into(),
+        y_label: "torque (N·m)".into(),
+        series: torque,
+        legend: true,
+    }];
+    // A controller without the critic (computed torque) has no weights panel.
+    if nodes > 0 {
+        panels.push(Panel {
+            title: format!("Fig. 5b — the {nodes} critic weights ŵ"),
+            x_label: "time t (s)".into(),
+            y_label: "weight".into(),
+            series: wseries,
+            legend: false,
+        });
+    }
+    figure(path, 1200, 420, &panels)
 }
 
 /// Running integral of cost (9), `∫ Q_E1 (x − x_d)² + R_E F² dt`.
