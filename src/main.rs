@@ -311,8 +311,12 @@ fn run(cli: Cli) -> Result<ExitCode, Box<dyn std::error::Error>> {
             let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
             let flag = stop.clone();
             let _ = ctrlc::set_handler(move || {
-                eprintln!("interrupted: finishing the runs in progress, starting no new ones");
-                flag.store(true, std::sync::atomic::Ordering::Relaxed);
+                if flag.swap(true, std::sync::atomic::Ordering::Relaxed) {
+                    eprintln!("interrupted again: stopping the runs in progress too (they will rerun on resume)");
+                    adpsim::sim::request_stop();
+                } else {
+                    eprintln!("interrupted: finishing the runs in progress, starting no new ones (Ctrl-C again stops them too)");
+                }
             });
             let jobs = jobs.unwrap_or_else(|| {
                 std::thread::available_parallelism()

@@ -652,3 +652,46 @@ fn a_diverging_run_stops_at_once_keeps_its_rows_and_exits_non_zero() {
     let reason = sum["stop_reason"].as_str().unwrap();
     assert!(reason.contains("exceeds the bound 50"), "{reason}");
 }
+
+#[cfg(unix)]
+#[test]
+fn a_second_ctrl_c_stops_a_sweeps_runs_in_progress_and_they_stay_to_do() {
+    let dir = tmp("sweep-ctrl-c");
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("long.toml");
+    std::fs::write(
+        &file,
+        "name = \"long\"\nplant = \"rapier\"\nset = [\"timing.duration=600\"]\n[grid]\n\"surface.stiffness\" = [0.5, 1.0, 2.0]\n",
+    )
+    .unwrap();
+    let out_dir = dir.join("out");
+    let child = adpsim()
+        .args(["sweep"])
+        .arg(&file)
+        .args(["--jobs", "2", "--out"])
+        .arg(&out_dir)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let pid = child.id() as libc::pid_t;
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    // SAFETY: signalling our own child process.
+    assert_eq!(unsafe { libc::kill(pid, libc::SIGINT) }, 0);
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    assert_eq!(unsafe { libc::kill(pid, libc::SIGINT) }, 0);
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(130), "{stderr}");
+    assert!(stderr.contains("interrupted again"), "{stderr}");
+    // No run finished, so none is marked complete: a resume reruns them all.
+    let done = std::fs::read_dir(out_dir.join("runs"))
+        .map(|d| {
+            d.filter(|e| e.as_ref().unwrap().path().join("summary.json").exists())
+                .count()
+        })
+        .unwrap_or(0);
+    assert_eq!(done, 0);
+    let csv = std::fs::read_to_string(out_dir.join("sweep.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1, "header only: {csv}");
+}

@@ -277,7 +277,10 @@ fn numbers(s: &task::Summary) -> Vec<f64> {
 
 /// Run one planned run in its folder; returns its row. Never panics on a
 /// bad value: that is a row with status `error`.
-fn run_one(sweep: &SweepFile, base: &str, run: &PlannedRun, dir: &Path) -> RunRow {
+/// Run one planned run; `None` when it was interrupted by
+/// [`crate::sim::request_stop`] (it writes nothing, so a resumed sweep
+/// runs it again).
+fn run_one(sweep: &SweepFile, base: &str, run: &PlannedRun, dir: &Path) -> Option<RunRow> {
     let values: Vec<String> = run.values.iter().map(|(_, v)| v.clone()).collect();
     let row = |status: &str, message: String, numbers: Vec<f64>| RunRow {
         index: run.index,
@@ -301,6 +304,7 @@ fn run_one(sweep: &SweepFile, base: &str, run: &PlannedRun, dir: &Path) -> RunRo
         Ok(r)
     })();
     match result {
+        Ok(r) if !r.summary.completed && crate::sim::stop_requested() => None,
         Ok(r) => {
             let status = if r.summary.completed {
                 "ok"
@@ -314,13 +318,13 @@ fn run_one(sweep: &SweepFile, base: &str, run: &PlannedRun, dir: &Path) -> RunRo
             );
             let _ = std::fs::create_dir_all(dir)
                 .and_then(|_| super::jobs::write_json(&dir.join("summary.json"), &out));
-            out
+            Some(out)
         }
         Err(e) => {
             let out = row("error", e.to_string(), vec![f64::NAN; NUMBER_COLUMNS.len()]);
             let _ = std::fs::create_dir_all(dir)
                 .and_then(|_| super::jobs::write_json(&dir.join("summary.json"), &out));
-            out
+            Some(out)
         }
     }
 }
@@ -409,7 +413,7 @@ pub fn run_sweep(
                 if stop.load(Ordering::Relaxed) {
                     return None;
                 }
-                let row = run_one(sweep, &base, r, &dir_of(r));
+                let row = run_one(sweep, &base, r, &dir_of(r))?;
                 let i = finished.fetch_add(1, Ordering::Relaxed) + 1;
                 match &bar {
                     Some(b) => b.inc(1),
