@@ -165,13 +165,17 @@ impl Critic {
     fn basis(&mut self, s: &[f64]) {
         let n = self.n;
         let inv = 1.0 / (self.cfg.eta * self.cfg.eta);
-        for j in 0..self.w.len() {
-            let c = &self.centres[j * n..(j + 1) * n];
+        for ((c, sv), grad_row) in self
+            .centres
+            .chunks_exact(n)
+            .zip(self.s_val.iter_mut())
+            .zip(self.grad.chunks_exact_mut(n))
+        {
             let d2: f64 = s.iter().zip(c).map(|(a, b)| (a - b) * (a - b)).sum();
             let sj = (-d2 * inv).exp();
-            self.s_val[j] = sj;
-            for i in 0..n {
-                self.grad[j * n + i] = -2.0 * (s[i] - c[i]) * inv * sj;
+            *sv = sj;
+            for ((g, si), ci) in grad_row.iter_mut().zip(s).zip(c) {
+                *g = -2.0 * (si - ci) * inv * sj;
             }
         }
     }
@@ -181,11 +185,13 @@ impl Critic {
     pub fn torque(&mut self, s: &[f64], g: &[f64], tau: &mut [f64]) {
         let n = self.n;
         self.basis(s);
-        // ∇Sᵀ ŵ (n).
-        for i in 0..n {
-            self.grad_w[i] = (0..self.w.len())
-                .map(|j| self.grad[j * n + i] * self.w[j])
-                .sum();
+        // ∇Sᵀ ŵ (n), accumulated node by node (each component's sum in node
+        // order from −0.0, as `Iterator::sum`).
+        self.grad_w.fill(-0.0);
+        for (grad_row, w) in self.grad.chunks_exact(n).zip(&self.w) {
+            for (gw, g) in self.grad_w.iter_mut().zip(grad_row) {
+                *gw += g * w;
+            }
         }
         let a = self.cfg.torque_bound;
         let scale = 1.0 / (2.0 * a * self.cfg.r);
@@ -217,17 +223,31 @@ impl Critic {
             let gt: f64 = (0..n).map(|k| g[i * n + k] * self.th[k]).sum();
             self.closed[i] = f[i] - a * gt;
         }
-        // φ = ∇S closed (l).
-        for j in 0..l {
-            self.phi[j] = (0..n).map(|i| self.grad[j * n + i] * self.closed[i]).sum();
+        // One pass over the nodes: φ = ∇S closed (l), ŵᵀ∇S f and Σ φ².
+        // Each sum runs in node order from −0.0, as `Iterator::sum` does, so
+        // the result is the same to the bit as separate passes.
+        let mut wf = -0.0;
+        let mut phi2 = -0.0;
+        for ((phi, grad_row), w) in self
+            .phi
+            .iter_mut()
+            .zip(self.grad.chunks_exact(n))
+            .zip(&self.w)
+        {
+            let mut p = -0.0;
+            let mut gf = -0.0;
+            for i in 0..n {
+                p += grad_row[i] * self.closed[i];
+                gf += grad_row[i] * f[i];
+            }
+            *phi = p;
+            wf += w * gf;
+            phi2 += p * p;
         }
         let psi: f64 = self.cfg.q * s.iter().map(|v| v * v).sum::<f64>();
-        let wf: f64 = (0..l)
-            .map(|j| self.w[j] * (0..n).map(|i| self.grad[j * n + i] * f[i]).sum::<f64>())
-            .sum();
         let log_term: f64 = self.b2.iter().map(|&b| ln_one_minus_tanh2(b)).sum();
         let ham = wf + psi + a * a * r * log_term;
-        let ms = 1.0 + self.phi.iter().map(|v| v * v).sum::<f64>();
+        let ms = 1.0 + phi2;
         let phi1_w: f64 = (0..l).map(|j| self.phi[j] / ms * self.w[j]).sum();
         let h = if s.iter().zip(&self.closed).map(|(a, b)| a * b).sum::<f64>() < 0.0 {
             0.0
@@ -248,17 +268,23 @@ impl Critic {
                 .sum();
         }
         let alpha = self.cfg.alpha_h;
-        for j in 0..l {
-            let grad_row = &self.grad[j * n..(j + 1) * n];
+        // ŵ̇ (46) node by node, ŵ ← ŵ + dt ŵ̇, and ‖ŵ‖² of the new weights,
+        // in node order (each node's rate uses only its own old weight).
+        let mut w2 = -0.0;
+        for (((wdot, grad_row), w), phi) in self
+            .wdot
+            .iter_mut()
+            .zip(self.grad.chunks_exact(n))
+            .zip(self.w.iter_mut())
+            .zip(&self.phi)
+        {
             let stab: f64 = grad_row.iter().zip(&self.tmp).map(|(a, b)| a * b).sum();
             let robust: f64 = grad_row.iter().zip(&self.tmp2).map(|(a, b)| a * b).sum();
-            self.wdot[j] = -alpha * self.phi[j] / (ms * ms) * ham
+            *wdot = -alpha * phi / (ms * ms) * ham
                 + 0.5 * alpha * h * stab
-                + alpha
-                    * (a * robust * phi1_w / ms - (self.cfg.f2 * self.w[j] - self.cfg.f1 * phi1_w));
-        }
-        for j in 0..l {
-            self.w[j] += dt * self.wdot[j];
+                + alpha * (a * robust * phi1_w / ms - (self.cfg.f2 * *w - self.cfg.f1 * phi1_w));
+            *w += dt * *wdot;
+            w2 += *w * *w;
         }
         // U(τ) = 2 A r Σ ∫0^τ tanh⁻¹(v/A) dv = A² r Σ [2 u atanh(u) + ln(1 − u²)], u = τ/A.
         let control_cost: f64 = tau
@@ -276,7 +302,7 @@ impl Critic {
         CriticStep {
             hamiltonian: ham,
             h,
-            weights_norm: self.w.iter().map(|v| v * v).sum::<f64>().sqrt(),
+            weights_norm: w2.sqrt(),
             psi,
             control_cost,
         }
