@@ -142,7 +142,6 @@ pub struct CsvStream {
     handle: Option<std::thread::JoinHandle<std::io::Result<()>>>,
     partial: std::path::PathBuf,
     path: std::path::PathBuf,
-    every: usize,
 }
 
 enum StreamMsg {
@@ -189,13 +188,7 @@ impl CsvStream {
             handle: Some(handle),
             partial,
             path: path.to_path_buf(),
-            every,
         })
-    }
-
-    /// Rows kept: every this many.
-    pub fn every(&self) -> usize {
-        self.every
     }
 
     /// Wait for the writer, then move the file to its final name. On error

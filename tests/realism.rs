@@ -20,6 +20,11 @@ fn tmp(name: &str) -> PathBuf {
     p
 }
 
+/// A run folder's `summary.json`.
+fn summary(dir: &std::path::Path) -> serde_json::Value {
+    serde_json::from_slice(&std::fs::read(dir.join("summary.json")).unwrap()).unwrap()
+}
+
 fn model() -> Arc<adpsim::model::Model> {
     Scenario::default().load_model().unwrap()
 }
@@ -481,8 +486,7 @@ fn ctrl_c_stops_a_run_and_keeps_what_it_recorded() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let sum: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(dir.join("summary.json")).unwrap()).unwrap();
+    let sum = summary(&dir);
     assert_eq!(sum["completed"], false);
     let reason = sum["stop_reason"].as_str().unwrap();
     assert!(reason.starts_with("interrupted at t ="), "{reason}");
@@ -613,8 +617,7 @@ fn a_diverging_run_stops_at_once_keeps_its_rows_and_exits_non_zero() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let sum: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(dir.join("summary.json")).unwrap()).unwrap();
+    let sum = summary(&dir);
     assert_eq!(sum["completed"], false);
     let reason = sum["stop_reason"].as_str().unwrap();
     assert!(
@@ -647,8 +650,7 @@ fn a_diverging_run_stops_at_once_keeps_its_rows_and_exits_non_zero() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    let sum: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(dir.join("summary.json")).unwrap()).unwrap();
+    let sum = summary(&dir);
     let reason = sum["stop_reason"].as_str().unwrap();
     assert!(reason.contains("exceeds the bound 50"), "{reason}");
 }

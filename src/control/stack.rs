@@ -189,6 +189,15 @@ impl AdpAdmittance {
         &self.critic
     }
 
+    /// Nodes of the critic in use: `l`, or 0 when the inner loop is
+    /// computed torque (the critic is then neither stepped nor logged).
+    pub fn critic_nodes(&self) -> usize {
+        match self.cfg.inner {
+            InnerLoop::Critic => self.critic.nodes(),
+            InnerLoop::ComputedTorque { .. } => 0,
+        }
+    }
+
     /// The trajectory modifier (latch time, clamp count).
     pub fn modifier(&self) -> &TrajectoryModifier {
         &self.modifier

@@ -206,4 +206,23 @@ impl Model {
             .map(|j| j.effort_limit.unwrap_or(f64::INFINITY))
             .collect()
     }
+
+    /// The reachable annulus of a planar arm about its base, `(r_min, r_max)`,
+    /// m: `r_max` = the sum of the link lengths and the end-effector offset;
+    /// `r_min` = `|l1 − l2|` for two links, 0 for more.
+    pub fn reach_radii(&self) -> (f64, f64) {
+        let reach: f64 = self
+            .joints
+            .iter()
+            .skip(1)
+            .map(|j| j.origin.translation.vector.norm())
+            .sum::<f64>()
+            + self.ee.offset.norm();
+        let inner = if self.dof() == 2 {
+            (self.joints[1].origin.translation.vector.norm() - self.ee.offset.norm()).abs()
+        } else {
+            0.0
+        };
+        (inner, reach)
+    }
 }

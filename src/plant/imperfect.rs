@@ -135,11 +135,6 @@ impl Imperfect {
         Ok(plant)
     }
 
-    /// The wrapped plant.
-    pub fn inner(&self) -> &dyn Plant {
-        self.inner.as_ref()
-    }
-
     fn sense(&mut self) {
         let src = self.inner.observation();
         self.obs.clone_from(src);

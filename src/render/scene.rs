@@ -175,14 +175,7 @@ impl Scene {
             .first()
             .map(|j| Point3::from(j.origin.translation.vector))
             .unwrap_or_else(Point3::origin);
-        let reach: f64 = model
-            .joints
-            .iter()
-            .skip(1)
-            .map(|j| j.origin.translation.vector.norm())
-            .sum::<f64>()
-            + model.ee.offset.norm();
-        let reach = reach.max(0.2);
+        let reach = model.reach_radii().1.max(0.2);
 
         let mut scene = Scene {
             visuals,

@@ -952,7 +952,7 @@ impl Scenario {
         }
         // The desired trajectory runs from (x_start, y) to (0, y): both ends
         // (and so the segment, the annulus being convex outward) in reach.
-        let (inner, reach) = reach_radii(&model);
+        let (inner, reach) = model.reach_radii();
         let base = model.joints[0].origin.translation.vector;
         for (key, x) in [
             ("reference.y", 0.0),
@@ -1049,25 +1049,6 @@ impl Scenario {
             Box::new(Imperfect::new(plant, imperfect)?)
         })
     }
-}
-
-/// The reachable annulus of a planar arm about its base, `(r_min, r_max)`, m:
-/// `r_max` = the sum of the link lengths and the end-effector offset;
-/// `r_min` = `|l1 − l2|` for two links, 0 for more.
-pub fn reach_radii(model: &Model) -> (f64, f64) {
-    let reach: f64 = model
-        .joints
-        .iter()
-        .skip(1)
-        .map(|j| j.origin.translation.vector.norm())
-        .sum::<f64>()
-        + model.ee.offset.norm();
-    let inner = if model.dof() == 2 {
-        (model.joints[1].origin.translation.vector.norm() - model.ee.offset.norm()).abs()
-    } else {
-        0.0
-    };
-    (inner, reach)
 }
 
 /// A URDF path, or a built-in arm's name.

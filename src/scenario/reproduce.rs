@@ -305,6 +305,22 @@ fn claims(s: &Scenario, runs: &[(String, TaskRun)]) -> Vec<Claim> {
     c
 }
 
+/// The report's "completed" cell: `yes`, or `no: <stop reason>`.
+fn completed_cell(sm: &Summary) -> String {
+    if sm.completed {
+        "yes".to_string()
+    } else {
+        format!("no: {}", sm.stop_reason.clone().unwrap_or_default())
+    }
+}
+
+/// The report's contact-onset cell, s, or `—`.
+fn onset_cell(sm: &Summary) -> String {
+    sm.contact_onset_s
+        .map(|t| format!("{t:.3}"))
+        .unwrap_or("—".into())
+}
+
 fn report_markdown(s: &Scenario, r: &Reproduction) -> String {
     let mut o = String::new();
     let _ = writeln!(
@@ -379,14 +395,8 @@ fn report_markdown(s: &Scenario, r: &Reproduction) -> String {
             "| {} | {} | {} | {} | {:.3} | {:.3}, {:.3} | {:.6e} | {:.4e} | {:.4} |",
             label,
             fmt_k(sm.ke),
-            if sm.completed {
-                "yes".to_string()
-            } else {
-                format!("no: {}", sm.stop_reason.clone().unwrap_or_default())
-            },
-            sm.contact_onset_s
-                .map(|t| format!("{t:.3}"))
-                .unwrap_or("—".into()),
+            completed_cell(sm),
+            onset_cell(sm),
             sm.steady_penetration_m * 1e3,
             sm.tracking_rms_m[0] * 1e3,
             sm.tracking_rms_m[1] * 1e3,
@@ -421,14 +431,8 @@ fn report_markdown(s: &Scenario, r: &Reproduction) -> String {
                     o,
                     "| {} | {} | {} | {:.3} | {} | {:.3}, {:.3} | {:.4} | {:.6e} | {} | {:.2} |",
                     label,
-                    if sm.completed {
-                        "yes".to_string()
-                    } else {
-                        format!("no: {}", sm.stop_reason.clone().unwrap_or_default())
-                    },
-                    sm.contact_onset_s
-                        .map(|t| format!("{t:.3}"))
-                        .unwrap_or("—".into()),
+                    completed_cell(&sm),
+                    onset_cell(&sm),
                     sm.steady_penetration_m * 1e3,
                     sm.predicted_penetration_m
                         .map(|p| format!("{:.3}", p * 1e3))

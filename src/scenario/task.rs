@@ -87,7 +87,7 @@ pub fn build_stack(
     k: [f64; 2],
     probing: bool,
 ) -> Result<AdpAdmittance, TaskError> {
-    let (inner, reach) = super::reach_radii(model);
+    let (inner, reach) = model.reach_radii();
     let margin = s.admittance.workspace_margin;
     let mut critic = s.critic.clone();
     critic.torque_bound = s.robot.torque_limit;
@@ -325,11 +325,7 @@ pub fn run_task_with_sink(
             (
                 r,
                 ctrl.weight_log().to_vec(),
-                if s.controller.kind == super::ControllerKind::ComputedTorque {
-                    0
-                } else {
-                    ctrl.critic().nodes()
-                },
+                ctrl.critic_nodes(),
                 ctrl.clamped_steps(),
             )
         }
