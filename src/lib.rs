@@ -13,6 +13,7 @@
 // Numerical code indexes several arrays with one index; iterators would hide that.
 #![allow(clippy::needless_range_loop)]
 
+pub mod config;
 pub mod control;
 pub mod model;
 pub mod plant;
