@@ -6,19 +6,54 @@
 //! interface: the Rapier physics engine with a real contact surface, and the
 //! analytic model the paper's proofs assume.
 //!
-//! Layout: [`model`] (URDF → kinematics and dynamics), [`plant`] (the two
-//! plants), [`control`] (controller blocks), [`sim`] (the runner and
-//! recorder), [`scenario`] (scenario files and the commands' jobs).
+//! The layers depend one way: [`model`] (URDF → kinematics and dynamics) →
+//! [`plant`] (the two plants) → [`control`] (controller blocks) → [`sim`]
+//! (the runner and its record) → [`analysis`] (record → summary). A
+//! [`scenario`] is data; [`setup`] builds it once into a model, plant and
+//! controller; [`experiment`] runs the task and the probing episode. The
+//! commands live in `app` (feature `cli`), the renderer in [`render`]
+//! (its GPU parts behind feature `render`).
+//!
+//! # Example
+//!
+//! Build the paper's arm, the analytic plant and the paper's controller,
+//! run one second and read the summary:
+//!
+//! ```
+//! use adpsim::plant::PlantKind;
+//! use adpsim::scenario::Scenario;
+//! use adpsim::sim::CancelToken;
+//! use adpsim::{analysis, setup, sim};
+//!
+//! let mut s = Scenario::default(); // the paper's values
+//! s.timing.duration = 1.0;
+//! let model = setup::load_model(&s)?;
+//! let k = setup::optimal_gain(&s)?; // K_e^opt from the ARE (11)
+//! let mut run = setup::Setup::task(&s, PlantKind::Analytic, &model, k, &CancelToken::new())?;
+//! let result = sim::run(run.plant.as_mut(), run.controller.as_controller(), &run.options);
+//! let (weights, nodes) = run.controller.weights();
+//! let summary = analysis::summarise(&run.summary, &result, weights, nodes, 0, None)?;
+//! assert!(summary.completed && summary.steps == 1000);
+//! assert_eq!(nodes, 49); // the critic's 7 × 7 grid
+//! assert!(summary.contact_onset_s.is_none()); // the surface is reached at 4.2 s
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
 
+#![warn(missing_docs)]
+#![forbid(unsafe_code)]
 // Numerical code indexes several arrays with one index; iterators would hide that.
 #![allow(clippy::needless_range_loop)]
 
+pub mod analysis;
+#[cfg(feature = "cli")]
+pub mod app;
 pub mod config;
 pub mod control;
+pub mod experiment;
 pub mod model;
 pub mod plant;
-pub mod plot;
 #[cfg(feature = "render")]
 pub mod render;
 pub mod scenario;
+pub mod setup;
 pub mod sim;

@@ -4,21 +4,60 @@
 //! The task space is the end effector's `(x, y)` in the arm's plane, so `J`
 //! is the first two rows of the point Jacobian (2 × n).
 
+use super::ControlError;
+use crate::config::{check, InvalidSetting};
 use crate::model::{self, Data, Model};
+use nalgebra::Matrix3xX;
 use std::sync::Arc;
 
-/// CLIK settings.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// CLIK settings. Scenario section `[clik]`.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
 pub struct ClikConfig {
-    /// Task-space error gain `K_f`, 1/s (default 30).
+    /// Task-space error gain `K_f` of (17), 1/s, > 0 (default 30).
     pub kf: f64,
-    /// Damping of the pseudo-inverse `ρ`, m² (default 1e−6).
+    /// Damping `ρ` of the pseudo-inverse (18), m², ≥ 0 (default 1e−6).
     pub rho: f64,
-    /// Control period, s.
-    pub dt: f64,
     /// Time constant of the filter on the backward difference that gives
-    /// `q̈_r`, s (default 0.05; 0: no filter).
+    /// `q̈_r`, s, ≥ 0 (default 0.05; 0: no filter).
     pub accel_filter: f64,
+}
+
+impl Default for ClikConfig {
+    fn default() -> Self {
+        Self {
+            kf: 30.0,
+            rho: 1e-6,
+            accel_filter: 0.05,
+        }
+    }
+}
+
+impl ClikConfig {
+    /// Range checks (keys `kf`, `rho`, `accel_filter`).
+    pub fn validate(&self) -> Result<(), InvalidSetting> {
+        check("kf", self.kf, |v| v > 0.0, "> 0 1/s")?;
+        check("rho", self.rho, |v| v >= 0.0, "≥ 0")?;
+        check("accel_filter", self.accel_filter, |v| v >= 0.0, "≥ 0 s")
+    }
+}
+
+/// `Jᵀ (J Jᵀ + ρ I)⁻¹ v` for the first two rows of `j` (2 × n task
+/// Jacobian), written into `out` (n): the damped least-squares step of both
+/// CLIK (18) and the inverse kinematics.
+fn damped_pinv_2(j: &Matrix3xX<f64>, rho: f64, v: [f64; 2], out: &mut [f64]) {
+    let n = out.len();
+    let (mut a, mut b, mut c) = (rho, 0.0, rho);
+    for k in 0..n {
+        a += j[(0, k)] * j[(0, k)];
+        b += j[(0, k)] * j[(1, k)];
+        c += j[(1, k)] * j[(1, k)];
+    }
+    let det = a * c - b * b;
+    let y = [(c * v[0] - b * v[1]) / det, (a * v[1] - b * v[0]) / det];
+    for k in 0..n {
+        out[k] = j[(0, k)] * y[0] + j[(1, k)] * y[1];
+    }
 }
 
 /// Output of one CLIK step: the joint reference at the current time.
@@ -40,6 +79,7 @@ pub struct ClikOutput<'a> {
 #[derive(Debug, Clone)]
 pub struct Clik {
     cfg: ClikConfig,
+    dt: f64,
     model: Arc<Model>,
     data: Data,
     q_r: Vec<f64>,
@@ -51,11 +91,19 @@ pub struct Clik {
 }
 
 impl Clik {
-    /// Start at `q_r(0) = q_r0` (from [`inverse_kinematics`]).
-    pub fn new(model: Arc<Model>, cfg: ClikConfig, q_r0: Vec<f64>) -> Self {
+    /// Start at `q_r(0) = q_r0` (from [`inverse_kinematics`]), stepping
+    /// every `dt` (s).
+    pub fn new(
+        model: Arc<Model>,
+        cfg: ClikConfig,
+        dt: f64,
+        q_r0: Vec<f64>,
+    ) -> Result<Self, ControlError> {
+        cfg.validate()?;
         let n = model.dof();
-        Self {
+        Ok(Self {
             cfg,
+            dt,
             data: Data::new(&model),
             model,
             q_out: q_r0.clone(),
@@ -64,7 +112,12 @@ impl Clik {
             qd_prev: vec![0.0; n],
             qdd_r: vec![0.0; n],
             started: false,
-        }
+        })
+    }
+
+    /// Number of joints `n`.
+    pub fn dof(&self) -> usize {
+        self.q_r.len()
     }
 
     /// Compute `q̇_r, q̈_r` at the current `q_r`, return them, then advance
@@ -78,20 +131,9 @@ impl Clik {
             xr_dot[0] - self.cfg.kf * e[0],
             xr_dot[1] - self.cfg.kf * e[1],
         ];
-        // J Jᵀ + ρ I (2 × 2), solve for y, then q̇ = Jᵀ y.
-        let j = &self.data.jacobian;
-        let (mut a, mut b, mut c) = (self.cfg.rho, 0.0, self.cfg.rho);
-        for k in 0..n {
-            a += j[(0, k)] * j[(0, k)];
-            b += j[(0, k)] * j[(1, k)];
-            c += j[(1, k)] * j[(1, k)];
-        }
-        let det = a * c - b * b;
-        let y = [(c * v[0] - b * v[1]) / det, (a * v[1] - b * v[0]) / det];
-        for k in 0..n {
-            self.qd_r[k] = j[(0, k)] * y[0] + j[(1, k)] * y[1];
-        }
-        let dt = self.cfg.dt;
+        // q̇_r = Jᵀ (J Jᵀ + ρ I)⁻¹ v.
+        damped_pinv_2(&self.data.jacobian, self.cfg.rho, v, &mut self.qd_r);
+        let dt = self.dt;
         let alpha = if self.cfg.accel_filter > 0.0 {
             1.0 - (-dt / self.cfg.accel_filter).exp()
         } else {
@@ -129,7 +171,7 @@ pub fn inverse_kinematics(
     model: &Model,
     target: [f64; 2],
     q_guess: &[f64],
-) -> Result<Vec<f64>, String> {
+) -> Result<Vec<f64>, ControlError> {
     let mut data = Data::new(model);
     let n = model.dof();
     let residual = |data: &mut Data, q: &[f64]| {
@@ -146,6 +188,7 @@ pub fn inverse_kinematics(
         }
     }
     let mut q = q_guess.to_vec();
+    let mut step = vec![0.0; n];
     let mut lambda = 1e-6;
     for _ in 0..200 {
         let r = residual(&mut data, &q);
@@ -154,18 +197,7 @@ pub fn inverse_kinematics(
             break;
         }
         model::ee_jacobian(model, &mut data, &q);
-        let j = &data.jacobian;
-        let (mut a, mut b, mut c) = (lambda, 0.0, lambda);
-        for k in 0..n {
-            a += j[(0, k)] * j[(0, k)];
-            b += j[(0, k)] * j[(1, k)];
-            c += j[(1, k)] * j[(1, k)];
-        }
-        let det = a * c - b * b;
-        let y = [(c * r[0] - b * r[1]) / det, (a * r[1] - b * r[0]) / det];
-        let step: Vec<f64> = (0..n)
-            .map(|k| j[(0, k)] * y[0] + j[(1, k)] * y[1])
-            .collect();
+        damped_pinv_2(&data.jacobian, lambda, r, &mut step);
         let trial: Vec<f64> = q.iter().zip(&step).map(|(q, s)| q - s).collect();
         let rt = residual(&mut data, &trial);
         if rt[0].hypot(rt[1]) < err {
@@ -179,12 +211,10 @@ pub fn inverse_kinematics(
     if r[0].hypot(r[1]) < 1e-9 {
         Ok(q)
     } else {
-        Err(format!(
-            "inverse kinematics: the point ({:.4}, {:.4}) m is out of the arm's reach (closest {:.3e} m off)",
-            target[0],
-            target[1],
-            r[0].hypot(r[1])
-        ))
+        Err(ControlError::OutOfReach {
+            target,
+            miss: r[0].hypot(r[1]),
+        })
     }
 }
 

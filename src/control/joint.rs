@@ -1,7 +1,8 @@
 //! Joint-space blocks used to exercise the plants: an open-loop torque
 //! profile and a joint PD controller.
 
-use super::Controller;
+use super::{Controller, Signal};
+use crate::config::{check, InvalidSetting};
 use crate::plant::Observation;
 
 /// One sinusoid of an open-loop torque profile:
@@ -18,6 +19,45 @@ pub struct SineTerm {
     /// Phase, rad (default 0).
     #[serde(default)]
     pub phase: f64,
+}
+
+impl SineTerm {
+    /// Range checks (keys `amplitude`, `frequency`, `phase`; the joint
+    /// index is checked against the robot when the controller is built).
+    pub fn validate(&self) -> Result<(), InvalidSetting> {
+        check("amplitude", self.amplitude, |_| true, "finite, N·m")?;
+        check("frequency", self.frequency, |v| v >= 0.0, "≥ 0 Hz")?;
+        check("phase", self.phase, |_| true, "finite, rad")
+    }
+}
+
+/// The open-loop torque profile of `controller.kind = "open_loop"`.
+/// Scenario section `[open_loop]`.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct OpenLoopConfig {
+    /// Sinusoids `{joint, amplitude (N·m), frequency (Hz), phase (rad)}`.
+    /// Default: two per joint of the two-link arm, peak 4 N·m on joint 0
+    /// and 2 N·m on joint 1.
+    pub terms: Vec<SineTerm>,
+}
+
+impl Default for OpenLoopConfig {
+    fn default() -> Self {
+        Self {
+            terms: SinusoidTorque::demo(2).terms,
+        }
+    }
+}
+
+impl OpenLoopConfig {
+    /// Range checks (keys `terms[i].amplitude` …).
+    pub fn validate(&self) -> Result<(), InvalidSetting> {
+        for (i, t) in self.terms.iter().enumerate() {
+            t.validate().map_err(|e| e.in_section(&format!("terms[{i}]")))?;
+        }
+        Ok(())
+    }
 }
 
 /// Open-loop torque: a sum of sinusoids, independent of the state.
@@ -54,7 +94,7 @@ impl SinusoidTorque {
 }
 
 impl Controller for SinusoidTorque {
-    fn name(&self) -> &'static str {
+    fn name(&self) -> &str {
         "open_loop"
     }
     fn compute(&mut self, obs: &Observation, tau: &mut [f64]) {
@@ -111,7 +151,7 @@ impl JointPd {
 }
 
 impl Controller for JointPd {
-    fn name(&self) -> &'static str {
+    fn name(&self) -> &str {
         "joint_pd"
     }
     fn compute(&mut self, obs: &Observation, tau: &mut [f64]) {
@@ -121,8 +161,10 @@ impl Controller for JointPd {
                 self.kp[i] * (self.q_ref[i] - obs.q[i]) + self.kd[i] * (self.qd_ref[i] - obs.qd[i]);
         }
     }
-    fn signal_names(&self) -> Vec<String> {
-        (0..self.kp.len()).map(|i| format!("q_ref{i}")).collect()
+    fn signals(&self) -> Vec<Signal> {
+        (0..self.kp.len())
+            .map(|i| Signal::new(format!("q_ref{i}"), "rad", "joint target of the PD"))
+            .collect()
     }
     fn write_signals(&self, out: &mut [f64]) {
         out.copy_from_slice(&self.q_ref);

@@ -1,34 +1,65 @@
-//! Controller blocks. Each is a system with stated inputs and outputs that
-//! can be exercised alone with fixed inputs, no plant needed.
+//! Controller blocks. Each is a type with stated inputs and outputs that can
+//! be exercised alone with fixed inputs, no plant needed.
 //!
 //! A [`Controller`] maps an [`Observation`] to a joint-torque command once per
-//! control period. Blocks that carry state (filters, integrators, learnt
-//! weights) advance it in [`Controller::compute`].
+//! control period. The paper's controller is a [`Stack`] of three blocks:
+//! an outer loop ([`outer`]: the optimal modifier (16), a fixed admittance,
+//! or a passthrough), [`clik`], and an inner loop ([`inner`]: the saturated
+//! ADP critic or computed torque). [`admittance`] designs the outer loop's
+//! gain (ARE, policy iteration); [`joint`] holds whole joint-space
+//! controllers used to exercise the plants.
 
 pub mod admittance;
 pub mod clik;
-pub mod critic;
+mod error;
+pub mod inner;
 pub mod joint;
+pub mod outer;
+pub mod reference;
 pub mod stack;
 
-pub use joint::{JointPd, SineTerm, SinusoidTorque};
-pub use stack::{AdpAdmittance, ProbeTerm, ReferenceConfig, StackConfig};
+pub use error::ControlError;
+pub use joint::{JointPd, OpenLoopConfig, SineTerm, SinusoidTorque};
+pub use reference::{ProbeTerm, ReferenceConfig};
+pub use stack::Stack;
 
 use crate::plant::Observation;
+
+/// A recorded signal: its column name, unit and meaning.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Signal {
+    /// Column name in the record (`x_r`, `q_r0`, …).
+    pub name: String,
+    /// Unit (`m`, `rad/s`, `N·m`, `1` for pure numbers and flags).
+    pub unit: &'static str,
+    /// What it is, with the paper's equation number where it has one.
+    pub meaning: &'static str,
+}
+
+impl Signal {
+    /// A signal.
+    pub fn new(name: impl Into<String>, unit: &'static str, meaning: &'static str) -> Self {
+        Self {
+            name: name.into(),
+            unit,
+            meaning,
+        }
+    }
+}
 
 /// A torque controller sampled at the control period.
 ///
 /// In: the plant's latest [`Observation`] (n joints). Out: the commanded
 /// torque, n, N·m (the plant's actuator clamps it to `±A`).
-pub trait Controller {
-    /// Short name for logs and summaries.
-    fn name(&self) -> &'static str;
+pub trait Controller: Send {
+    /// What runs, for logs and summaries (a stack names its blocks).
+    fn name(&self) -> &str;
     /// Compute the command for the period starting at `obs.t`.
     fn compute(&mut self, obs: &Observation, tau: &mut [f64]);
-    /// Names of the internal signals this controller records (e.g. `x_r`).
-    fn signal_names(&self) -> Vec<String> {
+    /// The internal signals this controller records, in column order.
+    fn signals(&self) -> Vec<Signal> {
         Vec::new()
     }
-    /// The current values of [`Controller::signal_names`], same order.
+    /// The current values of [`Controller::signals`], same order.
     fn write_signals(&self, _out: &mut [f64]) {}
 }

@@ -4,104 +4,122 @@
 //!
 //! [`Imperfect`] wraps a plant and is itself a [`Plant`], so every
 //! controller and the runner see it as one. With every knob off
-//! ([`ImperfectConfig::is_ideal`]) the scenario layer does not wrap at all,
+//! ([`SensorConfig::is_ideal`], [`ActuatorConfig::is_ideal`]) the scenario layer does not wrap at all,
 //! so ideal runs stay bit-identical to the bare plant.
 
 use super::{Observation, Plant, PlantError};
+use crate::config::{check, check_count, check_each, InvalidSetting};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 use std::collections::VecDeque;
 
-/// Settings of the imperfections. All off by default.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ImperfectConfig {
+/// Force-sensor imperfections, all off by default. Scenario section `[sensor]`.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SensorConfig {
     /// Standard deviation of the Gaussian noise added to each axis of the
-    /// sensed force, per control-step sample, N (default 0: none).
-    pub force_noise_std: f64,
-    /// Constant offset added to the sensed force, world frame, N
-    /// (default `[0, 0, 0]`).
-    pub force_bias: [f64; 3],
+    /// sensed force, per control-step sample, N, ≥ 0 (default 0: none).
+    pub noise_std: f64,
+    /// Constant offset added to the sensed force, world frame `[x, y, z]`, N
+    /// (default zeros).
+    pub bias: [f64; 3],
     /// Time constant of the first-order low-pass filter on the sensed force
-    /// (after bias and noise), s (default 0: no filter). The filter starts
-    /// at the first reading.
-    pub force_filter_time_constant: f64,
-    /// Control steps between a torque command and its application, ≥ 0
-    /// (default 0). The first `k` steps apply zero torque.
-    pub torque_delay_steps: usize,
+    /// (after bias and noise), s, ≥ 0 (default 0: no filter). The filter
+    /// starts at the first reading.
+    pub filter_time_constant: f64,
     /// Seed of the noise generator (ChaCha8), default 0. The same seed gives
     /// the same noise sequence on every machine.
     pub seed: u64,
 }
 
-impl Default for ImperfectConfig {
+impl Default for SensorConfig {
     fn default() -> Self {
         Self {
-            force_noise_std: 0.0,
-            force_bias: [0.0; 3],
-            force_filter_time_constant: 0.0,
-            torque_delay_steps: 0,
+            noise_std: 0.0,
+            bias: [0.0; 3],
+            filter_time_constant: 0.0,
             seed: 0,
         }
     }
 }
 
-impl ImperfectConfig {
-    /// `true` when every knob is off (the wrapper would change nothing).
+impl SensorConfig {
+    /// `true` when every knob is off.
     pub fn is_ideal(&self) -> bool {
-        self.force_noise_std == 0.0
-            && self.force_bias == [0.0; 3]
-            && self.force_filter_time_constant == 0.0
-            && self.torque_delay_steps == 0
+        self.noise_std == 0.0 && self.bias == [0.0; 3] && self.filter_time_constant == 0.0
     }
 
-    /// Range checks: non-negative finite noise and time constant, finite bias.
-    pub fn validate(&self) -> Result<(), PlantError> {
-        let bad = |key, value: String, expected: &str| {
-            Err(PlantError::BadConfig {
-                key,
-                value,
-                expected: expected.to_string(),
-            })
-        };
-        if !(self.force_noise_std.is_finite() && self.force_noise_std >= 0.0) {
-            return bad("force_noise_std", self.force_noise_std.to_string(), "≥ 0 N");
+    /// Range checks (keys `noise_std`, `bias[i]`, `filter_time_constant`).
+    pub fn validate(&self) -> Result<(), InvalidSetting> {
+        check("noise_std", self.noise_std, |v| v >= 0.0, "≥ 0 N")?;
+        check_each("bias", &self.bias, |_| true, "finite, N")?;
+        check(
+            "filter_time_constant",
+            self.filter_time_constant,
+            |v| v >= 0.0,
+            "≥ 0 s",
+        )
+    }
+}
+
+/// Actuator and joint imperfections, all off by default. Scenario section
+/// `[actuator]`.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ActuatorConfig {
+    /// Control steps between a torque command and its application,
+    /// 0..=100000 (default 0). The first `k` steps apply zero torque.
+    pub delay_steps: usize,
+    /// Viscous friction at every joint (torque `−b q̇`), added to the URDF's
+    /// `<dynamics damping>` by the plants, N·m·s/rad, ≥ 0 (default 0). The
+    /// controllers do not know it.
+    pub joint_friction: f64,
+}
+
+impl Default for ActuatorConfig {
+    fn default() -> Self {
+        Self {
+            delay_steps: 0,
+            joint_friction: 0.0,
         }
-        if self.force_bias.iter().any(|b| !b.is_finite()) {
-            return bad(
-                "force_bias",
-                format!("{:?}", self.force_bias),
-                "finite values, N",
-            );
-        }
-        if !(self.force_filter_time_constant.is_finite() && self.force_filter_time_constant >= 0.0)
-        {
-            return bad(
-                "force_filter_time_constant",
-                self.force_filter_time_constant.to_string(),
-                "≥ 0 s",
-            );
-        }
-        Ok(())
+    }
+}
+
+impl ActuatorConfig {
+    /// `true` when the wrapper has nothing to do (no delay; friction is the plants').
+    pub fn is_ideal(&self) -> bool {
+        self.delay_steps == 0
+    }
+
+    /// Range checks (keys `delay_steps`, `joint_friction`).
+    pub fn validate(&self) -> Result<(), InvalidSetting> {
+        check_count("delay_steps", self.delay_steps, 0, 100_000)?;
+        check(
+            "joint_friction",
+            self.joint_friction,
+            |v| v >= 0.0,
+            "≥ 0 N·m·s/rad",
+        )
     }
 }
 
 /// A plant seen through an imperfect force sensor and a delayed actuator.
 ///
-/// In: torque commands (n, N·m), each applied `torque_delay_steps` steps
+/// In: torque commands (n, N·m), each applied `delay_steps` steps
 /// later (zeros first). Out: the inner plant's [`Observation`] with `force`
 /// replaced by `lowpass(F + bias + noise)`; `contact` stays the inner
 /// plant's (the contact solver's, or `x ≤ x0` on the analytic plant), so a
 /// noisy reading does not by itself latch the trajectory modifier.
 pub struct Imperfect {
     inner: Box<dyn Plant + Send>,
-    cfg: ImperfectConfig,
+    sensor: SensorConfig,
     rng: ChaCha8Rng,
     /// Filter coefficient `1 − e^(−dt/τ)` (1: no filter).
     alpha: f64,
     /// Filter state, N, 3; `None` before the first reading.
     filtered: Option<[f64; 3]>,
-    /// Commands waiting, oldest first; `torque_delay_steps` of them, n each.
+    /// Commands waiting, oldest first; `delay_steps` of them, n each.
     queue: VecDeque<Vec<f64>>,
     /// The command handed to the inner plant this step, n.
     current: Vec<f64>,
@@ -110,22 +128,27 @@ pub struct Imperfect {
 
 impl Imperfect {
     /// Wrap `inner`. Errors if a setting is out of range.
-    pub fn new(inner: Box<dyn Plant + Send>, cfg: ImperfectConfig) -> Result<Self, PlantError> {
-        cfg.validate()?;
+    pub fn new(
+        inner: Box<dyn Plant + Send>,
+        sensor: SensorConfig,
+        actuator: &ActuatorConfig,
+    ) -> Result<Self, PlantError> {
+        sensor.validate()?;
+        actuator.validate()?;
         let n = inner.dof();
         let dt = inner.control_period();
-        let tau = cfg.force_filter_time_constant;
+        let tau = sensor.filter_time_constant;
         let alpha = if tau > 0.0 {
             1.0 - (-dt / tau).exp()
         } else {
             1.0
         };
-        let queue = (0..cfg.torque_delay_steps).map(|_| vec![0.0; n]).collect();
+        let queue = (0..actuator.delay_steps).map(|_| vec![0.0; n]).collect();
         let mut plant = Self {
-            rng: ChaCha8Rng::seed_from_u64(cfg.seed),
+            rng: ChaCha8Rng::seed_from_u64(sensor.seed),
             obs: inner.observation().clone(),
             inner,
-            cfg,
+            sensor,
             alpha,
             filtered: None,
             queue,
@@ -138,7 +161,7 @@ impl Imperfect {
     fn sense(&mut self) {
         let src = self.inner.observation();
         self.obs.clone_from(src);
-        let sigma = self.cfg.force_noise_std;
+        let sigma = self.sensor.noise_std;
         let mut f = [0.0; 3];
         for (a, v) in f.iter_mut().enumerate() {
             let noise = if sigma > 0.0 {
@@ -147,7 +170,7 @@ impl Imperfect {
             } else {
                 0.0
             };
-            *v = src.force[a] + self.cfg.force_bias[a] + noise;
+            *v = src.force[a] + self.sensor.bias[a] + noise;
         }
         let out = match self.filtered {
             Some(prev) => {

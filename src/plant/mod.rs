@@ -14,10 +14,12 @@
 
 pub mod analytic;
 pub mod imperfect;
+mod kind;
 pub mod rapier;
 
 pub use analytic::{AnalyticConfig, AnalyticPlant, Integrator};
-pub use imperfect::{Imperfect, ImperfectConfig};
+pub use kind::PlantKind;
+pub use imperfect::{ActuatorConfig, Imperfect, SensorConfig};
 pub use rapier::{RapierConfig, RapierPlant};
 
 use crate::model::ModelError;
@@ -47,6 +49,14 @@ impl Default for Surface {
 }
 
 impl Surface {
+    /// Range checks (keys `x0`, `stiffness`, `damping`).
+    pub fn validate(&self) -> Result<(), crate::config::InvalidSetting> {
+        use crate::config::check;
+        check("x0", self.x0, |_| true, "a finite position, m")?;
+        check("stiffness", self.stiffness, |v| v >= 0.0, "≥ 0 N/m")?;
+        check("damping", self.damping, |v| v >= 0.0, "≥ 0 N·s/m")
+    }
+
     /// Force the surface exerts along +x on a point at `x` moving at `xdot`, N.
     pub fn force(&self, x: f64, xdot: f64) -> f64 {
         if x <= self.x0 {
@@ -143,6 +153,9 @@ pub enum PlantError {
         value: String,
         expected: String,
     },
+    /// A setting out of range.
+    #[error(transparent)]
+    Setting(#[from] crate::config::InvalidSetting),
     /// A signal became NaN/inf or ran past its bound.
     #[error("simulation diverged at t = {t:.4} s: {signal}")]
     Diverged { signal: String, t: f64 },

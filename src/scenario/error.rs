@@ -1,179 +1,58 @@
 //! Scenario errors and the checks behind them.
 
-use super::Scenario;
+use crate::config::InvalidSetting;
 
 /// Everything that can be wrong with a scenario.
 #[derive(Debug, Clone, thiserror::Error, PartialEq)]
+#[non_exhaustive]
 pub enum ScenarioError {
     /// The scenario file could not be read.
     #[error("cannot read scenario `{path}`: {message}")]
-    Io { path: String, message: String },
+    Io {
+        /// The file.
+        path: String,
+        /// What the system said.
+        message: String,
+    },
     /// Not valid TOML, or a value of the wrong type.
     #[error("scenario is not valid: {message}")]
-    Toml { message: String },
+    Toml {
+        /// The parser's message (it names the line and the key).
+        message: String,
+    },
     /// A key that no section has.
     #[error("unknown scenario key `{key}`{}", suggestion.as_ref().map(|s| format!(" (did you mean `{s}`?)")).unwrap_or_default())]
     UnknownKey {
+        /// The key, `section.key`.
         key: String,
+        /// The nearest valid key, if one is close.
         suggestion: Option<String>,
     },
     /// A `--set` argument that is not `section.key=value`.
     #[error("`--set {arg}` is not of the form section.key=value")]
-    BadOverride { arg: String },
+    BadOverride {
+        /// The argument as given.
+        arg: String,
+    },
     /// A value outside its allowed range.
     #[error("`{key}` = {value} is out of range: expected {expected}")]
     OutOfRange {
+        /// The key, `section.key`.
         key: String,
+        /// The value as given.
         value: String,
+        /// What would be accepted.
         expected: String,
     },
-    /// The robot description is invalid.
-    #[error(transparent)]
-    Model(#[from] crate::model::ModelError),
-    /// The plant rejected its configuration.
-    #[error(transparent)]
-    Plant(#[from] crate::plant::PlantError),
 }
 
-/// `Err(OutOfRange)` unless `v` is finite and `ok(v)`.
-pub(super) fn check(
-    key: &str,
-    v: f64,
-    ok: impl Fn(f64) -> bool,
-    expected: &str,
-) -> Result<(), ScenarioError> {
-    if v.is_finite() && ok(v) {
-        Ok(())
-    } else {
-        Err(ScenarioError::OutOfRange {
-            key: key.to_string(),
-            value: v.to_string(),
-            expected: expected.to_string(),
-        })
-    }
-}
-
-/// `Err(OutOfRange)` unless `lo ≤ v ≤ hi`.
-pub(super) fn check_count(key: &str, v: usize, lo: usize, hi: usize) -> Result<(), ScenarioError> {
-    if (lo..=hi).contains(&v) {
-        Ok(())
-    } else {
-        Err(ScenarioError::OutOfRange {
-            key: key.to_string(),
-            value: v.to_string(),
-            expected: format!("an integer in {lo}..={hi}"),
-        })
-    }
-}
-
-/// Apply one `section.key=value` override to the table. The value is read
-/// as a TOML value (`3`, `0.5`, `true`, `[1, 2]`, `"rk4"`); anything that is
-/// not valid TOML is taken as a bare string (`--set analytic.integrator=rk4`).
-pub(super) fn apply_override(table: &mut toml::Table, arg: &str) -> Result<(), ScenarioError> {
-    let bad = || ScenarioError::BadOverride {
-        arg: arg.to_string(),
-    };
-    let (path, raw) = arg.split_once('=').ok_or_else(bad)?;
-    let keys: Vec<&str> = path.trim().split('.').map(str::trim).collect();
-    if keys.iter().any(|k| k.is_empty()) {
-        return Err(bad());
-    }
-    let value = match format!("v = {raw}").parse::<toml::Table>() {
-        Ok(mut t) => t.remove("v").ok_or_else(bad)?,
-        Err(_) => toml::Value::String(raw.trim().to_string()),
-    };
-    let (last, parents) = keys.split_last().ok_or_else(bad)?;
-    let mut cur = table;
-    for (i, k) in parents.iter().enumerate() {
-        let entry = cur
-            .entry(k.to_string())
-            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
-        cur = match entry {
-            toml::Value::Table(t) => t,
-            _ => {
-                return Err(ScenarioError::UnknownKey {
-                    key: keys[..=i + 1].join("."),
-                    suggestion: None,
-                })
-            }
-        };
-    }
-    cur.insert(last.to_string(), value);
-    Ok(())
-}
-
-/// Reject keys the scenario does not have, suggesting the nearest valid one.
-pub(super) fn check_known_keys(table: &toml::Table) -> Result<(), ScenarioError> {
-    let defaults: toml::Table = toml::Value::try_from(Scenario::default())
-        .ok()
-        .and_then(|v| v.as_table().cloned())
-        .unwrap_or_default();
-    walk(table, &defaults, "")
-}
-
-fn walk(table: &toml::Table, known: &toml::Table, prefix: &str) -> Result<(), ScenarioError> {
-    for (k, v) in table {
-        let full = if prefix.is_empty() {
-            k.clone()
-        } else {
-            format!("{prefix}.{k}")
-        };
-        match known.get(k) {
-            None => {
-                let suggestion = nearest(k, known.keys().map(String::as_str))
-                    .or_else(|| nearest_anywhere(k))
-                    .map(|s| {
-                        if prefix.is_empty() || s.contains('.') {
-                            s
-                        } else {
-                            format!("{prefix}.{s}")
-                        }
-                    });
-                return Err(ScenarioError::UnknownKey {
-                    key: full,
-                    suggestion,
-                });
-            }
-            Some(toml::Value::Table(sub)) => {
-                if let toml::Value::Table(t) = v {
-                    walk(t, sub, &full)?;
-                }
-            }
-            Some(_) => {}
+impl From<InvalidSetting> for ScenarioError {
+    fn from(e: InvalidSetting) -> Self {
+        ScenarioError::OutOfRange {
+            key: e.key,
+            value: e.value,
+            expected: e.expected,
         }
     }
-    Ok(())
 }
 
-fn nearest<'a>(key: &str, candidates: impl Iterator<Item = &'a str>) -> Option<String> {
-    candidates
-        .map(|c| (strsim::jaro_winkler(key, c), c))
-        .filter(|(s, _)| *s > 0.75)
-        .max_by(|a, b| a.0.total_cmp(&b.0))
-        .map(|(_, c)| c.to_string())
-}
-
-/// A key put in the wrong section: look for it in every section.
-fn nearest_anywhere(key: &str) -> Option<String> {
-    let defaults = toml::Value::try_from(Scenario::default()).ok()?;
-    let table = defaults.as_table()?;
-    let mut all = Vec::new();
-    for (section, v) in table {
-        if let toml::Value::Table(t) = v {
-            for k in t.keys() {
-                all.push(format!("{section}.{k}"));
-            }
-        }
-    }
-    let leaf = key;
-    all.iter()
-        .map(|c| {
-            (
-                strsim::jaro_winkler(leaf, c.rsplit('.').next().unwrap_or(c)),
-                c,
-            )
-        })
-        .filter(|(s, _)| *s > 0.9)
-        .max_by(|a, b| a.0.total_cmp(&b.0))
-        .map(|(_, c)| c.clone())
-}

@@ -2,23 +2,41 @@
 //! the reference yields to the sensed force like a mass–damper–spring, as in
 //! ROS 2's `admittance_controller`.
 
-use super::{clamp_to_workspace, ModifierOutput};
+use super::{clamp_to_workspace, OuterInput, OuterLoop, OuterOutput};
+use crate::config::{check, InvalidSetting};
+use crate::control::ControlError;
 
-/// Parameters of the admittance `M_a ë + D_a ė + K_a e = F`.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// Parameters of the admittance `M_a ë + D_a ė + K_a e = F`. Scenario
+/// section `[fixed_admittance]`.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
 pub struct FixedAdmittanceConfig {
-    /// Virtual mass `M_a`, kg (> 0; scenario default 0.1).
+    /// Virtual mass `M_a`, kg, > 0. Default 0.1.
     pub mass: f64,
-    /// Virtual damping `D_a`, N·s/m (≥ 0; scenario default 0.7, about
-    /// critical with the defaults).
+    /// Virtual damping `D_a`, N·s/m, ≥ 0. Default 0.7 (damping ratio about
+    /// 1.1 with the default mass and stiffness).
     pub damping: f64,
-    /// Virtual stiffness `K_a`, N/m (≥ 0; scenario default 1).
+    /// Virtual stiffness `K_a`, N/m, ≥ 0. Default 1.
     pub stiffness: f64,
-    /// Control period, s.
-    pub dt: f64,
-    /// Reachable annulus about the base `(r_min, r_max)`, m, as in
-    /// [`ModifierConfig::workspace`](super::ModifierConfig::workspace).
-    pub workspace: (f64, f64),
+}
+
+impl Default for FixedAdmittanceConfig {
+    fn default() -> Self {
+        Self {
+            mass: 0.1,
+            damping: 0.7,
+            stiffness: 1.0,
+        }
+    }
+}
+
+impl FixedAdmittanceConfig {
+    /// Range checks (keys `mass`, `damping`, `stiffness`).
+    pub fn validate(&self) -> Result<(), InvalidSetting> {
+        check("mass", self.mass, |v| v > 0.0, "> 0 kg")?;
+        check("damping", self.damping, |v| v >= 0.0, "≥ 0 N·s/m")?;
+        check("stiffness", self.stiffness, |v| v >= 0.0, "≥ 0 N/m")
+    }
 }
 
 /// The fixed admittance trajectory modifier.
@@ -33,6 +51,8 @@ pub struct FixedAdmittanceConfig {
 #[derive(Debug, Clone)]
 pub struct FixedAdmittance {
     cfg: FixedAdmittanceConfig,
+    dt: f64,
+    workspace: (f64, f64),
     /// Displacement `e`, m.
     e: f64,
     /// Its rate `ė`, m/s.
@@ -42,18 +62,18 @@ pub struct FixedAdmittance {
 }
 
 impl FixedAdmittance {
-    /// A fixed admittance; a non-positive mass or negative damping or
-    /// stiffness is refused.
-    pub fn new(cfg: FixedAdmittanceConfig) -> Result<Self, String> {
-        let ok = |v: f64, pos: bool| v.is_finite() && if pos { v > 0.0 } else { v >= 0.0 };
-        if !(ok(cfg.mass, true) && ok(cfg.damping, false) && ok(cfg.stiffness, false)) {
-            return Err(format!(
-                "fixed admittance M_a = {}, D_a = {}, K_a = {}: need M_a > 0, D_a ≥ 0, K_a ≥ 0",
-                cfg.mass, cfg.damping, cfg.stiffness
-            ));
-        }
+    /// A fixed admittance at control period `dt` (s) keeping `x_r` in the
+    /// annulus `workspace = (r_min, r_max)` (m); settings out of range are refused.
+    pub fn new(
+        cfg: FixedAdmittanceConfig,
+        dt: f64,
+        workspace: (f64, f64),
+    ) -> Result<Self, ControlError> {
+        cfg.validate()?;
         Ok(Self {
             cfg,
+            dt,
+            workspace,
             e: 0.0,
             edot: 0.0,
             contact_seen: false,
@@ -61,34 +81,38 @@ impl FixedAdmittance {
         })
     }
 
-    /// Steps at which `x_r` had to be clamped to the workspace.
-    pub fn clamped_steps(&self) -> u64 {
+    /// The displacement `e` (m) and its rate `ė` (m/s).
+    pub fn state(&self) -> (f64, f64) {
+        (self.e, self.edot)
+    }
+}
+
+impl OuterLoop for FixedAdmittance {
+    fn name(&self) -> &'static str {
+        "fixed_admittance"
+    }
+
+    fn clamped_steps(&self) -> u64 {
         self.clamped_steps
     }
 
-    /// One control step.
-    pub fn step(
-        &mut self,
-        x_d: [f64; 2],
-        xd_dot: [f64; 2],
-        force: f64,
-        contact: bool,
-    ) -> ModifierOutput {
+    fn step(&mut self, i: &OuterInput) -> OuterOutput {
+        let (x_d, xd_dot, force) = (i.x_d, i.xd_dot, i.force);
         let c = &self.cfg;
-        self.contact_seen |= contact;
+        self.contact_seen |= i.contact;
         let edd = (force - c.damping * self.edot - c.stiffness * self.e) / c.mass;
-        self.edot += c.dt * edd;
-        self.e += c.dt * self.edot;
+        self.edot += self.dt * edd;
+        self.e += self.dt * self.edot;
         let law = x_d[0] + self.e;
         let (x_r, xr_dot, clamped) = clamp_to_workspace(
             [law, x_d[1]],
             [xd_dot[0] + self.edot, xd_dot[1]],
-            c.workspace,
+            self.workspace,
         );
         if clamped {
             self.clamped_steps += 1;
         }
-        ModifierOutput {
+        OuterOutput {
             x_r,
             xr_dot,
             x_r_law: law,
@@ -103,20 +127,28 @@ mod tests {
     use super::*;
 
     fn cfg() -> FixedAdmittanceConfig {
-        FixedAdmittanceConfig {
-            mass: 0.1,
-            damping: 0.7,
-            stiffness: 1.0,
-            dt: 1e-3,
-            workspace: (0.01, 0.99),
-        }
+        FixedAdmittanceConfig::default()
+    }
+
+    fn new(c: FixedAdmittanceConfig) -> Result<FixedAdmittance, ControlError> {
+        FixedAdmittance::new(c, 1e-3, (0.01, 0.99))
+    }
+
+    fn step(a: &mut FixedAdmittance, x_d: [f64; 2], xd_dot: [f64; 2], force: f64, contact: bool) -> OuterOutput {
+        a.step(&OuterInput {
+            t: 0.0,
+            x_d,
+            xd_dot,
+            force,
+            contact,
+        })
     }
 
     #[test]
     fn no_force_leaves_the_reference_alone() {
-        let mut a = FixedAdmittance::new(cfg()).unwrap();
+        let mut a = new(cfg()).unwrap();
         for _ in 0..100 {
-            let o = a.step([0.3, 0.5], [-0.1, 0.0], 0.0, false);
+            let o = step(&mut a, [0.3, 0.5], [-0.1, 0.0], 0.0, false);
             assert_eq!(o.x_r, [0.3, 0.5]);
             assert_eq!(o.xr_dot, [-0.1, 0.0]);
             assert!(!o.active);
@@ -125,12 +157,12 @@ mod tests {
 
     #[test]
     fn constant_force_settles_at_f_over_k_with_the_second_order_step_response() {
-        let mut a = FixedAdmittance::new(cfg()).unwrap();
+        let mut a = new(cfg()).unwrap();
         let (f, xd) = (0.02, 0.03);
         let mut peak: f64 = 0.0;
-        let mut o = ModifierOutput::default();
+        let mut o = OuterOutput::default();
         for _ in 0..20_000 {
-            o = a.step([xd, 0.5], [0.0, 0.0], f, true);
+            o = step(&mut a, [xd, 0.5], [0.0, 0.0], f, true);
             peak = peak.max(o.x_r[0] - xd);
         }
         assert!(o.active);
@@ -138,14 +170,14 @@ mod tests {
         // ζ = 0.7 / (2 √(0.1 · 1)) = 1.107: overdamped, no overshoot.
         assert!(peak <= f / 1.0 * (1.0 + 1e-6), "peak {peak}");
         // Underdamped (D_a = 0.1, ζ = 0.158): overshoot e^(−πζ/√(1−ζ²)) ≈ 60 %.
-        let mut a = FixedAdmittance::new(FixedAdmittanceConfig {
+        let mut a = new(FixedAdmittanceConfig {
             damping: 0.1,
             ..cfg()
         })
         .unwrap();
         let mut peak: f64 = 0.0;
         for _ in 0..5_000 {
-            peak = peak.max(a.step([xd, 0.5], [0.0, 0.0], f, true).x_r[0] - xd);
+            peak = peak.max(step(&mut a, [xd, 0.5], [0.0, 0.0], f, true).x_r[0] - xd);
         }
         let zeta: f64 = 0.1 / (2.0 * 0.1f64.sqrt());
         let expect = 1.0 + (-std::f64::consts::PI * zeta / (1.0 - zeta * zeta).sqrt()).exp();
@@ -159,15 +191,14 @@ mod tests {
                 mass: m,
                 damping: d,
                 stiffness: k,
-                ..cfg()
             };
-            assert!(FixedAdmittance::new(c).is_err(), "{m} {d} {k}");
+            assert!(new(c).is_err(), "{m} {d} {k}");
         }
         // A huge force pushes x_r out of reach: clamped, finite, counted.
-        let mut a = FixedAdmittance::new(cfg()).unwrap();
-        let mut o = ModifierOutput::default();
+        let mut a = new(cfg()).unwrap();
+        let mut o = OuterOutput::default();
         for _ in 0..5_000 {
-            o = a.step([0.3, 0.5], [0.0, 0.0], 1e6, true);
+            o = step(&mut a, [0.3, 0.5], [0.0, 0.0], 1e6, true);
         }
         assert!(o.clamped && o.x_r.iter().all(|v| v.is_finite()));
         assert!((o.x_r[0].hypot(o.x_r[1]) - 0.99).abs() < 1e-9);

@@ -21,8 +21,15 @@
 //! K) and `merge` give the same table as one unsharded sweep; a run whose
 //! `runs/run_NNNNN/summary.json` exists is not run again.
 
-use super::task;
-use super::{PlantKind, Scenario, ScenarioError};
+use super::output::{logged_record, write_json};
+use super::plot;
+use super::AppError;
+use crate::analysis::Summary;
+use crate::experiment::{self, TaskRun};
+use crate::plant::PlantKind;
+use crate::scenario::{Scenario, ScenarioError};
+use crate::setup;
+use crate::sim::CancelToken;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -252,7 +259,7 @@ pub const NUMBER_COLUMNS: &[&str] = &[
     "workspace_clamped_steps",
 ];
 
-fn numbers(s: &task::Summary) -> Vec<f64> {
+fn numbers(s: &Summary) -> Vec<f64> {
     vec![
         s.steps as f64,
         s.contact_onset_s.unwrap_or(f64::NAN),
@@ -275,12 +282,16 @@ fn numbers(s: &task::Summary) -> Vec<f64> {
     ]
 }
 
-/// Run one planned run in its folder; returns its row. Never panics on a
-/// bad value: that is a row with status `error`.
-/// Run one planned run; `None` when it was interrupted by
-/// [`crate::sim::request_stop`] (it writes nothing, so a resumed sweep
-/// runs it again).
-fn run_one(sweep: &SweepFile, base: &str, run: &PlannedRun, dir: &Path) -> Option<RunRow> {
+/// Run one planned run in its folder; returns its row (a bad value is a row
+/// with status `error`), or `None` when `cancel` interrupted it (it writes
+/// nothing, so a resumed sweep runs it again).
+fn run_one(
+    sweep: &SweepFile,
+    base: &str,
+    run: &PlannedRun,
+    dir: &Path,
+    cancel: &CancelToken,
+) -> Option<RunRow> {
     let values: Vec<String> = run.values.iter().map(|(_, v)| v.clone()).collect();
     let row = |status: &str, message: String, numbers: Vec<f64>| RunRow {
         index: run.index,
@@ -292,19 +303,19 @@ fn run_one(sweep: &SweepFile, base: &str, run: &PlannedRun, dir: &Path) -> Optio
     let mut sets = sweep.set.clone();
     sets.extend(run.values.iter().map(|(k, v)| format!("{k}={v}")));
     sets.push("output.plots=false".into());
-    let result = (|| -> Result<task::TaskRun, Box<dyn std::error::Error>> {
+    let result = (|| -> Result<TaskRun, AppError> {
         let s = Scenario::from_toml_str(base, &sets)?;
-        let model = s.load_model()?;
-        let (k, learned) = task::resolve_gain(&s, sweep.plant, &model)?;
-        let r = task::run_task(&s, sweep.plant, &model, k, learned)?;
+        let model = setup::load_model(&s)?;
+        let (k, learned) = experiment::resolve_gain(&s, sweep.plant, &model, cancel)?;
+        let r = experiment::run_task(&s, sweep.plant, &model, k, learned, cancel, None)?;
         if sweep.timeseries {
             std::fs::create_dir_all(dir)?;
-            super::jobs::logged_record(&s, &r).write_csv(&dir.join("timeseries.csv"))?;
+            logged_record(&s, &r).write_csv(&dir.join("timeseries.csv"))?;
         }
         Ok(r)
     })();
     match result {
-        Ok(r) if !r.summary.completed && crate::sim::stop_requested() => None,
+        Ok(r) if !r.summary.completed && cancel.is_cancelled() => None,
         Ok(r) => {
             let status = if r.summary.completed {
                 "ok"
@@ -317,13 +328,13 @@ fn run_one(sweep: &SweepFile, base: &str, run: &PlannedRun, dir: &Path) -> Optio
                 numbers(&r.summary),
             );
             let _ = std::fs::create_dir_all(dir)
-                .and_then(|_| super::jobs::write_json(&dir.join("summary.json"), &out));
+                .and_then(|_| write_json(&dir.join("summary.json"), &out));
             Some(out)
         }
         Err(e) => {
             let out = row("error", e.to_string(), vec![f64::NAN; NUMBER_COLUMNS.len()]);
             let _ = std::fs::create_dir_all(dir)
-                .and_then(|_| super::jobs::write_json(&dir.join("summary.json"), &out));
+                .and_then(|_| write_json(&dir.join("summary.json"), &out));
             Some(out)
         }
     }
@@ -354,12 +365,14 @@ pub struct SweepOptions {
 }
 
 /// Run the sweep into `out`: `out/runs/run_NNNNN/summary.json` per run,
-/// `out/sweep.csv` for this shard, and `out/sweep.png`.
+/// `out/sweep.csv` for this shard, and `out/sweep.png`. `stop` set: start
+/// no new run; `cancel` cancelled: stop the runs in progress too.
 pub fn run_sweep(
     sweep: &SweepFile,
     out: &Path,
     opts: SweepOptions,
     stop: &AtomicBool,
+    cancel: &CancelToken,
 ) -> Result<SweepOutcome, SweepError> {
     let (k, n) = opts.shard;
     if n == 0 || k >= n {
@@ -413,7 +426,7 @@ pub fn run_sweep(
                 if stop.load(Ordering::Relaxed) {
                     return None;
                 }
-                let row = run_one(sweep, &base, r, &dir_of(r))?;
+                let row = run_one(sweep, &base, r, &dir_of(r), cancel)?;
                 let i = finished.fetch_add(1, Ordering::Relaxed) + 1;
                 match &bar {
                     Some(b) => b.inc(1),
@@ -536,8 +549,8 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<usize, SweepError> {
 }
 
 /// `sweep.png`: headline numbers against the first swept key.
-fn plot_sweep(path: &Path, keys: &[String], rows: &[RunRow]) -> Result<(), crate::plot::PlotError> {
-    use crate::plot::{Panel, Series, COLORS};
+fn plot_sweep(path: &Path, keys: &[String], rows: &[RunRow]) -> Result<(), plot::PlotError> {
+    use plot::{Panel, Series, COLORS};
     let Some(key) = keys.first() else {
         return Ok(());
     };
@@ -570,7 +583,7 @@ fn plot_sweep(path: &Path, keys: &[String], rows: &[RunRow]) -> Result<(), crate
         color: COLORS[c],
         dashed: false,
     };
-    crate::plot::figure(
+    plot::figure(
         path,
         1000,
         320,

@@ -2,9 +2,10 @@
 //! states are replayed through the off-screen renderer at the scenario's
 //! frame rate; PNG writing and H.264 encoding run on a worker thread.
 
-use super::{RenderSection, Scenario};
+use crate::scenario::{RenderSection, Scenario};
+use super::AppError;
 use crate::model::Model;
-use crate::render::{CameraKind, FrameSink, FrameState, RenderConfig, RenderError, Renderer};
+use crate::render::{CameraKind, FrameSink, FrameState, RenderConfig, Renderer};
 use crate::sim::Record;
 use serde::Serialize;
 use std::path::Path;
@@ -53,7 +54,7 @@ pub fn render_record(
     out: &Path,
     frames: bool,
     video: bool,
-) -> Result<RenderReport, RenderError> {
+) -> Result<RenderReport, AppError> {
     let cfg = render_config(&s.render);
     let start = std::time::Instant::now();
     let mut renderer = Renderer::new(model, &cfg)?;
@@ -74,18 +75,18 @@ pub fn render_record(
     )?;
     let col = |n: &str| record.column(n);
     let n = model.dof();
-    let t = col("t").unwrap_or_default();
+    let t = col("t")?;
     let qs: Vec<Vec<f64>> = (0..n)
-        .map(|i| col(&format!("q{i}")).unwrap_or_default())
-        .collect();
+        .map(|i| col(&format!("q{i}")))
+        .collect::<Result<_, _>>()?;
     let (fx, fy, fz) = (
         col("fx").unwrap_or_default(),
         col("fy").unwrap_or_default(),
         col("fz").unwrap_or_default(),
     );
     let sx = col("surface_x").unwrap_or_default();
-    let xd = col("x_d").zip(col("y_d"));
-    let xr = col("x_r").zip(col("y_r"));
+    let xd = col("x_d").ok().zip(col("y_d").ok());
+    let xr = col("x_r").ok().zip(col("y_r").ok());
     let rows = t.len();
     let dt = if rows > 1 {
         t[1] - t[0]

@@ -1,9 +1,16 @@
 //! `adpsim reproduce`: the paper's Sec. 4.2 on the physics engine, with a
 //! report of each claim beside what was measured.
 
-use super::jobs::{write_json, write_task_outputs};
-use super::task::{self, LearnedGain, Summary, TaskRun};
-use super::{ControllerKind, Coordinates, PlantKind, Scenario};
+use super::output::{write_json, write_task_outputs};
+use super::run::{render_run, RenderRequest};
+use super::{plot, AppError};
+use crate::analysis::{LearnedGain, Summary};
+use crate::control::admittance::Coordinates;
+use crate::experiment::{self, TaskRun};
+use crate::plant::PlantKind;
+use crate::scenario::{ControllerKind, Scenario};
+use crate::setup;
+use crate::sim::{CancelToken, MissingSignal};
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -56,10 +63,11 @@ pub fn reproduce(
     kind: PlantKind,
     out: &Path,
     video: bool,
-) -> Result<Reproduction, Box<dyn std::error::Error>> {
+    cancel: &CancelToken,
+) -> Result<Reproduction, AppError> {
     let start = std::time::Instant::now();
-    let model = s.load_model()?;
-    let k_opt = task::optimal_gain(s)?;
+    let model = setup::load_model(s)?;
+    let k_opt = setup::optimal_gain(s)?;
     std::fs::create_dir_all(out)?;
     // 1. Learn K_e^pro in both coordinate choices.
     let mut learned = Vec::new();
@@ -69,7 +77,7 @@ pub fn reproduce(
         (Coordinates::Absolute, "pro"),
         (Coordinates::Contact, "pro-contact"),
     ] {
-        match task::learn_gain(s, kind, &model, coords) {
+        match experiment::learn_gain(s, kind, &model, coords, cancel) {
             Ok((g, _)) => {
                 labels.push((label.to_string(), g.k, Some(g.clone())));
                 learned.push(Ok(g));
@@ -79,19 +87,19 @@ pub fn reproduce(
     }
     // 2. The task with each gain.
     for (label, k, g) in labels {
-        let run = task::run_task(s, kind, &model, k, g)?;
+        let run = experiment::run_task(s, kind, &model, k, g, cancel, None)?;
         write_task_outputs(s, &run, &out.join(&label))?;
         runs.push((label, run));
     }
     // 3. The paper's figures: Figs. 4–5 of the K_e^opt run at the top level, Fig. 6 across gains.
     let opt = &runs[0].1;
     if s.output.plots {
-        crate::plot::fig4_tracking(
+        plot::fig4_tracking(
             &out.join("fig4_tracking.png"),
             &opt.result.record,
             kind.as_str(),
         )?;
-        crate::plot::fig5_control(
+        plot::fig5_control(
             &out.join("fig5_control.png"),
             &opt.result.record,
             &opt.weights,
@@ -103,7 +111,7 @@ pub fn reproduce(
             .iter()
             .map(|(l, r)| (l.as_str(), &r.result.record))
             .collect();
-        crate::plot::fig6_gains(
+        plot::fig6_gains(
             &out.join("fig6_gains.png"),
             &recs,
             s.admittance.q_e1,
@@ -111,7 +119,7 @@ pub fn reproduce(
             s.timing.control_period,
         )?;
     }
-    let claims = claims(s, &runs);
+    let claims = claims(s, &runs)?;
     // 4. The baselines a reviewer asks for, on the same plant and task.
     let mut baselines = Vec::new();
     for kind_b in [
@@ -121,7 +129,7 @@ pub fn reproduce(
         let mut sb = s.clone();
         sb.controller.kind = kind_b;
         let label = kind_b.as_str().to_string();
-        let r = task::run_task(&sb, kind, &model, k_opt, None)
+        let r = experiment::run_task(&sb, kind, &model, k_opt, None, cancel, None)
             .map_err(|e| e.to_string())
             .and_then(|run| {
                 write_task_outputs(&sb, &run, &out.join("baselines").join(&label))
@@ -131,12 +139,12 @@ pub fn reproduce(
         baselines.push((label, r));
     }
     let render = video.then(|| {
-        super::jobs::render_run(
+        render_run(
             s,
             &model,
             &runs[0].1.result.record,
             out,
-            super::jobs::RenderRequest {
+            RenderRequest {
                 frames: false,
                 video: true,
             },
@@ -161,12 +169,12 @@ pub fn reproduce(
     Ok(rep)
 }
 
-fn claims(s: &Scenario, runs: &[(String, TaskRun)]) -> Vec<Claim> {
+fn claims(s: &Scenario, runs: &[(String, TaskRun)]) -> Result<Vec<Claim>, MissingSignal> {
     let opt = &runs[0].1;
     let sum = &opt.summary;
     let rec = &opt.result.record;
-    let col = |n: &str| rec.column(n).unwrap_or_default();
-    let (t, x, xr, y, yr) = (col("t"), col("x"), col("x_r"), col("y"), col("y_r"));
+    let col = |n: &str| rec.column(n);
+    let (t, x, xr, y, yr) = (col("t")?, col("x")?, col("x_r")?, col("y")?, col("y_r")?);
     let err: Vec<f64> = (0..t.len())
         .map(|i| (x[i] - xr[i]).hypot(y[i] - yr[i]))
         .collect();
@@ -178,7 +186,7 @@ fn claims(s: &Scenario, runs: &[(String, TaskRun)]) -> Vec<Claim> {
         .fold(0.0, f64::max);
     let before = sum.tracking_rms_before_contact_m;
     let before_norm = before[0].hypot(before[1]);
-    let modified = col("modified");
+    let modified = col("modified")?;
     let mod_onset = modified.iter().position(|&m| m > 0.5).map(|i| t[i]);
     let pen_pred = s.surface.x0 * (1.0 - 1.0 / 2f64.sqrt());
     let mut c = vec![
@@ -247,7 +255,7 @@ fn claims(s: &Scenario, runs: &[(String, TaskRun)]) -> Vec<Claim> {
             holds: sum.weights_rate_final < 1e-4,
         },
         Claim {
-            source: "spec §3".into(),
+            source: "law (16) with (48)".into(),
             claim: "in steady contact with K_e^opt the penetration is x0 (1 − 1/√2)".into(),
             measured: format!(
                 "{:.3} mm over the last 5 s (predicted {:.3} mm)",
@@ -277,17 +285,18 @@ fn claims(s: &Scenario, runs: &[(String, TaskRun)]) -> Vec<Claim> {
             criterion: "cost(pro) < cost(opt), run completed".into(),
             holds: p.completed && p.cost_admittance < sum.cost_admittance,
         });
-        let rms = |r: &TaskRun| {
-            let c = |n: &str| r.result.record.column(n).unwrap_or_default();
-            let (x, xd) = (c("x"), c("x_d"));
-            (x.iter()
+        let rms = |r: &TaskRun| -> Result<f64, MissingSignal> {
+            let c = |n: &str| r.result.record.column(n);
+            let (x, xd) = (c("x")?, c("x_d")?);
+            Ok((x
+                .iter()
                 .zip(&xd)
                 .map(|(a, b)| (a - b) * (a - b))
                 .sum::<f64>()
                 / x.len().max(1) as f64)
-                .sqrt()
+                .sqrt())
         };
-        let (ep, eo) = (rms(run), rms(opt));
+        let (ep, eo) = (rms(run)?, rms(opt)?);
         c.push(Claim {
             source: "Fig. 6".into(),
             claim: format!(
@@ -302,7 +311,7 @@ fn claims(s: &Scenario, runs: &[(String, TaskRun)]) -> Vec<Claim> {
             holds: p.completed && ep < eo,
         });
     }
-    c
+    Ok(c)
 }
 
 /// The report's "completed" cell: `yes`, or `no: <stop reason>`.
@@ -371,7 +380,7 @@ fn report_markdown(s: &Scenario, r: &Reproduction) -> String {
                 let _ = writeln!(
                     o,
                     "- K_e^pro, {} coordinates: {} — rank {} of {} needed, {} intervals, {} iterations, max |K − K_opt| = {:.2e}{}",
-                    g.coordinates,
+                    g.coordinates.as_str(),
                     fmt_k(g.k),
                     g.rank,
                     g.rank_needed,
@@ -466,7 +475,7 @@ fn report_markdown(s: &Scenario, r: &Reproduction) -> String {
     let _ = writeln!(
         o,
         "On reading the results: learning in absolute coordinates `ξ = [x, x_d]` fits a linear gain to a surface law with an \
-         affine term (`x0 ≠ 0`), so what it learns depends on the probe (ALGORITHMS.md §3); contact coordinates remove the \
+         affine term (`x0 ≠ 0`), so what it learns depends on the probe (docs/scheme.md, the design model); contact coordinates remove the \
          affine term. Whether Fig. 6's claim holds is measured above, not assumed."
     );
     o

@@ -5,7 +5,9 @@
 //! `τ = −A tanh(B2)`, `B2 = (1/(2A)) R⁻¹ gᵀ ∇Sᵀ ŵ`, bounded by `±A` by
 //! construction; weights by the update law (45)–(46).
 
-/// Critic settings (paper Sec. 4.1 values as defaults).
+use crate::config::{check, InvalidSetting};
+
+/// Critic settings (paper Sec. 4.1 values as defaults). Scenario section `[critic]`.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct CriticConfig {
@@ -16,19 +18,19 @@ pub struct CriticConfig {
     /// Per-axis node coordinates; the centres are their n-fold grid
     /// (default `[−1.5, −0.5, −0.1, 0, 0.1, 0.5, 1.5]`: 49 nodes for n = 2).
     pub centres: Vec<f64>,
-    /// RBF width `η` (default 0.6).
+    /// RBF width `η` of `S_j(s) = exp(−‖s − c_j‖²/η²)`, > 0 (default 0.6).
     pub eta: f64,
-    /// Learning rate `α_H` (default 30).
+    /// Learning rate `α_H` of the update (45), ≥ 0 (default 30).
     pub alpha_h: f64,
-    /// State weight: `Q = q I` (default 200).
+    /// State weight: `Q = q I` in `ψ(s) = sᵀ Q s`, ≥ 0 (default 200).
     pub q: f64,
-    /// Control weight: `R = r I` (default 0.006).
+    /// Control weight: `R = r I` in `U(τ)` (21), > 0 (default 0.006).
     pub r: f64,
-    /// Robustifying term `F1`, every entry (default 1e−6).
+    /// Robustifying term `F1` of (45), every entry (default 1e−6).
     pub f1: f64,
-    /// Robustifying term `F2 = f2 I` (default 1e−8).
+    /// Robustifying term `F2 = f2 I` of (45) (default 1e−8).
     pub f2: f64,
-    /// Initial weights, every entry (default 0).
+    /// Initial weights `ŵ(0)`, every entry (default 0).
     pub w0: f64,
 }
 
@@ -45,6 +47,28 @@ impl Default for CriticConfig {
             f2: 1e-8,
             w0: 0.0,
         }
+    }
+}
+
+impl CriticConfig {
+    /// Range checks (keys are the field names).
+    pub fn validate(&self) -> Result<(), InvalidSetting> {
+        check("torque_bound", self.torque_bound, |v| v > 0.0, "> 0 N·m")?;
+        check("eta", self.eta, |v| v > 0.0, "> 0")?;
+        check("alpha_h", self.alpha_h, |v| v >= 0.0, "≥ 0")?;
+        check("q", self.q, |v| v >= 0.0, "≥ 0")?;
+        check("r", self.r, |v| v > 0.0, "> 0")?;
+        check("f1", self.f1, |_| true, "finite")?;
+        check("f2", self.f2, |_| true, "finite")?;
+        check("w0", self.w0, |_| true, "finite")?;
+        if self.centres.is_empty() || self.centres.iter().any(|v| !v.is_finite()) {
+            return Err(InvalidSetting::new(
+                "centres",
+                format!("{:?}", self.centres),
+                "a non-empty list of finite numbers",
+            ));
+        }
+        Ok(())
     }
 }
 

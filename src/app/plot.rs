@@ -1,26 +1,37 @@
 //! PNG plots of runs (the paper's Figs. 4–6 and the plant comparison),
 //! drawn with `plotters` and a bundled DejaVu Sans font.
 
-use crate::sim::Record;
+use crate::sim::{MissingSignal, Record};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
 
 /// Errors while plotting.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum PlotError {
     /// A column the plot needs is not in the record.
     #[error("plot `{plot}`: the record has no column `{column}`")]
-    MissingColumn { plot: String, column: String },
+    MissingColumn {
+        /// The plot's file name.
+        plot: String,
+        /// The column(s).
+        column: String,
+    },
     /// The drawing backend failed.
     #[error("plot `{plot}`: {message}")]
-    Draw { plot: String, message: String },
+    Draw {
+        /// The plot's file name.
+        plot: String,
+        /// What the backend said.
+        message: String,
+    },
     /// Writing the file failed.
     #[error("plot `{plot}`: {0}", plot = .1)]
     Io(std::io::Error, String),
 }
 
-static FONT: &[u8] = include_bytes!("../assets/fonts/DejaVuSans.ttf");
+static FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
 
 fn ensure_font() {
     static ONCE: std::sync::Once = std::sync::Once::new();
@@ -216,7 +227,7 @@ pub fn figure(
 
 /// A column of `rec` or a [`PlotError::MissingColumn`].
 pub fn column(rec: &Record, name: &str, plot: &str) -> Result<Vec<f64>, PlotError> {
-    rec.column(name).ok_or_else(|| PlotError::MissingColumn {
+    rec.column(name).map_err(|_| PlotError::MissingColumn {
         plot: plot.into(),
         column: name.into(),
     })
@@ -336,20 +347,10 @@ pub fn fig5_control(
     figure(path, 1200, 420, &panels)
 }
 
-/// Running integral of cost (9), `∫ Q_E1 (x − x_d)² + R_E F² dt`.
-pub fn cumulative_cost9(rec: &Record, q_e1: f64, r_e: f64, dt: f64) -> Option<Vec<f64>> {
+/// Running integral of cost (9) of a record.
+fn cumulative_cost9(rec: &Record, q_e1: f64, r_e: f64, dt: f64) -> Result<Vec<f64>, MissingSignal> {
     let (x, xd, f) = (rec.column("x")?, rec.column("x_d")?, rec.column("fx")?);
-    let mut acc = 0.0;
-    Some(
-        x.iter()
-            .zip(&xd)
-            .zip(&f)
-            .map(|((x, xd), f)| {
-                acc += (q_e1 * (x - xd).powi(2) + r_e * f * f) * dt;
-                acc
-            })
-            .collect(),
-    )
+    Ok(crate::analysis::cost9_running(&x, &xd, &f, q_e1, r_e, dt))
 }
 
 /// Fig. 6: cost (9) over time and tracking error `x − x_d`, one line per gain.
@@ -371,7 +372,7 @@ pub fn fig6_gains(
         cost.push(Series {
             label: format!("K_e^{label}"),
             x: t,
-            y: cumulative_cost9(rec, q_e1, r_e, dt).ok_or_else(|| PlotError::MissingColumn {
+            y: cumulative_cost9(rec, q_e1, r_e, dt).map_err(|_| PlotError::MissingColumn {
                 plot: p.into(),
                 column: "x, x_d, fx".into(),
             })?,

@@ -1,0 +1,26 @@
+//! Analysis: a run's record turned into the numbers a person reads —
+//! [`Summary`] (`summary.json`), the interval data policy iteration learns
+//! from ([`learning`]), and the difference between two plants' runs
+//! ([`compare`]).
+//!
+//! Every function here reads a [`Record`](crate::sim::Record) and settings
+//! given to it; none consults a scenario.
+
+pub mod compare;
+pub mod learning;
+mod summary;
+
+pub use compare::joint_difference;
+pub use learning::{interval_data, LearnedGain};
+pub use summary::{cost9, cost9_running, summarise, Summary, SummaryParams};
+
+use crate::sim::MissingSignal;
+
+/// Why a record could not be analysed.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum AnalysisError {
+    /// A signal the analysis needs is not in the record.
+    #[error(transparent)]
+    MissingSignal(#[from] MissingSignal),
+}

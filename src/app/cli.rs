@@ -1,0 +1,368 @@
+//! The command-line grammar (clap) and the dispatch to the commands.
+
+use super::{compare, inspect, reproduce, run, sweep, AppError};
+use crate::control::admittance::GainChoice;
+use crate::plant::PlantKind;
+use crate::scenario::Scenario;
+use crate::setup::resolve_urdf;
+use crate::sim::CancelToken;
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(
+    name = "adpsim",
+    version,
+    about = "Simulation testbed for ADP-enhanced admittance control (Zhan, Huang, Yang 2021)"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Print what the model believes at one state, as JSON.
+    Inspect {
+        /// URDF file, or a built-in arm name (two_link_planar, three_link_planar).
+        urdf: String,
+        /// Joint angles, rad, comma-separated (default: the zero pose).
+        #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
+        q: Option<Vec<f64>>,
+        /// Joint rates, rad/s, comma-separated (default: zero).
+        #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
+        qd: Option<Vec<f64>>,
+    },
+    /// Open-loop torque profile on both plants, no contact; prints how far apart they are.
+    Demo {
+        /// Scenario file (default: the built-in paper scenario).
+        scenario: Option<PathBuf>,
+        /// Override a scenario value: section.key=value (repeatable).
+        #[arg(long = "set", value_name = "SECTION.KEY=VALUE")]
+        set: Vec<String>,
+        /// Simulated seconds (default 2).
+        #[arg(long, default_value_t = 2.0)]
+        duration: f64,
+        /// Output folder (default runs/demo/).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Run one scenario on one plant; writes timeseries.csv, weights.csv, summary.json and plots.
+    Run {
+        /// Scenario file (default: the built-in paper scenario).
+        scenario: Option<PathBuf>,
+        /// Which plant.
+        #[arg(long, value_enum, default_value = "rapier")]
+        plant: PlantKind,
+        /// Which gain K_e the trajectory modifier uses (overrides admittance.gain).
+        #[arg(long, value_enum)]
+        ke: Option<GainChoice>,
+        /// Override a scenario value: section.key=value (repeatable).
+        #[arg(long = "set", value_name = "SECTION.KEY=VALUE")]
+        set: Vec<String>,
+        /// Write every k-th control step to timeseries.csv (overrides output.log_every).
+        #[arg(long)]
+        log_every: Option<usize>,
+        /// Render PNG frames into frames/ ([render] section: size, rate, camera).
+        #[arg(long)]
+        render: bool,
+        /// Write video.mp4 (H.264); without --render no PNGs are kept.
+        #[arg(long)]
+        video: bool,
+        /// Output folder (default runs/<name>/).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Run the same scenario on both plants and compare them.
+    Compare {
+        /// Scenario file (default: the built-in paper scenario).
+        scenario: Option<PathBuf>,
+        /// Override a scenario value: section.key=value (repeatable).
+        #[arg(long = "set", value_name = "SECTION.KEY=VALUE")]
+        set: Vec<String>,
+        /// Output folder (default runs/<name>-compare/).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// The main job: learn K_e^pro, run the task with K_e^opt and K_e^pro, write the paper's figures and report.md.
+    Reproduce {
+        /// Scenario file (default: the built-in paper scenario).
+        scenario: Option<PathBuf>,
+        /// Override a scenario value: section.key=value (repeatable).
+        #[arg(long = "set", value_name = "SECTION.KEY=VALUE")]
+        set: Vec<String>,
+        /// Which plant (default: the physics engine).
+        #[arg(long, value_enum, default_value = "rapier")]
+        plant: PlantKind,
+        /// Output folder (default runs/reproduce/).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Skip the video of the K_e^opt run.
+        #[arg(long)]
+        no_video: bool,
+    },
+    /// Run a parameter sweep in parallel; writes sweep.csv, sweep.png and one summary per run.
+    Sweep {
+        /// Sweep file (see sweeps/surface_stiffness.toml).
+        sweep: PathBuf,
+        /// Parallel runs (default: all cores).
+        #[arg(long)]
+        jobs: Option<usize>,
+        /// Run only every N-th run starting at K, as K/N (for array jobs).
+        #[arg(long, value_name = "K/N")]
+        shard: Option<String>,
+        /// Output folder (default runs/sweep-<name>/). Runs already complete there are skipped.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Join the sweep.csv of shard folders into one.
+    Merge {
+        /// Shard output folders.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// Output folder for the merged sweep.csv.
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Print the default scenario (the paper's values) as TOML.
+    Scenario,
+}
+
+/// Parse the command line, run the command, print its summary; the exit
+/// code says how it went (0 done, 1 failed, 130 interrupted).
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match dispatch(cli) {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn dispatch(cli: Cli) -> Result<ExitCode, AppError> {
+    let cancel = CancelToken::new();
+    match cli.command {
+        Command::Inspect { urdf, q, qd } => {
+            let model = resolve_urdf(&urdf)?;
+            let report = inspect::inspect(&model, q, qd)?;
+            println!("{}", serde_json::to_string_pretty(&report)?);
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Demo {
+            scenario,
+            mut set,
+            duration,
+            out,
+        } => {
+            set.push(format!("timing.duration={duration}"));
+            let s = Scenario::load(scenario.as_deref(), &set)?;
+            let out = out.unwrap_or_else(|| PathBuf::from("runs/demo"));
+            let cmp = compare::demo(&s, &out, &cancel)?;
+            println!(
+                "open-loop demo: {:.1} s at {} ms control period, no contact",
+                cmp.duration_s,
+                cmp.control_period_s * 1e3
+            );
+            for p in &cmp.plants {
+                println!(
+                    "  {:<9} {} steps in {:.3} s wall ({:.0}x real time), q(T) = {:?}{}",
+                    p.plant,
+                    p.steps,
+                    p.wall_time_s,
+                    p.real_time_factor,
+                    p.q_final
+                        .iter()
+                        .map(|v| format!("{v:.5}"))
+                        .collect::<Vec<_>>(),
+                    p.stop_reason
+                        .as_ref()
+                        .map(|r| format!(" STOPPED: {r}"))
+                        .unwrap_or_default()
+                );
+            }
+            println!(
+                "  joint-angle difference rapier vs analytic: max {:.3e} rad, RMS {:.3e} rad",
+                cmp.max_joint_angle_difference_rad, cmp.rms_joint_angle_difference_rad
+            );
+            println!("  wrote {}", out.display());
+            Ok(if cmp.plants.iter().all(|p| p.completed) {
+                ExitCode::SUCCESS
+            } else {
+                ExitCode::FAILURE
+            })
+        }
+        Command::Run {
+            scenario,
+            plant,
+            ke,
+            mut set,
+            log_every,
+            render,
+            video,
+            out,
+        } => {
+            if let Some(k) = ke {
+                set.push(format!("admittance.gain=\"{}\"", k.as_str()));
+            }
+            if let Some(k) = log_every {
+                set.push(format!("output.log_every={k}"));
+            }
+            let s = Scenario::load(scenario.as_deref(), &set)?;
+            let out = out.unwrap_or_else(|| PathBuf::from("runs").join(&s.name));
+            let token = cancel.clone();
+            let _ = ctrlc::set_handler(move || {
+                eprintln!("interrupted: stopping the run and writing what it recorded");
+                token.cancel();
+            });
+            let summary = run::run(
+                &s,
+                plant,
+                &out,
+                run::RenderRequest {
+                    frames: render,
+                    video,
+                },
+                &cancel,
+            )?;
+            print!("{}", run::describe(&summary));
+            println!("  wrote {}", out.display());
+            Ok(if summary.completed {
+                ExitCode::SUCCESS
+            } else if cancel.is_cancelled() {
+                ExitCode::from(130)
+            } else {
+                ExitCode::FAILURE
+            })
+        }
+        Command::Compare { scenario, set, out } => {
+            let s = Scenario::load(scenario.as_deref(), &set)?;
+            let out =
+                out.unwrap_or_else(|| PathBuf::from("runs").join(format!("{}-compare", s.name)));
+            let cmp = compare::compare(&s, &out, &cancel)?;
+            for p in &cmp.plants {
+                print!("{}", run::describe(p));
+            }
+            println!(
+                "joint-angle difference rapier vs analytic: max {:.3e} rad, RMS {:.3e} rad",
+                cmp.max_joint_angle_difference_rad, cmp.rms_joint_angle_difference_rad
+            );
+            println!("  wrote {}", out.display());
+            Ok(if cmp.plants.iter().all(|p| p.completed) {
+                ExitCode::SUCCESS
+            } else {
+                ExitCode::FAILURE
+            })
+        }
+        Command::Reproduce {
+            scenario,
+            set,
+            plant,
+            out,
+            no_video,
+        } => {
+            let s = Scenario::load(scenario.as_deref(), &set)?;
+            let out = out.unwrap_or_else(|| PathBuf::from("runs/reproduce"));
+            let rep = reproduce::reproduce(&s, plant, &out, !no_video, &cancel)?;
+            println!(
+                "reproduction of Sec. 4.2 on the {} plant ({:.1} s wall):",
+                rep.plant, rep.wall_time_s
+            );
+            for c in &rep.claims {
+                println!(
+                    "  [{}] {}: {}",
+                    if c.holds { "holds" } else { "FAILS" },
+                    c.claim,
+                    c.measured
+                );
+            }
+            println!(
+                "  wrote {} (report.md, fig4_tracking.png, fig5_control.png, fig6_gains.png{})",
+                out.display(),
+                if no_video { "" } else { ", video.mp4" }
+            );
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Sweep {
+            sweep,
+            jobs,
+            shard,
+            out,
+        } => {
+            use sweep::{run_sweep, SweepFile, SweepOptions};
+            use std::io::IsTerminal;
+            let file = SweepFile::load(&sweep)?;
+            let shard = match shard {
+                None => (0, 1),
+                Some(s) => {
+                    let bad = || AppError::Usage(format!("--shard {s}: expected K/N with 0 ≤ K < N"));
+                    let (k, n) = s.split_once('/').ok_or_else(bad)?;
+                    let (k, n): (usize, usize) = (
+                        k.trim().parse().map_err(|_| bad())?,
+                        n.trim().parse().map_err(|_| bad())?,
+                    );
+                    if n == 0 || k >= n {
+                        return Err(bad());
+                    }
+                    (k, n)
+                }
+            };
+            let out =
+                out.unwrap_or_else(|| PathBuf::from("runs").join(format!("sweep-{}", file.name)));
+            let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+            let flag = stop.clone();
+            let token = cancel.clone();
+            let _ = ctrlc::set_handler(move || {
+                if flag.swap(true, std::sync::atomic::Ordering::Relaxed) {
+                    eprintln!("interrupted again: stopping the runs in progress too (they will rerun on resume)");
+                    token.cancel();
+                } else {
+                    eprintln!("interrupted: finishing the runs in progress, starting no new ones (Ctrl-C again stops them too)");
+                }
+            });
+            let jobs = jobs.unwrap_or_else(|| {
+                std::thread::available_parallelism()
+                    .map(|n| n.get())
+                    .unwrap_or(1)
+            });
+            let opts = SweepOptions {
+                jobs,
+                shard,
+                progress_bar: std::io::stderr().is_terminal(),
+            };
+            let t0 = std::time::Instant::now();
+            let o = run_sweep(&file, &out, opts, &stop, &cancel)?;
+            let failed = o.rows.iter().filter(|r| r.status != "ok").count();
+            println!(
+                "sweep `{}`: {} runs in this shard ({} run now, {} already complete, {} not ok) in {:.1} s with {jobs} jobs",
+                file.name,
+                o.rows.len(),
+                o.executed,
+                o.skipped,
+                failed,
+                t0.elapsed().as_secs_f64()
+            );
+            println!("  wrote {}", out.join("sweep.csv").display());
+            Ok(if o.interrupted {
+                ExitCode::from(130)
+            } else {
+                ExitCode::SUCCESS
+            })
+        }
+        Command::Merge { dirs, out } => {
+            let n = sweep::merge(&dirs, &out)?;
+            println!(
+                "merged {n} runs from {} folders into {}",
+                dirs.len(),
+                out.join("sweep.csv").display()
+            );
+            Ok(ExitCode::SUCCESS)
+        }
+        Command::Scenario => {
+            print!("{}", Scenario::default().to_toml());
+            Ok(ExitCode::SUCCESS)
+        }
+    }
+}

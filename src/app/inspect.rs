@@ -1,0 +1,71 @@
+//! `adpsim inspect`: what the model believes at one state.
+
+use super::AppError;
+use crate::model::{self, Data, Model};
+use serde::Serialize;
+
+/// What `adpsim inspect` prints: the model's view of one state.
+#[derive(Debug, Clone, Serialize)]
+pub struct Inspection {
+    /// Joint names, root to tip.
+    pub joints: Vec<String>,
+    /// Joint angles, rad.
+    pub q: Vec<f64>,
+    /// Joint rates, rad/s.
+    pub qd: Vec<f64>,
+    /// `M(q)`, n × n, kg·m².
+    pub mass_matrix: Vec<Vec<f64>>,
+    /// `C(q, q̇)`, n × n, N·m·s/rad.
+    pub coriolis: Vec<Vec<f64>>,
+    /// `G(q)`, n, N·m.
+    pub gravity: Vec<f64>,
+    /// End-effector point, m.
+    pub ee_position: [f64; 3],
+    /// End-effector point Jacobian, 3 × n, m/rad.
+    pub jacobian: Vec<Vec<f64>>,
+}
+
+/// Evaluate the model at `(q, q̇)`; `None` means the zero pose / at rest.
+pub fn inspect(
+    model: &Model,
+    q: Option<Vec<f64>>,
+    qd: Option<Vec<f64>>,
+) -> Result<Inspection, AppError> {
+    let n = model.dof();
+    let q = q.unwrap_or_else(|| vec![0.0; n]);
+    let qd = qd.unwrap_or_else(|| vec![0.0; n]);
+    for (key, v) in [("--q", &q), ("--qd", &qd)] {
+        if v.len() != n || v.iter().any(|x| !x.is_finite()) {
+            return Err(AppError::Usage(format!(
+                "{key} {v:?}: expected {n} finite comma-separated numbers (the URDF has {n} joints)"
+            )));
+        }
+    }
+    let mut d = Data::new(model);
+    let rows = |m: &nalgebra::DMatrix<f64>| {
+        (0..m.nrows())
+            .map(|i| m.row(i).iter().copied().collect())
+            .collect()
+    };
+    let mass_matrix = rows(model::crba(model, &mut d, &q));
+    let coriolis = rows(model::coriolis_matrix(model, &mut d, &q, &qd));
+    let gravity = model::gravity_torques(model, &mut d, &q)
+        .iter()
+        .copied()
+        .collect();
+    model::ee_jacobian(model, &mut d, &q);
+    let jacobian = (0..3)
+        .map(|i| d.jacobian.row(i).iter().copied().collect())
+        .collect();
+    Ok(Inspection {
+        joints: model.joint_names(),
+        q,
+        qd,
+        mass_matrix,
+        coriolis,
+        gravity,
+        ee_position: [d.ee_position.x, d.ee_position.y, d.ee_position.z],
+        jacobian,
+    })
+}
+

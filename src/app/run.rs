@@ -1,0 +1,142 @@
+//! `adpsim run`: one scenario on one plant, and its files.
+
+use super::output::write_run_files;
+use super::output::write_json;
+use super::AppError;
+use crate::analysis::Summary;
+use crate::experiment;
+use crate::plant::PlantKind;
+use crate::scenario::Scenario;
+use crate::setup;
+use crate::sim::{CancelToken, CsvStream, Record};
+use std::path::Path;
+
+/// `adpsim run`: the scenario on one plant, outputs into `out`.
+pub fn run(
+    s: &Scenario,
+    kind: PlantKind,
+    out: &Path,
+    render: RenderRequest,
+    cancel: &CancelToken,
+) -> Result<Summary, AppError> {
+    let model = setup::load_model(s)?;
+    let (k, learned) = experiment::resolve_gain(s, kind, &model, cancel)?;
+    // timeseries.csv is written as the run goes (a crash keeps the rows up
+    // to the last second in `.timeseries.csv.partial`).
+    let fresh = !out.exists();
+    std::fs::create_dir_all(out)?;
+    let path = out.join("timeseries.csv");
+    let mut stream = CsvStream::create(&path, s.output.log_every)?;
+    let mut run = match experiment::run_task(s, kind, &model, k, learned, cancel, Some(&mut stream)) {
+        Ok(r) => r,
+        Err(e) => {
+            drop(stream);
+            let _ = std::fs::remove_file(path.with_file_name(".timeseries.csv.partial"));
+            if fresh {
+                let _ = std::fs::remove_dir(out);
+            }
+            return Err(e.into());
+        }
+    };
+    stream.finish()?;
+    write_run_files(s, &run, out)?;
+    if render.frames || render.video {
+        run.summary.render = Some(render_run(s, &model, &run.result.record, out, render));
+        write_json(&out.join("summary.json"), &run.summary)?;
+    }
+    Ok(run.summary)
+}
+
+/// What to render after a run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct RenderRequest {
+    /// Keep PNG frames in `frames/`.
+    pub frames: bool,
+    /// Write `video.mp4`.
+    pub video: bool,
+}
+
+/// Render a run's record; a renderer failure (no adapter, …) is reported in
+/// the returned value and on stderr, and the run's data stay as written.
+pub fn render_run(
+    s: &Scenario,
+    model: &crate::model::Model,
+    record: &Record,
+    out: &Path,
+    render: RenderRequest,
+) -> serde_json::Value {
+    #[cfg(feature = "render")]
+    {
+        match super::video::render_record(s, model, record, out, render.frames, render.video) {
+            Ok(rep) => {
+                eprintln!(
+                    "  rendered {} frames in {:.1} s ({:.1} frames/s) on {}",
+                    rep.frames, rep.wall_time_s, rep.frames_per_second, rep.adapter.name
+                );
+                serde_json::to_value(&rep).unwrap_or(serde_json::Value::Null)
+            }
+            Err(e) => {
+                eprintln!("warning: no frames or video: {e}");
+                serde_json::json!({ "error": e.to_string() })
+            }
+        }
+    }
+    #[cfg(not(feature = "render"))]
+    {
+        let _ = (s, model, record, out, render);
+        let msg =
+            "this adpsim was built without the `render` feature: rebuild with `--features render`";
+        eprintln!("warning: no frames or video: {msg}");
+        serde_json::json!({ "error": msg })
+    }
+}
+
+/// A short human summary of a run.
+pub fn describe(s: &Summary) -> String {
+    let mut o = String::new();
+    let f = |v: Option<f64>| {
+        v.map(|v| format!("{v:.3} s"))
+            .unwrap_or_else(|| "never".into())
+    };
+    o += &format!(
+        "{} on {}: {} steps of {} ms{}\n",
+        s.scenario,
+        s.plant.as_str(),
+        s.steps,
+        s.control_period_s * 1e3,
+        if s.completed {
+            String::new()
+        } else {
+            format!(", STOPPED: {}", s.stop_reason.clone().unwrap_or_default())
+        }
+    );
+    o += &format!(
+        "  K_e = [{:.5}, {:.5}] (K_e^opt = [{:.5}, {:.5}])\n",
+        s.ke[0], s.ke[1], s.ke_opt[0], s.ke_opt[1]
+    );
+    o += &format!(
+        "  first contact {}, {} contact transitions, peak force {:.4} N\n",
+        f(s.contact_onset_s),
+        s.contact_transitions,
+        s.peak_force_n
+    );
+    o += &format!(
+        "  steady penetration {:.5} m (law predicts {:.5} m)\n",
+        s.steady_penetration_m,
+        s.predicted_penetration_m.unwrap_or(f64::NAN)
+    );
+    o +=
+        &format!(
+        "  tracking RMS in contact x {:.2e} m, y {:.2e} m; max |tau| {:?} N·m; saturated {:.1} %\n",
+        s.tracking_rms_m[0],
+        s.tracking_rms_m[1],
+        s.max_abs_torque.iter().map(|v| (v * 1000.0).round() / 1000.0).collect::<Vec<_>>(),
+        s.saturated_fraction * 100.0
+    );
+    o += &format!(
+        "  cost (9) {:.5}, cost (19) {:.3}; |w(T)| {:.4}, |w(T) - w(T-1s)| {:.2e}; wall {:.3} s\n",
+        s.cost_admittance, s.cost_critic, s.weights_norm_final, s.weights_rate_final, s.wall_time_s
+    );
+    o
+}
+

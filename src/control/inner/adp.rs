@@ -1,0 +1,164 @@
+//! The paper's inner loop: the saturated ADP critic driven by the sliding
+//! variable of the joint error dynamics.
+
+use super::critic::{Critic, CriticConfig, CriticStep};
+use super::{InnerLoop, JointTarget};
+use crate::control::{ControlError, Signal};
+use crate::model::{self, linalg, Data, Model};
+use crate::plant::Observation;
+use std::sync::Arc;
+
+/// The saturated ADP inner loop, eq. (3)–(5) and (39)–(46).
+///
+/// With `q_e = q − q_r`: the sliding variable `s = q̇_e + Λ q_e` (Λ = λI),
+/// its drift `f = −M⁻¹(C q̇ + G) − q̈_r + Λ q̇_e` and input matrix `g = M⁻¹`
+/// from the model, then the [`Critic`]'s torque (39) and weight update
+/// (45)–(46). In: observation and joint target. Out: `τ`, `|τ_i| < A` by
+/// construction. Signals: `s{i}`, `w_norm`, `h`, `hamiltonian`, `psi`,
+/// `control_cost`.
+pub struct AdpCritic {
+    model: Arc<Model>,
+    data: Data,
+    critic: Critic,
+    lambda: f64,
+    dt: f64,
+    weight_log_every: usize,
+    n: usize,
+    // Scratch: s, f, col (n each); g (n × n, row-major).
+    s: Vec<f64>,
+    f: Vec<f64>,
+    g: Vec<f64>,
+    col: Vec<f64>,
+    last: CriticStep,
+    steps: u64,
+    weight_log: Vec<f64>,
+}
+
+impl AdpCritic {
+    /// The inner loop for `model` with `Λ = lambda I` (1/s, > 0) at control
+    /// period `dt` (s), recording the weights every `weight_log_every` steps
+    /// (0: never).
+    pub fn new(
+        model: Arc<Model>,
+        critic: CriticConfig,
+        lambda: f64,
+        dt: f64,
+        weight_log_every: usize,
+    ) -> Result<Self, ControlError> {
+        critic.validate()?;
+        crate::config::check("lambda", lambda, |v| v > 0.0, "> 0 1/s")?;
+        let n = model.dof();
+        Ok(Self {
+            data: Data::new(&model),
+            critic: Critic::new(critic, n),
+            lambda,
+            dt,
+            weight_log_every,
+            n,
+            s: vec![0.0; n],
+            f: vec![0.0; n],
+            g: vec![0.0; n * n],
+            col: vec![0.0; n],
+            last: CriticStep::default(),
+            steps: 0,
+            weight_log: Vec::new(),
+            model,
+        })
+    }
+
+    /// Reserve room for the weight log of a run of `steps` steps.
+    pub fn reserve_weight_log(&mut self, steps: u64) {
+        if let Some(rows) = (steps as usize).checked_div(self.weight_log_every) {
+            self.weight_log
+                .reserve((rows + 2) * (1 + self.critic.nodes()));
+        }
+    }
+
+    /// The critic (weights, centres); mutable to set trained weights.
+    pub fn critic_mut(&mut self) -> &mut Critic {
+        &mut self.critic
+    }
+}
+
+impl InnerLoop for AdpCritic {
+    fn name(&self) -> &'static str {
+        "adp_critic"
+    }
+
+    fn torque(&mut self, obs: &Observation, target: &JointTarget<'_>, tau: &mut [f64]) {
+        let n = self.n;
+        let lambda = self.lambda;
+        // s = q̇_e + Λ q_e; f = −M⁻¹(C q̇ + G) − q̈_r + Λ q̇_e; g = M⁻¹ (eq. 3–5).
+        for i in 0..n {
+            let qe = obs.q[i] - target.q_r[i];
+            let qde = obs.qd[i] - target.qd_r[i];
+            self.s[i] = qde + lambda * qe;
+            self.f[i] = -target.qdd_r[i] + lambda * qde;
+        }
+        model::bias_torques(&self.model, &mut self.data, &obs.q, &obs.qd);
+        model::crba_after_fk(&self.model, &mut self.data);
+        if !linalg::cholesky_in_place(&mut self.data.mass_matrix) {
+            tau.fill(f64::NAN); // the runner stops on a non-finite command
+            return;
+        }
+        self.col.copy_from_slice(self.data.tau.as_slice());
+        linalg::cholesky_solve(&self.data.mass_matrix, &mut self.col);
+        for i in 0..n {
+            self.f[i] -= self.col[i];
+        }
+        for k in 0..n {
+            self.col.fill(0.0);
+            self.col[k] = 1.0;
+            linalg::cholesky_solve(&self.data.mass_matrix, &mut self.col);
+            for i in 0..n {
+                self.g[i * n + k] = self.col[i];
+            }
+        }
+        self.last = self.critic.step(&self.s, &self.f, &self.g, self.dt, tau);
+        let every = self.weight_log_every as u64;
+        if every > 0 && self.steps % every == 0 {
+            self.weight_log.push(obs.t);
+            self.weight_log.extend_from_slice(self.critic.weights());
+        }
+        self.steps += 1;
+    }
+
+    fn signals(&self) -> Vec<Signal> {
+        let mut v: Vec<Signal> = (0..self.n)
+            .map(|i| {
+                Signal::new(
+                    format!("s{i}"),
+                    "rad/s",
+                    "sliding variable s = q̇_e + Λ q_e, eq. (3)",
+                )
+            })
+            .collect();
+        v.extend([
+            Signal::new("w_norm", "1", "‖ŵ‖ after the update"),
+            Signal::new("h", "1", "the stabilising switch h of (45), 0 or 1"),
+            Signal::new("hamiltonian", "1", "the approximate Hamiltonian Ĥ, eq. (40)"),
+            Signal::new("psi", "1", "state cost ψ(s) = sᵀ Q s"),
+            Signal::new("control_cost", "1", "control cost U(τ), eq. (21)"),
+        ]);
+        v
+    }
+
+    fn write_signals(&self, out: &mut [f64]) {
+        let n = self.n;
+        out[..n].copy_from_slice(&self.s);
+        let c = &self.last;
+        out[n] = c.weights_norm;
+        out[n + 1] = c.h;
+        out[n + 2] = c.hamiltonian;
+        out[n + 3] = c.psi;
+        out[n + 4] = c.control_cost;
+    }
+
+    fn critic(&self) -> Option<&Critic> {
+        Some(&self.critic)
+    }
+
+    fn weight_log(&self) -> &[f64] {
+        &self.weight_log
+    }
+}

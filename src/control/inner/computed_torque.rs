@@ -1,0 +1,101 @@
+//! Computed torque, the model-based baseline for the critic.
+
+use super::{InnerLoop, JointTarget};
+use crate::config::{check, InvalidSetting};
+use crate::control::ControlError;
+use crate::model::{self, Data, Model};
+use crate::plant::Observation;
+use std::sync::Arc;
+
+/// Gains of the computed-torque baseline. Scenario section `[computed_torque]`.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ComputedTorqueConfig {
+    /// Natural frequency `ω` of the joint error dynamics, rad/s, > 0
+    /// (`K_p = ω²`, `K_d = 2ζω`). Default 30.
+    pub natural_frequency: f64,
+    /// Damping ratio `ζ`, > 0. Default 1 (critical).
+    pub damping_ratio: f64,
+}
+
+impl Default for ComputedTorqueConfig {
+    fn default() -> Self {
+        Self {
+            natural_frequency: 30.0,
+            damping_ratio: 1.0,
+        }
+    }
+}
+
+impl ComputedTorqueConfig {
+    /// Range checks (keys `natural_frequency`, `damping_ratio`).
+    pub fn validate(&self) -> Result<(), InvalidSetting> {
+        check(
+            "natural_frequency",
+            self.natural_frequency,
+            |v| v > 0.0,
+            "> 0 rad/s",
+        )?;
+        check("damping_ratio", self.damping_ratio, |v| v > 0.0, "> 0")
+    }
+}
+
+/// `τ = sat_A(M(q)(q̈_r − K_d q̇_e − K_p q_e) + C(q, q̇) q̇ + G(q))`, `q_e = q − q_r`.
+///
+/// In: observation and joint target. Out: `τ`, `|τ_i| ≤ A` (the command may
+/// sit on the bound). No signals.
+pub struct ComputedTorque {
+    model: Arc<Model>,
+    data: Data,
+    kp: f64,
+    kd: f64,
+    torque_bound: f64,
+    col: Vec<f64>,
+}
+
+impl ComputedTorque {
+    /// Computed torque for `model`, saturated at `±torque_bound` (N·m, > 0).
+    pub fn new(
+        model: Arc<Model>,
+        cfg: ComputedTorqueConfig,
+        torque_bound: f64,
+    ) -> Result<Self, ControlError> {
+        cfg.validate()?;
+        check("torque_bound", torque_bound, |v| v > 0.0, "> 0 N·m")?;
+        let (w, z) = (cfg.natural_frequency, cfg.damping_ratio);
+        Ok(Self {
+            data: Data::new(&model),
+            kp: w * w,
+            kd: 2.0 * z * w,
+            torque_bound,
+            col: vec![0.0; model.dof()],
+            model,
+        })
+    }
+}
+
+impl InnerLoop for ComputedTorque {
+    fn name(&self) -> &'static str {
+        "computed_torque"
+    }
+
+    fn torque(&mut self, obs: &Observation, target: &JointTarget<'_>, tau: &mut [f64]) {
+        let n = self.col.len();
+        model::bias_torques(&self.model, &mut self.data, &obs.q, &obs.qd);
+        model::crba_after_fk(&self.model, &mut self.data);
+        for i in 0..n {
+            let qe = obs.q[i] - target.q_r[i];
+            let qde = obs.qd[i] - target.qd_r[i];
+            self.col[i] = target.qdd_r[i] - self.kd * qde - self.kp * qe;
+        }
+        let a = self.torque_bound;
+        let m = &self.data.mass_matrix;
+        for i in 0..n {
+            let mut v = self.data.tau[i];
+            for j in 0..n {
+                v += m[(i, j)] * self.col[j];
+            }
+            tau[i] = v.clamp(-a, a);
+        }
+    }
+}

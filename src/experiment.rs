@@ -1,0 +1,160 @@
+//! The library's two experiments on a scenario: the probing episode that
+//! learns `K_e^pro`, and the task run. Each builds its run once
+//! ([`crate::setup`]), runs it ([`crate::sim`]) and analyses the record
+//! ([`crate::analysis`]).
+
+use crate::analysis::{self, interval_data, AnalysisError, LearnedGain, Summary};
+use crate::control::admittance::pi::policy_iteration;
+use crate::control::admittance::{Coordinates, GainChoice};
+use crate::control::ControlError;
+use crate::model::Model;
+use crate::plant::PlantKind;
+use crate::scenario::Scenario;
+use crate::setup::{self, Setup, SetupError};
+use crate::sim::{self, CancelToken, RowSink, RunResult};
+use std::sync::Arc;
+
+/// Why an experiment failed.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum ExperimentError {
+    /// The scenario could not be built into a run.
+    #[error(transparent)]
+    Setup(#[from] SetupError),
+    /// A controller block (the ARE for `K_e^opt`) failed.
+    #[error(transparent)]
+    Control(#[from] ControlError),
+    /// The record lacked a signal the analysis needs.
+    #[error(transparent)]
+    Analysis(#[from] AnalysisError),
+    /// The probing episode gave no usable gain.
+    #[error("learning K_e^pro ({coordinates} coordinates): {message}")]
+    Learning {
+        /// `absolute` or `contact`.
+        coordinates: &'static str,
+        /// What went wrong.
+        message: String,
+    },
+}
+
+/// The probing episode on the scenario's scene — the task reference plus
+/// the probe, no modification — then the policy iteration (12)–(14) on its
+/// data in `coords`.
+pub fn learn_gain(
+    s: &Scenario,
+    kind: PlantKind,
+    model: &Arc<Model>,
+    coords: Coordinates,
+    cancel: &CancelToken,
+) -> Result<(LearnedGain, RunResult), ExperimentError> {
+    let (mut plant, mut ctrl, opts) = Setup::probing(s, kind, model, cancel)?;
+    let k_opt = setup::optimal_gain(s)?;
+    let design = setup::design(s);
+    let result = sim::run(plant.as_mut(), ctrl.as_controller(), &opts);
+    let fail = |message: String| ExperimentError::Learning {
+        coordinates: coords.as_str(),
+        message,
+    };
+    if !result.completed {
+        return Err(fail(format!(
+            "the probing episode stopped: {}",
+            result.stop_reason.clone().unwrap_or_default()
+        )));
+    }
+    let (data, x0_hat) = interval_data(
+        &result.record,
+        &s.learning,
+        s.timing.control_period,
+        coords,
+    )?;
+    if x0_hat.is_none() {
+        return Err(fail(
+            "the end effector never touched the surface during probing".into(),
+        ));
+    }
+    let pi = policy_iteration(
+        &data,
+        &design.q_e(),
+        &design.r_e(),
+        &nalgebra::DMatrix::zeros(1, 2),
+        s.learning.eps,
+        s.learning.max_iterations,
+    )
+    .map_err(|e| fail(e.to_string()))?;
+    let k = [pi.k[(0, 0)], pi.k[(0, 1)]];
+    let (_, need) = data.rank();
+    Ok((
+        LearnedGain {
+            coordinates: coords,
+            k,
+            p: [[pi.p[(0, 0)], pi.p[(0, 1)]], [pi.p[(1, 0)], pi.p[(1, 1)]]],
+            rank: pi.rank,
+            rank_needed: need,
+            intervals: pi.intervals,
+            iterations: pi.iterations,
+            residuals: pi.residuals,
+            first_contact_x: x0_hat,
+            distance_to_opt: (k[0] - k_opt[0]).abs().max((k[1] - k_opt[1]).abs()),
+        },
+        result,
+    ))
+}
+
+/// The gain the scenario asks for (`admittance.gain`), learning it if needed.
+pub fn resolve_gain(
+    s: &Scenario,
+    kind: PlantKind,
+    model: &Arc<Model>,
+    cancel: &CancelToken,
+) -> Result<([f64; 2], Option<LearnedGain>), ExperimentError> {
+    match s.admittance.gain {
+        GainChoice::Opt => Ok((setup::optimal_gain(s)?, None)),
+        GainChoice::Manual => Ok((s.admittance.manual_gain, None)),
+        GainChoice::Pro | GainChoice::ProContact => {
+            let coords = setup::learnt_coordinates(s).unwrap_or(Coordinates::Contact);
+            let (g, _) = learn_gain(s, kind, model, coords, cancel)?;
+            Ok((g.k, Some(g)))
+        }
+    }
+}
+
+/// Everything a task run produced.
+pub struct TaskRun {
+    /// The recorded run.
+    pub result: RunResult,
+    /// Its summary.
+    pub summary: Summary,
+    /// Weight log rows `[t, ŵ…]` (empty for controllers without a critic).
+    pub weights: Vec<f64>,
+    /// Number of critic nodes `l` (0 for controllers without a critic).
+    pub nodes: usize,
+}
+
+/// Run the scenario's task on one plant with gain `k`, handing the recorded
+/// rows to `sink` as the run goes (e.g. a [`CsvStream`](crate::sim::CsvStream)).
+pub fn run_task(
+    s: &Scenario,
+    kind: PlantKind,
+    model: &Arc<Model>,
+    k: [f64; 2],
+    learned: Option<LearnedGain>,
+    cancel: &CancelToken,
+    sink: Option<&mut dyn RowSink>,
+) -> Result<TaskRun, ExperimentError> {
+    let mut setup = Setup::task(s, kind, model, k, cancel)?;
+    let result = sim::run_with_sink(
+        setup.plant.as_mut(),
+        setup.controller.as_controller(),
+        &setup.options,
+        sink,
+    );
+    let (weights, nodes) = setup.controller.weights();
+    let clamped = setup.controller.clamped_steps();
+    let summary = analysis::summarise(&setup.summary, &result, weights, nodes, clamped, learned)?;
+    Ok(TaskRun {
+        weights: weights.to_vec(),
+        nodes,
+        result,
+        summary,
+    })
+}

@@ -1,0 +1,339 @@
+//! The scenario's own sections: those that are not one library block's
+//! settings (the robot, timing, the surface, which controller, what to write).
+
+use crate::config::{check, check_count, check_each, InvalidSetting};
+use crate::plant::{AnalyticConfig, Integrator, RapierConfig, Surface};
+use serde::{Deserialize, Serialize};
+
+/// `[robot]`: which arm, where it starts, its actuator bound.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RobotSection {
+    /// URDF file path (relative to the working directory), or the name of a
+    /// built-in arm (`two_link_planar`, `three_link_planar`).
+    /// Default `two_link_planar` (the paper's arm, Table 1).
+    pub urdf: String,
+    /// Initial joint angles, rad, n. Default `[0.08211, 1.897]` (paper).
+    pub q0: Vec<f64>,
+    /// Initial joint rates, rad/s, n. Default zeros.
+    pub qd0: Vec<f64>,
+    /// Actuator torque bound `A`, N·m, every joint. Default 6 (paper).
+    pub torque_limit: f64,
+}
+
+impl Default for RobotSection {
+    fn default() -> Self {
+        Self {
+            urdf: "two_link_planar".into(),
+            q0: vec![0.08211, 1.897],
+            qd0: vec![0.0, 0.0],
+            torque_limit: 6.0,
+        }
+    }
+}
+
+impl RobotSection {
+    /// Range checks that need no URDF (keys `torque_limit`, `q0[i]`, `qd0[i]`);
+    /// the sizes are checked against the model when it is loaded.
+    pub fn validate(&self) -> Result<(), InvalidSetting> {
+        check("torque_limit", self.torque_limit, |v| v > 0.0, "> 0 N·m")?;
+        check_each("q0", &self.q0, |_| true, "a finite angle, rad")?;
+        check_each("qd0", &self.qd0, |_| true, "a finite rate, rad/s")
+    }
+}
+
+/// `[timing]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TimingSection {
+    /// Control period, s. Default 0.001 (a 1 kHz torque loop).
+    pub control_period: f64,
+    /// Simulated duration, s. Default 20 (paper).
+    pub duration: f64,
+    /// A joint speed past this stops the run as diverged, rad/s. Default 100.
+    pub max_joint_speed: f64,
+}
+
+impl Default for TimingSection {
+    fn default() -> Self {
+        Self {
+            control_period: 0.001,
+            duration: 20.0,
+            max_joint_speed: 100.0,
+        }
+    }
+}
+
+impl TimingSection {
+    /// Range checks (keys `control_period`, `duration`, `max_joint_speed`).
+    pub fn validate(&self) -> Result<(), InvalidSetting> {
+        check(
+            "control_period",
+            self.control_period,
+            |v| v > 0.0 && v <= 0.1,
+            "0 < value ≤ 0.1 s",
+        )?;
+        check(
+            "duration",
+            self.duration,
+            |v| v > 0.0 && v <= 3600.0,
+            "0 < value ≤ 3600 s",
+        )?;
+        check(
+            "max_joint_speed",
+            self.max_joint_speed,
+            |v| v > 0.0,
+            "> 0 rad/s",
+        )
+    }
+}
+
+/// `[surface]`: the environment, law (48).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SurfaceSection {
+    /// Whether there is a surface at all. Default true.
+    pub enabled: bool,
+    /// Face position `x0`, m. Default 0.0367 (= 0.3 e^(−0.5 · 4.2): first contact at 4.2 s, as in the paper's Fig. 4).
+    pub x0: f64,
+    /// Stiffness `G_E`, N/m. Default 1.0 (paper).
+    pub stiffness: f64,
+    /// Damping `C_E`, N·s/m. Default 0.1 (paper).
+    pub damping: f64,
+}
+
+impl Default for SurfaceSection {
+    fn default() -> Self {
+        let s = Surface::default();
+        Self {
+            enabled: true,
+            x0: s.x0,
+            stiffness: s.stiffness,
+            damping: s.damping,
+        }
+    }
+}
+
+impl SurfaceSection {
+    /// The law (48) of this section, or `None` when there is no surface.
+    pub fn surface(&self) -> Option<Surface> {
+        self.enabled.then_some(Surface {
+            x0: self.x0,
+            stiffness: self.stiffness,
+            damping: self.damping,
+        })
+    }
+
+    /// Range checks (the law's own).
+    pub fn validate(&self) -> Result<(), InvalidSetting> {
+        Surface {
+            x0: self.x0,
+            stiffness: self.stiffness,
+            damping: self.damping,
+        }
+        .validate()
+    }
+}
+
+/// `[analytic]`: the analytic plant's integrator.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct AnalyticSection {
+    /// `ode3` (Bogacki–Shampine, the paper's) or `rk4`. Default `ode3`.
+    pub integrator: Integrator,
+    /// Integration substeps per control period. Default 1.
+    pub substeps: usize,
+}
+
+impl Default for AnalyticSection {
+    fn default() -> Self {
+        let d = AnalyticConfig::default();
+        Self {
+            integrator: d.integrator,
+            substeps: d.substeps,
+        }
+    }
+}
+
+impl AnalyticSection {
+    /// The plant settings.
+    pub fn config(&self) -> AnalyticConfig {
+        AnalyticConfig {
+            integrator: self.integrator,
+            substeps: self.substeps,
+        }
+    }
+
+    /// Range checks (key `substeps`).
+    pub fn validate(&self) -> Result<(), InvalidSetting> {
+        check_count("substeps", self.substeps, 1, 10_000)
+    }
+}
+
+/// `[rapier]`: the physics engine plant.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RapierSection {
+    /// Physics steps per control period. Default 1.
+    pub substeps: usize,
+    /// Solver iterations per physics step. Default 4.
+    pub solver_iterations: usize,
+    /// Mass of the surface plate, kg. Default 1e−4 (see `RapierConfig::plate_mass`).
+    pub plate_mass: f64,
+    /// Natural frequency of the ball–plate contact, Hz. Default 10 000.
+    pub contact_frequency: f64,
+}
+
+impl Default for RapierSection {
+    fn default() -> Self {
+        let d = RapierConfig::default();
+        Self {
+            substeps: d.substeps,
+            solver_iterations: d.solver_iterations,
+            plate_mass: d.plate_mass,
+            contact_frequency: d.contact_frequency,
+        }
+    }
+}
+
+impl RapierSection {
+    /// The plant settings.
+    pub fn config(&self) -> RapierConfig {
+        RapierConfig {
+            substeps: self.substeps,
+            solver_iterations: self.solver_iterations,
+            plate_mass: self.plate_mass,
+            contact_frequency: self.contact_frequency,
+        }
+    }
+
+    /// Range checks (keys are the field names).
+    pub fn validate(&self) -> Result<(), InvalidSetting> {
+        check_count("substeps", self.substeps, 1, 10_000)?;
+        check_count("solver_iterations", self.solver_iterations, 1, 1_000)?;
+        check("plate_mass", self.plate_mass, |v| v > 0.0, "> 0 kg")?;
+        check(
+            "contact_frequency",
+            self.contact_frequency,
+            |v| v > 0.0,
+            "> 0 Hz",
+        )
+    }
+}
+
+/// Which controller drives the arm.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ControllerKind {
+    /// The paper's scheme: optimal admittance + CLIK + saturated ADP critic.
+    Adp,
+    /// Baseline: optimal admittance + CLIK + computed torque
+    /// (`[computed_torque]`), saturated at `±A`.
+    ComputedTorque,
+    /// Baseline: fixed mass–damper–spring admittance (`[fixed_admittance]`)
+    /// + CLIK + the ADP critic.
+    FixedAdmittance,
+    /// `[open_loop]` torque profile.
+    OpenLoop,
+}
+
+impl ControllerKind {
+    /// The scenario spelling (`adp`, `computed_torque`, …).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            ControllerKind::Adp => "adp",
+            ControllerKind::ComputedTorque => "computed_torque",
+            ControllerKind::FixedAdmittance => "fixed_admittance",
+            ControllerKind::OpenLoop => "open_loop",
+        }
+    }
+}
+
+/// `[controller]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ControllerSection {
+    /// `adp` (default, the paper's), `computed_torque`, `fixed_admittance`
+    /// (the baselines) or `open_loop`.
+    pub kind: ControllerKind,
+    /// `Λ = λ I` of the sliding variable, 1/s. Default 10 (our choice: the paper gives no value).
+    pub lambda: f64,
+}
+
+impl Default for ControllerSection {
+    fn default() -> Self {
+        Self {
+            kind: ControllerKind::Adp,
+            lambda: 10.0,
+        }
+    }
+}
+
+impl ControllerSection {
+    /// Range checks (key `lambda`).
+    pub fn validate(&self) -> Result<(), InvalidSetting> {
+        check("lambda", self.lambda, |v| v > 0.0, "> 0 1/s")
+    }
+}
+
+/// `[output]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct OutputSection {
+    /// Write every k-th control step to `timeseries.csv`. Default 1.
+    pub log_every: usize,
+    /// Record the critic weights every this many steps (`weights.csv`). Default 10.
+    pub weight_log_every: usize,
+    /// Write the PNG plots. Default true.
+    pub plots: bool,
+}
+
+impl Default for OutputSection {
+    fn default() -> Self {
+        Self {
+            log_every: 1,
+            weight_log_every: 10,
+            plots: true,
+        }
+    }
+}
+
+impl OutputSection {
+    /// Range checks (keys `log_every`, `weight_log_every`).
+    pub fn validate(&self) -> Result<(), InvalidSetting> {
+        check_count("log_every", self.log_every, 1, 1_000_000)?;
+        check_count("weight_log_every", self.weight_log_every, 0, 1_000_000)
+    }
+}
+
+/// `[render]`: frames and video (`adpsim run --render/--video`, `reproduce`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RenderSection {
+    /// Image width, pixels (even). Default 1280.
+    pub width: u32,
+    /// Image height, pixels (even). Default 720.
+    pub height: u32,
+    /// Frames per second of simulated time, also the video's rate. Default 50.
+    pub fps: f64,
+    /// `perspective` (default) or `top_down`.
+    pub camera: String,
+    /// Force arrow length per newton, m/N. Default 5.
+    pub force_scale: f64,
+    /// Graphics backends: `auto` (default), `all`, `gl`, `vulkan`, …
+    pub backends: String,
+}
+
+impl Default for RenderSection {
+    fn default() -> Self {
+        Self {
+            width: 1280,
+            height: 720,
+            fps: 50.0,
+            camera: "perspective".into(),
+            force_scale: 5.0,
+            backends: "auto".into(),
+        }
+    }
+}
+

@@ -1,0 +1,414 @@
+//! The build step: a [`Scenario`] becomes, once, what a run needs — the
+//! model, a plant, a controller and the runner's options — so nothing after
+//! this consults the scenario.
+
+use crate::analysis::SummaryParams;
+use crate::control::admittance::{AdmittanceDesign, Coordinates};
+use crate::control::clik::{inverse_kinematics, Clik};
+use crate::control::inner::{AdpCritic, ComputedTorque, InnerLoop};
+use crate::control::outer::{
+    FixedAdmittance, ModifierSettings, OptimalModifier, OuterLoop, Passthrough,
+};
+use crate::control::{ControlError, Controller, SinusoidTorque, Stack};
+use crate::model::{Model, ModelError};
+use crate::plant::{
+    AnalyticPlant, Imperfect, Plant, PlantConfig, PlantError, PlantKind, RapierPlant,
+};
+use crate::scenario::{ControllerKind, Scenario};
+use crate::sim::{CancelToken, RunOptions};
+use std::path::PathBuf;
+use std::sync::Arc;
+
+/// The URDFs shipped inside the library, by name.
+pub const BUILTIN_URDFS: &[(&str, &str)] = &[
+    (
+        "two_link_planar",
+        include_str!("../urdf/two_link_planar.urdf"),
+    ),
+    (
+        "three_link_planar",
+        include_str!("../urdf/three_link_planar.urdf"),
+    ),
+];
+
+/// Why a scenario could not be built into a run.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum SetupError {
+    /// The robot description is invalid.
+    #[error(transparent)]
+    Model(#[from] ModelError),
+    /// A scenario value does not fit the robot (the key names it).
+    #[error("`{key}` = {value} is out of range: expected {expected}")]
+    OutOfRange {
+        /// The key, `section.key`.
+        key: String,
+        /// The value as given.
+        value: String,
+        /// What would be accepted.
+        expected: String,
+    },
+    /// The plant rejected its configuration.
+    #[error(transparent)]
+    Plant(#[from] PlantError),
+    /// A controller block could not be built.
+    #[error("controller: {0}")]
+    Control(#[from] ControlError),
+}
+
+/// A URDF path, or a built-in arm's name.
+pub fn resolve_urdf(name: &str) -> Result<Model, SetupError> {
+    let path = PathBuf::from(name);
+    if path.exists() || name.ends_with(".urdf") || name.contains(std::path::MAIN_SEPARATOR) {
+        return Ok(Model::from_urdf_file(&path)?);
+    }
+    match BUILTIN_URDFS.iter().find(|(n, _)| *n == name) {
+        Some((_, text)) => Ok(Model::from_urdf_str(text, None)?),
+        None => Err(SetupError::OutOfRange {
+            key: "robot.urdf".into(),
+            value: name.into(),
+            expected: format!(
+                "an existing URDF file or a built-in arm ({})",
+                BUILTIN_URDFS
+                    .iter()
+                    .map(|(n, _)| *n)
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        }),
+    }
+}
+
+/// Read the URDF the scenario names and check the robot-dependent values
+/// against it (sizes of `q0`/`qd0`, joint limits, the reference in reach).
+pub fn load_model(s: &Scenario) -> Result<Arc<Model>, SetupError> {
+    let model = resolve_urdf(&s.robot.urdf)?;
+    let n = model.dof();
+    let bad = |key: String, value: String, expected: String| {
+        Err(SetupError::OutOfRange {
+            key,
+            value,
+            expected,
+        })
+    };
+    if s.robot.q0.len() != n {
+        return bad(
+            "robot.q0".into(),
+            format!("{:?}", s.robot.q0),
+            format!("{n} angles (the URDF has {n} joints)"),
+        );
+    }
+    if s.robot.qd0.len() != n {
+        return bad(
+            "robot.qd0".into(),
+            format!("{:?}", s.robot.qd0),
+            format!("{n} rates (the URDF has {n} joints)"),
+        );
+    }
+    for (i, (j, q)) in model.joints.iter().zip(&s.robot.q0).enumerate() {
+        if let Some((lo, hi)) = j.limits {
+            if *q < lo || *q > hi {
+                return bad(
+                    format!("robot.q0[{i}]"),
+                    q.to_string(),
+                    format!("within joint `{}` limits [{lo}, {hi}] rad", j.name),
+                );
+            }
+        }
+    }
+    // The desired trajectory runs from (x_start, y) to (0, y): both ends
+    // (and so the segment, the annulus being convex outward) in reach.
+    let (inner, reach) = model.reach_radii();
+    let base = model.joints[0].origin.translation.vector;
+    for (key, x) in [("reference.y", 0.0), ("reference.x_start", s.reference.x_start)] {
+        let r = (x - base.x).hypot(s.reference.y - base.y);
+        if s.controller.kind != ControllerKind::OpenLoop && !(inner..=reach).contains(&r) {
+            return bad(
+                key.into(),
+                format!("x_d = ({x}, {}) m, {r:.4} m from the base", s.reference.y),
+                format!(
+                    "a desired trajectory within the arm's reach, {inner:.4}–{reach:.4} m from the base"
+                ),
+            );
+        }
+    }
+    for (i, t) in s.open_loop.terms.iter().enumerate() {
+        if t.joint >= n {
+            return bad(
+                format!("open_loop.terms[{i}].joint"),
+                t.joint.to_string(),
+                format!("0..{n}"),
+            );
+        }
+    }
+    Ok(Arc::new(model))
+}
+
+/// The settings both plants share.
+pub fn plant_config(s: &Scenario, model: &Model) -> PlantConfig {
+    PlantConfig {
+        control_period: s.timing.control_period,
+        torque_limit: vec![s.robot.torque_limit; model.dof()],
+        surface: s.surface.surface(),
+        q0: s.robot.q0.clone(),
+        qd0: s.robot.qd0.clone(),
+        joint_friction: if s.actuator.joint_friction > 0.0 {
+            vec![s.actuator.joint_friction; model.dof()]
+        } else {
+            Vec::new()
+        },
+    }
+}
+
+/// Build the plant of the given kind, wrapped in the sensor and actuator
+/// imperfections when any is on (an ideal run is the bare plant).
+pub fn build_plant(
+    s: &Scenario,
+    kind: PlantKind,
+    model: &Arc<Model>,
+) -> Result<Box<dyn Plant + Send>, SetupError> {
+    let cfg = plant_config(s, model);
+    let plant: Box<dyn Plant + Send> = match kind {
+        PlantKind::Analytic => Box::new(AnalyticPlant::new(
+            model.clone(),
+            cfg,
+            s.analytic.config(),
+        )?),
+        PlantKind::Rapier => Box::new(RapierPlant::new(model.clone(), cfg, s.rapier.config())?),
+    };
+    Ok(if s.sensor.is_ideal() && s.actuator.is_ideal() {
+        plant
+    } else {
+        Box::new(Imperfect::new(plant, s.sensor.clone(), &s.actuator)?)
+    })
+}
+
+/// The design model of the scenario (true `C_E, G_E`, the cost weights).
+pub fn design(s: &Scenario) -> AdmittanceDesign {
+    AdmittanceDesign {
+        damping: s.surface.damping,
+        stiffness: s.surface.stiffness,
+        u_d: s.reference.u_d,
+        q_e1: s.admittance.q_e1,
+        r_e: s.admittance.r_e,
+    }
+}
+
+/// `K_e^opt` of the scenario.
+pub fn optimal_gain(s: &Scenario) -> Result<[f64; 2], ControlError> {
+    let sol = design(s).optimal_gain()?;
+    Ok([sol.k[(0, 0)], sol.k[(0, 1)]])
+}
+
+/// What the controller is built for.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Purpose {
+    /// The task, with the modifier's gain `K_e`.
+    Task {
+        /// `[K_e1, K_e2]`.
+        k: [f64; 2],
+    },
+    /// The probing episode: `x_r = x_d` plus the probe, no modification.
+    Probing,
+}
+
+/// The controller a scenario runs, kept typed so that what it learnt can be
+/// read after the run.
+pub enum TaskController {
+    /// Outer loop → CLIK → inner loop.
+    Stack(Box<Stack>),
+    /// The open-loop torque profile.
+    OpenLoop(SinusoidTorque),
+}
+
+impl TaskController {
+    /// As the runner drives it.
+    pub fn as_controller(&mut self) -> &mut dyn Controller {
+        match self {
+            TaskController::Stack(c) => c.as_mut(),
+            TaskController::OpenLoop(c) => c,
+        }
+    }
+
+    /// What runs (`optimal_modifier+clik+adp_critic`, `open_loop`).
+    pub fn name(&self) -> String {
+        match self {
+            TaskController::Stack(c) => c.name().to_string(),
+            TaskController::OpenLoop(c) => c.name().to_string(),
+        }
+    }
+
+    /// The critic's weight log (`[t, ŵ…]` rows) and its node count `l`;
+    /// empty and 0 without a critic.
+    pub fn weights(&self) -> (&[f64], usize) {
+        match self {
+            TaskController::Stack(c) => match c.inner().critic() {
+                Some(critic) => (c.inner().weight_log(), critic.nodes()),
+                None => (&[], 0),
+            },
+            TaskController::OpenLoop(_) => (&[], 0),
+        }
+    }
+
+    /// Steps at which the outer loop clamped `x_r` to the workspace.
+    pub fn clamped_steps(&self) -> u64 {
+        match self {
+            TaskController::Stack(c) => c.outer().clamped_steps(),
+            TaskController::OpenLoop(_) => 0,
+        }
+    }
+}
+
+/// Build the scenario's controller (by `controller.kind`) for `purpose`.
+pub fn build_controller(
+    s: &Scenario,
+    model: &Arc<Model>,
+    purpose: Purpose,
+) -> Result<TaskController, SetupError> {
+    let dt = s.timing.control_period;
+    if s.controller.kind == ControllerKind::OpenLoop {
+        return Ok(TaskController::OpenLoop(SinusoidTorque {
+            terms: s.open_loop.terms.clone(),
+        }));
+    }
+    let (inner_r, reach) = model.reach_radii();
+    let margin = s.admittance.workspace_margin;
+    let workspace = (inner_r + margin, (reach - margin).max(inner_r + margin));
+    let outer: Box<dyn OuterLoop> = match (purpose, s.controller.kind) {
+        (Purpose::Probing, _) => Box::new(Passthrough::new(workspace)),
+        (Purpose::Task { .. }, ControllerKind::FixedAdmittance) => {
+            Box::new(FixedAdmittance::new(s.fixed_admittance, dt, workspace)?)
+        }
+        (Purpose::Task { k }, _) => Box::new(OptimalModifier::new(
+            k,
+            ModifierSettings::from_config(&s.admittance, dt, workspace),
+        )?),
+    };
+    let inner: Box<dyn InnerLoop> = match s.controller.kind {
+        ControllerKind::ComputedTorque => Box::new(ComputedTorque::new(
+            model.clone(),
+            s.computed_torque,
+            s.robot.torque_limit,
+        )?),
+        _ => {
+            let mut adp = AdpCritic::new(
+                model.clone(),
+                s.critic_config(),
+                s.controller.lambda,
+                dt,
+                s.output.weight_log_every,
+            )?;
+            adp.reserve_weight_log((s.timing.duration / dt) as u64);
+            Box::new(adp)
+        }
+    };
+    // q_r(0) from inverse kinematics of x_r(0) = x_d(0), from the plant's start.
+    let (xd0, _) = s.reference.at(0.0);
+    let q_r0 = inverse_kinematics(model, xd0, &s.robot.q0)?;
+    let clik = Clik::new(model.clone(), s.clik, dt, q_r0)?;
+    let probe = match purpose {
+        Purpose::Probing => s.learning.probe.clone(),
+        Purpose::Task { .. } => Vec::new(),
+    };
+    Ok(TaskController::Stack(Box::new(Stack::new(
+        s.reference,
+        probe,
+        outer,
+        clik,
+        inner,
+    ))))
+}
+
+/// The runner's options for a run of `duration` seconds.
+pub fn run_options(s: &Scenario, duration: f64, cancel: &CancelToken) -> RunOptions {
+    RunOptions {
+        duration,
+        log_every: 1,
+        max_joint_speed: s.timing.max_joint_speed,
+        cancel: cancel.clone(),
+    }
+}
+
+/// Everything one run needs, built once from a scenario.
+pub struct Setup {
+    /// The robot.
+    pub model: Arc<Model>,
+    /// The plant, at its initial state.
+    pub plant: Box<dyn Plant + Send>,
+    /// The controller.
+    pub controller: TaskController,
+    /// The runner's options.
+    pub options: RunOptions,
+    /// What the summary needs to know about the task.
+    pub summary: SummaryParams,
+}
+
+impl Setup {
+    /// The scenario's task on `kind` with gain `k`.
+    pub fn task(
+        s: &Scenario,
+        kind: PlantKind,
+        model: &Arc<Model>,
+        k: [f64; 2],
+        cancel: &CancelToken,
+    ) -> Result<Setup, SetupError> {
+        let controller = build_controller(s, model, Purpose::Task { k })?;
+        let ke_opt = optimal_gain(s)?;
+        // Steady contact with x_d → 0: K1 x = −F = −G_E (x0 − x) ⇒ x = G_E x0 / (G_E − K1).
+        // With the fixed admittance: K_a x = G_E (x0 − x) ⇒ x = G_E x0 / (G_E + K_a).
+        let k1 = if s.controller.kind == ControllerKind::FixedAdmittance {
+            -s.fixed_admittance.stiffness
+        } else {
+            k[0]
+        };
+        let summary = SummaryParams {
+            plant: kind,
+            scenario: s.name.clone(),
+            controller: s.controller.kind.as_str().into(),
+            controller_blocks: controller.name(),
+            duration_s: s.timing.duration,
+            control_period_s: s.timing.control_period,
+            joints: model.dof(),
+            torque_limit: s.robot.torque_limit,
+            surface_x0: s.surface.x0,
+            surface_stiffness: s.surface.stiffness,
+            q_e1: s.admittance.q_e1,
+            r_e: s.admittance.r_e,
+            ke: k,
+            ke_opt,
+            k1_steady: k1,
+        };
+        Ok(Setup {
+            model: model.clone(),
+            plant: build_plant(s, kind, model)?,
+            controller,
+            options: run_options(s, s.timing.duration, cancel),
+            summary,
+        })
+    }
+
+    /// The probing episode on `kind`: the task reference plus the probe, no
+    /// modification, for `learning.duration` seconds.
+    pub fn probing(
+        s: &Scenario,
+        kind: PlantKind,
+        model: &Arc<Model>,
+        cancel: &CancelToken,
+    ) -> Result<(Box<dyn Plant + Send>, TaskController, RunOptions), SetupError> {
+        Ok((
+            build_plant(s, kind, model)?,
+            build_controller(s, model, Purpose::Probing)?,
+            run_options(s, s.learning.duration, cancel),
+        ))
+    }
+}
+
+/// The coordinates `admittance.gain` learns in, if it is a learnt gain.
+pub fn learnt_coordinates(s: &Scenario) -> Option<Coordinates> {
+    use crate::control::admittance::GainChoice;
+    match s.admittance.gain {
+        GainChoice::Pro => Some(Coordinates::Absolute),
+        GainChoice::ProContact => Some(Coordinates::Contact),
+        GainChoice::Opt | GainChoice::Manual => None,
+    }
+}
