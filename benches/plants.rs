@@ -5,8 +5,9 @@
 
 use adpsim::control::SinusoidTorque;
 use adpsim::model::{self, Data, Model};
-use adpsim::scenario::task;
-use adpsim::scenario::{PlantKind, Scenario};
+use adpsim::experiment as task;
+use adpsim::plant::PlantKind;
+use adpsim::scenario::Scenario;
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
 use std::hint::black_box;
 use std::time::Duration;
@@ -39,9 +40,9 @@ fn dynamics(c: &mut Criterion) {
 
 fn control_period(c: &mut Criterion) {
     let s = Scenario::default();
-    let model = s.load_model().unwrap();
+    let model = adpsim::setup::load_model(&s).unwrap();
     for kind in [PlantKind::Analytic, PlantKind::Rapier] {
-        let mut plant = s.build_plant(kind, &model).unwrap();
+        let mut plant = adpsim::setup::build_plant(&s, kind, &model).unwrap();
         let mut ctrl = SinusoidTorque::demo(2);
         let mut tau = [0.0; 2];
         c.bench_function(&format!("control_period/{}", kind.as_str()), |b| {
@@ -58,9 +59,11 @@ fn control_period(c: &mut Criterion) {
 /// included) on a fixed observation in contact.
 fn controller(c: &mut Criterion) {
     let s = Scenario::default();
-    let model = s.load_model().unwrap();
-    let k = task::optimal_gain(&s).unwrap();
-    let mut ctrl = task::build_stack(&s, &model, k, false).unwrap();
+    let model = adpsim::setup::load_model(&s).unwrap();
+    let k = adpsim::setup::optimal_gain(&s).unwrap();
+    let mut built =
+        adpsim::setup::build_controller(&s, &model, adpsim::setup::Purpose::Task { k }).unwrap();
+    let ctrl = built.as_controller();
     let mut obs = adpsim::plant::Observation::zeros(2);
     obs.q = vec![0.3, 1.9];
     obs.qd = vec![0.05, -0.1];
@@ -79,8 +82,8 @@ fn controller(c: &mut Criterion) {
 fn paper_scenario(c: &mut Criterion) {
     let mut s = Scenario::default();
     s.output.plots = false;
-    let model = s.load_model().unwrap();
-    let k = task::optimal_gain(&s).unwrap();
+    let model = adpsim::setup::load_model(&s).unwrap();
+    let k = adpsim::setup::optimal_gain(&s).unwrap();
     let mut g = c.benchmark_group("scenario_20s");
     g.sample_size(10).measurement_time(Duration::from_secs(20));
     for kind in [PlantKind::Analytic, PlantKind::Rapier] {
@@ -88,7 +91,7 @@ fn paper_scenario(c: &mut Criterion) {
             b.iter_batched(
                 || (),
                 |_| {
-                    let run = task::run_task(&s, kind, &model, k, None).unwrap();
+                    let run = task::run_task(&s, kind, &model, k, None, &adpsim::sim::CancelToken::new(), None).unwrap();
                     assert!(run.summary.completed);
                     black_box(run.summary.steady_penetration_m)
                 },

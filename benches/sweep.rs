@@ -8,7 +8,8 @@
 //! `ADPSIM_BENCH_REPEATS=n` (default 1) repeats each sweep and keeps the
 //! fastest. Prints wall times, the ratio and the machine's core count.
 
-use adpsim::scenario::sweep::{run_sweep, SweepFile, SweepOptions};
+use adpsim::app::sweep::{run_sweep, SweepFile, SweepOptions};
+use adpsim::sim::CancelToken;
 use std::sync::atomic::AtomicBool;
 use std::time::Instant;
 
@@ -53,6 +54,7 @@ fn main() {
                     progress_bar: false,
                 },
                 &stop,
+                &CancelToken::new(),
             )
             .expect("sweep");
             let dt = t0.elapsed().as_secs_f64();

@@ -1,14 +1,16 @@
-//! The paper scenario end to end, on both plants (ALGORITHMS.md §6).
+//! The paper scenario end to end, on both plants.
 
-use adpsim::scenario::jobs::joint_difference;
-use adpsim::scenario::task::{self, Summary, TaskRun};
-use adpsim::scenario::{PlantKind, Scenario};
+use adpsim::analysis::joint_difference;
+use adpsim::analysis::Summary;
+use adpsim::experiment::{self as task, TaskRun};
+use adpsim::plant::PlantKind;
+use adpsim::scenario::Scenario;
 
 fn paper_run(kind: PlantKind) -> TaskRun {
     let s = Scenario::default();
-    let model = s.load_model().unwrap();
-    let k = task::optimal_gain(&s).unwrap();
-    task::run_task(&s, kind, &model, k, None).unwrap()
+    let model = adpsim::setup::load_model(&s).unwrap();
+    let k = adpsim::setup::optimal_gain(&s).unwrap();
+    task::run_task(&s, kind, &model, k, None, &adpsim::sim::CancelToken::new(), None).unwrap()
 }
 
 fn check_paper_facts(s: &Summary) {
@@ -33,7 +35,7 @@ fn check_paper_facts(s: &Summary) {
 #[test]
 fn paper_scenario_on_the_analytic_plant() {
     let run = paper_run(PlantKind::Analytic);
-    eprintln!("{}", adpsim::scenario::jobs::describe(&run.summary));
+    eprintln!("{}", adpsim::app::run::describe(&run.summary));
     check_paper_facts(&run.summary);
     // The modifier latched at contact and the arm tracks the modified reference.
     assert!(run.summary.tracking_rms_m[0] < 2e-3 && run.summary.tracking_rms_m[1] < 2e-3);
@@ -44,10 +46,10 @@ fn paper_scenario_on_the_analytic_plant() {
 #[test]
 fn paper_scenario_on_the_rapier_plant_agrees_with_the_analytic_one() {
     let rapier = paper_run(PlantKind::Rapier);
-    eprintln!("{}", adpsim::scenario::jobs::describe(&rapier.summary));
+    eprintln!("{}", adpsim::app::run::describe(&rapier.summary));
     check_paper_facts(&rapier.summary);
     let analytic = paper_run(PlantKind::Analytic);
-    let (max, rms) = joint_difference(&analytic.result, &rapier.result, 2);
+    let (max, rms) = joint_difference(&analytic.result, &rapier.result, 2).unwrap();
     eprintln!("joint-angle difference: max {max:.3e} rad, RMS {rms:.3e} rad");
     assert!(rms < 1e-3, "RMS joint-angle difference {rms} rad");
 }

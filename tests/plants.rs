@@ -3,7 +3,8 @@
 use adpsim::control::clik::inverse_kinematics;
 use adpsim::control::{JointPd, SinusoidTorque};
 use adpsim::model::{self, Data};
-use adpsim::scenario::{PlantKind, Scenario};
+use adpsim::plant::PlantKind;
+use adpsim::scenario::Scenario;
 use adpsim::sim::{self, RunOptions};
 
 const KINDS: [PlantKind; 2] = [PlantKind::Analytic, PlantKind::Rapier];
@@ -27,10 +28,10 @@ fn kinetic_energy(m: &model::Model, d: &mut Data, q: &[f64], qd: &[f64]) -> f64 
 #[test]
 fn zero_torque_conserves_kinetic_energy_on_both_plants() {
     let s = scenario(&["surface.enabled=false", "robot.qd0=[1.0, -1.5]"]);
-    let model = s.load_model().unwrap();
+    let model = adpsim::setup::load_model(&s).unwrap();
     let mut d = Data::new(&model);
     for kind in KINDS {
-        let mut plant = s.build_plant(kind, &model).unwrap();
+        let mut plant = adpsim::setup::build_plant(&s, kind, &model).unwrap();
         let o = plant.observation();
         let e0 = kinetic_energy(&model, &mut d, &o.q.clone(), &o.qd.clone());
         let mut worst = 0.0f64;
@@ -52,14 +53,14 @@ fn zero_torque_conserves_kinetic_energy_on_both_plants() {
 #[test]
 fn open_loop_profile_agrees_between_plants_at_every_step() {
     let s = scenario(&["surface.enabled=false", "timing.duration=2"]);
-    let model = s.load_model().unwrap();
+    let model = adpsim::setup::load_model(&s).unwrap();
     let opts = RunOptions {
         duration: 2.0,
         ..RunOptions::default()
     };
     let mut runs = Vec::new();
     for kind in KINDS {
-        let mut plant = s.build_plant(kind, &model).unwrap();
+        let mut plant = adpsim::setup::build_plant(&s, kind, &model).unwrap();
         let mut c = SinusoidTorque {
             terms: s.open_loop.terms.clone(),
         };
@@ -68,7 +69,7 @@ fn open_loop_profile_agrees_between_plants_at_every_step() {
         assert_eq!(r.steps, 2000);
         runs.push(r);
     }
-    let (max, rms) = adpsim::scenario::jobs::joint_difference(&runs[0], &runs[1], 2);
+    let (max, rms) = adpsim::analysis::joint_difference(&runs[0], &runs[1], 2).unwrap();
     eprintln!("open loop 2 s: max |Δq| = {max:.3e} rad, RMS {rms:.3e} rad");
     assert!(max < 1e-3, "{max}");
     // The arm moved: the test is not trivially satisfied by a still arm.
@@ -79,10 +80,10 @@ fn open_loop_profile_agrees_between_plants_at_every_step() {
 #[test]
 fn a_huge_command_moves_the_arm_exactly_as_the_bound_does() {
     let s = scenario(&["surface.enabled=false"]);
-    let model = s.load_model().unwrap();
+    let model = adpsim::setup::load_model(&s).unwrap();
     for kind in KINDS {
-        let mut a = s.build_plant(kind, &model).unwrap();
-        let mut b = s.build_plant(kind, &model).unwrap();
+        let mut a = adpsim::setup::build_plant(&s, kind, &model).unwrap();
+        let mut b = adpsim::setup::build_plant(&s, kind, &model).unwrap();
         for k in 0..500 {
             let sign = if (k / 100) % 2 == 0 { 1.0 } else { -1.0 };
             a.step(&[100.0 * sign, -100.0 * sign]).unwrap();
@@ -98,12 +99,12 @@ fn hold(kind: PlantKind, sets: &[&str], x: f64, seconds: f64) -> adpsim::plant::
     let mut all = vec!["timing.max_joint_speed=1000"];
     all.extend_from_slice(sets);
     let s = scenario(&all);
-    let model = s.load_model().unwrap();
+    let model = adpsim::setup::load_model(&s).unwrap();
     let q_ref = inverse_kinematics(&model, [x, 0.5], &s.robot.q0).unwrap();
     let mut sets_q0: Vec<String> = all.iter().map(|v| v.to_string()).collect();
     sets_q0.push(format!("robot.q0=[{}, {}]", q_ref[0], q_ref[1]));
     let s = Scenario::from_toml_str("", &sets_q0).unwrap();
-    let mut plant = s.build_plant(kind, &model).unwrap();
+    let mut plant = adpsim::setup::build_plant(&s, kind, &model).unwrap();
     let mut pd = JointPd::hold(vec![400.0, 400.0], vec![20.0, 20.0], q_ref);
     let r = sim::run(
         plant.as_mut(),
@@ -157,7 +158,7 @@ fn pushing_in_at_constant_speed_shows_the_damping_term() {
             &format!("surface.damping={c}"),
             "timing.max_joint_speed=1000",
         ]);
-        let model = s.load_model().unwrap();
+        let model = adpsim::setup::load_model(&s).unwrap();
         let start = x0 - 0.002;
         let q_start = inverse_kinematics(&model, [start, 0.5], &s.robot.q0).unwrap();
         let s = Scenario::from_toml_str(
@@ -165,7 +166,7 @@ fn pushing_in_at_constant_speed_shows_the_damping_term() {
             &[format!("robot.q0=[{}, {}]", q_start[0], q_start[1])],
         )
         .unwrap();
-        let mut plant = s.build_plant(kind, &model).unwrap();
+        let mut plant = adpsim::setup::build_plant(&s, kind, &model).unwrap();
         let m2 = model.clone();
         let mut data = Data::new(&m2);
         let mut guess = q_start.clone();
@@ -218,9 +219,9 @@ fn a_run_past_the_speed_bound_stops_with_its_rows_kept() {
         "timing.duration=5",
         "surface.enabled=false",
     ]);
-    let model = s.load_model().unwrap();
+    let model = adpsim::setup::load_model(&s).unwrap();
     for kind in KINDS {
-        let run = adpsim::scenario::task::run_task(&s, kind, &model, [-0.4, 0.7], None).unwrap();
+        let run = adpsim::experiment::run_task(&s, kind, &model, [-0.4, 0.7], None, &adpsim::sim::CancelToken::new(), None).unwrap();
         let sm = &run.summary;
         assert!(!sm.completed, "{}: expected a stop", kind.as_str());
         let reason = sm.stop_reason.clone().unwrap();
@@ -237,7 +238,7 @@ fn a_run_past_the_speed_bound_stops_with_its_rows_kept() {
 
 struct NanAfter(f64);
 impl adpsim::control::Controller for NanAfter {
-    fn name(&self) -> &'static str {
+    fn name(&self) -> &str {
         "nan"
     }
     fn compute(&mut self, obs: &adpsim::plant::Observation, tau: &mut [f64]) {
@@ -249,9 +250,9 @@ impl adpsim::control::Controller for NanAfter {
 #[test]
 fn a_non_finite_command_stops_the_run() {
     let s = scenario(&["surface.enabled=false"]);
-    let model = s.load_model().unwrap();
+    let model = adpsim::setup::load_model(&s).unwrap();
     for kind in KINDS {
-        let mut plant = s.build_plant(kind, &model).unwrap();
+        let mut plant = adpsim::setup::build_plant(&s, kind, &model).unwrap();
         let r = sim::run(plant.as_mut(), &mut NanAfter(0.25), &RunOptions::default());
         assert!(!r.completed);
         assert_eq!(r.steps, 250);

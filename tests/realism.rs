@@ -1,14 +1,42 @@
 //! Sensor and actuator imperfections, the baselines, reproducibility of
-//! noisy runs and Ctrl-C: issue 5's realism and robustness items.
+//! noisy runs and Ctrl-C.
 
 use adpsim::control::Controller;
 use adpsim::plant::{
-    AnalyticConfig, AnalyticPlant, Imperfect, ImperfectConfig, Observation, Plant,
+    ActuatorConfig, AnalyticConfig, AnalyticPlant, Imperfect, Observation, Plant, SensorConfig,
 };
-use adpsim::scenario::{task, ControllerKind, PlantKind, Scenario};
+use adpsim::experiment as task;
+use adpsim::plant::PlantKind;
+use adpsim::scenario::{ControllerKind, Scenario};
 use std::path::PathBuf;
 use std::process::Command;
 use std::sync::Arc;
+
+/// Every knob of the wrapper in one value, for the tests below.
+#[derive(Debug, Clone, Default)]
+struct ImperfectConfig {
+    force_noise_std: f64,
+    force_bias: [f64; 3],
+    force_filter_time_constant: f64,
+    torque_delay_steps: usize,
+    seed: u64,
+}
+
+fn wrap(plant: Box<dyn Plant + Send>, c: ImperfectConfig) -> Result<Imperfect, adpsim::plant::PlantError> {
+    Imperfect::new(
+        plant,
+        SensorConfig {
+            noise_std: c.force_noise_std,
+            bias: c.force_bias,
+            filter_time_constant: c.force_filter_time_constant,
+            seed: c.seed,
+        },
+        &ActuatorConfig {
+            delay_steps: c.torque_delay_steps,
+            joint_friction: 0.0,
+        },
+    )
+}
 
 fn adpsim() -> Command {
     Command::new(env!("CARGO_BIN_EXE_adpsim"))
@@ -26,7 +54,7 @@ fn summary(dir: &std::path::Path) -> serde_json::Value {
 }
 
 fn model() -> Arc<adpsim::model::Model> {
-    Scenario::default().load_model().unwrap()
+    adpsim::setup::load_model(&Scenario::default()).unwrap()
 }
 
 /// The analytic arm at rest, pressed 10 mm into a stiff surface (so the
@@ -35,7 +63,7 @@ fn model() -> Arc<adpsim::model::Model> {
 fn analytic(surface: bool) -> Box<dyn Plant + Send> {
     let m = model();
     let s = Scenario::default();
-    let mut cfg = s.plant_config(&m);
+    let mut cfg = adpsim::setup::plant_config(&s, &m);
     if !surface {
         cfg.surface = None;
     }
@@ -69,7 +97,7 @@ fn force_noise_has_its_std_bias_its_mean_and_the_filter_its_variance_ratio() {
         seed: 42,
         ..ImperfectConfig::default()
     };
-    let mut p = Imperfect::new(analytic(false), cfg.clone()).unwrap();
+    let mut p = wrap(analytic(false), cfg.clone()).unwrap();
     let r = readings(&mut p, 20_000);
     for a in 0..3 {
         let (m, s) = mean_std(&r.iter().map(|v| v[a]).collect::<Vec<_>>());
@@ -88,12 +116,12 @@ fn force_noise_has_its_std_bias_its_mean_and_the_filter_its_variance_ratio() {
     assert!(corr.abs() < 0.05, "correlation {corr}");
     // Same seed: the same sequence; another seed: another one.
     let again = readings(
-        &mut Imperfect::new(analytic(false), cfg.clone()).unwrap(),
+        &mut wrap(analytic(false), cfg.clone()).unwrap(),
         100,
     );
     assert_eq!(&again[..], &r[..100]);
     let other = readings(
-        &mut Imperfect::new(
+        &mut wrap(
             analytic(false),
             ImperfectConfig {
                 seed: 43,
@@ -107,7 +135,7 @@ fn force_noise_has_its_std_bias_its_mean_and_the_filter_its_variance_ratio() {
     // A first-order filter y += α (u − y) on white noise leaves variance
     // α / (2 − α) of it; α = 1 − e^(−dt/τ).
     let tau = 0.01;
-    let mut p = Imperfect::new(
+    let mut p = wrap(
         analytic(false),
         ImperfectConfig {
             force_filter_time_constant: tau,
@@ -131,7 +159,7 @@ fn the_filter_lags_a_true_force_change_by_its_time_constant() {
     // The filtered reading follows the true one, one time constant late.
     let tau = 0.02;
     let mut truth = analytic(true);
-    let mut filt = Imperfect::new(
+    let mut filt = wrap(
         analytic(true),
         ImperfectConfig {
             force_filter_time_constant: tau,
@@ -161,7 +189,7 @@ fn the_filter_lags_a_true_force_change_by_its_time_constant() {
 #[test]
 fn torque_delay_applies_each_command_k_steps_late() {
     let k = 3;
-    let mut p = Imperfect::new(
+    let mut p = wrap(
         analytic(false),
         ImperfectConfig {
             torque_delay_steps: k,
@@ -199,7 +227,7 @@ fn out_of_range_imperfections_are_refused() {
             ..ImperfectConfig::default()
         },
     ] {
-        let e = Imperfect::new(analytic(false), cfg).err().expect("refused");
+        let e = wrap(analytic(false), cfg).err().expect("refused");
         assert!(e.to_string().contains("force_"), "{e}");
     }
 }
@@ -215,8 +243,8 @@ fn swing(kind: PlantKind, friction: f64) -> (Vec<f64>, f64) {
         ],
     )
     .unwrap();
-    let m = s.load_model().unwrap();
-    let mut p = s.build_plant(kind, &m).unwrap();
+    let m = adpsim::setup::load_model(&s).unwrap();
+    let mut p = adpsim::setup::build_plant(&s, kind, &m).unwrap();
     let zero = vec![0.0; 2];
     for _ in 0..2000 {
         p.step(&zero).unwrap();
@@ -258,8 +286,8 @@ fn baselines_complete_and_settle_where_their_laws_say() {
     ] {
         let mut s = Scenario::default();
         s.controller.kind = kind;
-        let k = task::optimal_gain(&s).unwrap();
-        let run = task::run_task(&s, PlantKind::Analytic, &m, k, None).unwrap();
+        let k = adpsim::setup::optimal_gain(&s).unwrap();
+        let run = task::run_task(&s, PlantKind::Analytic, &m, k, None, &adpsim::sim::CancelToken::new(), None).unwrap();
         let sm = &run.summary;
         assert!(sm.completed, "{kind:?}: {:?}", sm.stop_reason);
         assert_eq!(sm.controller, kind.as_str());
@@ -293,7 +321,9 @@ fn baselines_complete_and_settle_where_their_laws_say() {
         &s,
         PlantKind::Analytic,
         &m,
-        task::optimal_gain(&s).unwrap(),
+        adpsim::setup::optimal_gain(&s).unwrap(),
+        None,
+        &adpsim::sim::CancelToken::new(),
         None,
     )
     .unwrap();
@@ -310,12 +340,14 @@ fn computed_torque_alone_cancels_the_dynamics_on_the_reference() {
     let mut s = Scenario::default();
     s.controller.kind = ControllerKind::ComputedTorque;
     let m = model();
-    let k = task::optimal_gain(&s).unwrap();
+    let k = adpsim::setup::optimal_gain(&s).unwrap();
     let q_r0 =
         adpsim::control::clik::inverse_kinematics(&m, s.reference.at(0.0).0, &s.robot.q0).unwrap();
     let first = |obs: &Observation| {
-        let mut ctrl = task::build_stack(&s, &m, k, false).unwrap();
-        let names = ctrl.signal_names();
+        let mut built =
+            adpsim::setup::build_controller(&s, &m, adpsim::setup::Purpose::Task { k }).unwrap();
+        let ctrl = built.as_controller();
+        let names: Vec<String> = ctrl.signals().into_iter().map(|s| s.name).collect();
         let mut tau = vec![0.0; 2];
         ctrl.compute(obs, &mut tau);
         let mut sig = vec![0.0; names.len()];
@@ -576,11 +608,11 @@ fn timeseries_streams_while_running_and_matches_the_record_byte_for_byte() {
         &["timing.duration=3.0".into(), "output.log_every=7".into()],
     )
     .unwrap();
-    let m = s.load_model().unwrap();
-    let k = task::optimal_gain(&s).unwrap();
-    let run = task::run_task(&s, PlantKind::Analytic, &m, k, None).unwrap();
+    let m = adpsim::setup::load_model(&s).unwrap();
+    let k = adpsim::setup::optimal_gain(&s).unwrap();
+    let run = task::run_task(&s, PlantKind::Analytic, &m, k, None, &adpsim::sim::CancelToken::new(), None).unwrap();
     let lib = dir.join("lib.csv");
-    adpsim::scenario::jobs::logged_record(&s, &run)
+    adpsim::app::output::logged_record(&s, &run)
         .write_csv(&lib)
         .unwrap();
     let cli = dir.join("cli");

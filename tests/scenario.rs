@@ -1,6 +1,7 @@
 //! Scenario files: the shipped paper scenario equals the built-in default,
 //! overrides work, bad values are refused with the key named.
 
+use adpsim::setup::SetupError;
 use adpsim::scenario::{Scenario, ScenarioError};
 
 #[test]
@@ -138,13 +139,13 @@ fn bad_values_name_their_key() {
 #[test]
 fn robot_dependent_values_are_checked_against_the_urdf() {
     let s = Scenario::from_toml_str("", &["robot.q0=[0.1, 0.2, 0.3]".into()]).unwrap();
-    let e = s.load_model().unwrap_err();
+    let e = adpsim::setup::load_model(&s).unwrap_err();
     assert!(
-        matches!(e, ScenarioError::OutOfRange { ref key, .. } if key == "robot.q0"),
+        matches!(e, SetupError::OutOfRange { ref key, .. } if key == "robot.q0"),
         "{e}"
     );
     let s = Scenario::from_toml_str("", &["robot.q0=[0.1, 4.0]".into()]).unwrap();
-    let e = s.load_model().unwrap_err();
+    let e = adpsim::setup::load_model(&s).unwrap_err();
     assert!(e.to_string().contains("limits"), "{e}");
     // A desired trajectory out of reach names the key that puts it there.
     for (set, want) in [
@@ -152,9 +153,9 @@ fn robot_dependent_values_are_checked_against_the_urdf() {
         ("reference.x_start=1.5", "reference.x_start"),
     ] {
         let s = Scenario::from_toml_str("", &[set.into()]).unwrap();
-        let e = s.load_model().unwrap_err();
+        let e = adpsim::setup::load_model(&s).unwrap_err();
         assert!(
-            matches!(e, ScenarioError::OutOfRange { ref key, .. } if key == key),
+            matches!(e, SetupError::OutOfRange { ref key, .. } if key == want),
             "{set}: {e}"
         );
         assert!(
@@ -163,7 +164,7 @@ fn robot_dependent_values_are_checked_against_the_urdf() {
         );
     }
     let s = Scenario::from_toml_str("", &["robot.urdf=\"no_such_arm\"".into()]).unwrap();
-    assert!(s.load_model().is_err());
+    assert!(adpsim::setup::load_model(&s).is_err());
     let s = Scenario::from_toml_str(
         "",
         &[
@@ -173,7 +174,7 @@ fn robot_dependent_values_are_checked_against_the_urdf() {
         ],
     )
     .unwrap();
-    assert_eq!(s.load_model().unwrap().dof(), 3);
+    assert_eq!(adpsim::setup::load_model(&s).unwrap().dof(), 3);
 }
 
 #[test]
