@@ -4,8 +4,8 @@
 //! `cargo bench --bench plants`; filter with e.g. `cargo bench --bench plants -- scenario`.
 
 use adpsim::control::SinusoidTorque;
-use adpsim::model::{self, Data, Model};
 use adpsim::experiment as task;
+use adpsim::model::{self, Data, Model};
 use adpsim::plant::PlantKind;
 use adpsim::scenario::Scenario;
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
@@ -91,7 +91,16 @@ fn paper_scenario(c: &mut Criterion) {
             b.iter_batched(
                 || (),
                 |_| {
-                    let run = task::run_task(&s, kind, &model, k, None, &adpsim::sim::CancelToken::new(), None).unwrap();
+                    let run = task::run_task(
+                        &s,
+                        kind,
+                        &model,
+                        k,
+                        None,
+                        &adpsim::sim::CancelToken::new(),
+                        None,
+                    )
+                    .unwrap();
                     assert!(run.summary.completed);
                     black_box(run.summary.steady_penetration_m)
                 },

@@ -1,5 +1,5 @@
 //! Parallel sweep scaling: 16 paper-scenario runs with `--jobs 2` against
-//! `--jobs 1` (issue 5's target: at most 0.55× the serial time).
+//! `--jobs 1` (the target: at most 0.55× the serial time on 2 cores).
 //!
 //! `cargo bench --bench sweep`. A plain timing loop, not criterion: each
 //! sweep takes seconds. The runs are the 20 s paper task on the Rapier

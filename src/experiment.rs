@@ -61,12 +61,8 @@ pub fn learn_gain(
             result.stop_reason.clone().unwrap_or_default()
         )));
     }
-    let (data, x0_hat) = interval_data(
-        &result.record,
-        &s.learning,
-        s.timing.control_period,
-        coords,
-    )?;
+    let (data, x0_hat) =
+        interval_data(&result.record, &s.learning, s.timing.control_period, coords)?;
     if x0_hat.is_none() {
         return Err(fail(
             "the end effector never touched the surface during probing".into(),

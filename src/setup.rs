@@ -120,7 +120,10 @@ pub fn load_model(s: &Scenario) -> Result<Arc<Model>, SetupError> {
     // (and so the segment, the annulus being convex outward) in reach.
     let (inner, reach) = model.reach_radii();
     let base = model.joints[0].origin.translation.vector;
-    for (key, x) in [("reference.y", 0.0), ("reference.x_start", s.reference.x_start)] {
+    for (key, x) in [
+        ("reference.y", 0.0),
+        ("reference.x_start", s.reference.x_start),
+    ] {
         let r = (x - base.x).hypot(s.reference.y - base.y);
         if s.controller.kind != ControllerKind::OpenLoop && !(inner..=reach).contains(&r) {
             return bad(
@@ -169,11 +172,9 @@ pub fn build_plant(
 ) -> Result<Box<dyn Plant + Send>, SetupError> {
     let cfg = plant_config(s, model);
     let plant: Box<dyn Plant + Send> = match kind {
-        PlantKind::Analytic => Box::new(AnalyticPlant::new(
-            model.clone(),
-            cfg,
-            s.analytic.config(),
-        )?),
+        PlantKind::Analytic => {
+            Box::new(AnalyticPlant::new(model.clone(), cfg, s.analytic.config())?)
+        }
         PlantKind::Rapier => Box::new(RapierPlant::new(model.clone(), cfg, s.rapier.config())?),
     };
     Ok(if s.sensor.is_ideal() && s.actuator.is_ideal() {

@@ -121,7 +121,8 @@ fn scenario_text() -> impl Strategy<Value = String> {
 
 fn load_scenario(text: &str, sets: &[String]) -> Result<(), String> {
     match catch_unwind(AssertUnwindSafe(|| {
-        Scenario::from_toml_str(text, sets).map(|s| adpsim::setup::load_model(&s).map(|m| adpsim::setup::plant_config(&s, &m)))
+        Scenario::from_toml_str(text, sets)
+            .map(|s| adpsim::setup::load_model(&s).map(|m| adpsim::setup::plant_config(&s, &m)))
     })) {
         Ok(_) => Ok(()),
         Err(_) => Err(format!("panic on scenario {text:?} with {sets:?}")),

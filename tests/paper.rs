@@ -10,7 +10,16 @@ fn paper_run(kind: PlantKind) -> TaskRun {
     let s = Scenario::default();
     let model = adpsim::setup::load_model(&s).unwrap();
     let k = adpsim::setup::optimal_gain(&s).unwrap();
-    task::run_task(&s, kind, &model, k, None, &adpsim::sim::CancelToken::new(), None).unwrap()
+    task::run_task(
+        &s,
+        kind,
+        &model,
+        k,
+        None,
+        &adpsim::sim::CancelToken::new(),
+        None,
+    )
+    .unwrap()
 }
 
 fn check_paper_facts(s: &Summary) {

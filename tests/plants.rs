@@ -221,7 +221,16 @@ fn a_run_past_the_speed_bound_stops_with_its_rows_kept() {
     ]);
     let model = adpsim::setup::load_model(&s).unwrap();
     for kind in KINDS {
-        let run = adpsim::experiment::run_task(&s, kind, &model, [-0.4, 0.7], None, &adpsim::sim::CancelToken::new(), None).unwrap();
+        let run = adpsim::experiment::run_task(
+            &s,
+            kind,
+            &model,
+            [-0.4, 0.7],
+            None,
+            &adpsim::sim::CancelToken::new(),
+            None,
+        )
+        .unwrap();
         let sm = &run.summary;
         assert!(!sm.completed, "{}: expected a stop", kind.as_str());
         let reason = sm.stop_reason.clone().unwrap();

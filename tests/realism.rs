@@ -2,11 +2,11 @@
 //! noisy runs and Ctrl-C.
 
 use adpsim::control::Controller;
+use adpsim::experiment as task;
+use adpsim::plant::PlantKind;
 use adpsim::plant::{
     ActuatorConfig, AnalyticConfig, AnalyticPlant, Imperfect, Observation, Plant, SensorConfig,
 };
-use adpsim::experiment as task;
-use adpsim::plant::PlantKind;
 use adpsim::scenario::{ControllerKind, Scenario};
 use std::path::PathBuf;
 use std::process::Command;
@@ -22,7 +22,10 @@ struct ImperfectConfig {
     seed: u64,
 }
 
-fn wrap(plant: Box<dyn Plant + Send>, c: ImperfectConfig) -> Result<Imperfect, adpsim::plant::PlantError> {
+fn wrap(
+    plant: Box<dyn Plant + Send>,
+    c: ImperfectConfig,
+) -> Result<Imperfect, adpsim::plant::PlantError> {
     Imperfect::new(
         plant,
         SensorConfig {
@@ -115,10 +118,7 @@ fn force_noise_has_its_std_bias_its_mean_and_the_filter_its_variance_ratio() {
         r.iter().map(|v| (v[0] - mx) * (v[1] - my)).sum::<f64>() / (r.len() as f64 * sx * sy);
     assert!(corr.abs() < 0.05, "correlation {corr}");
     // Same seed: the same sequence; another seed: another one.
-    let again = readings(
-        &mut wrap(analytic(false), cfg.clone()).unwrap(),
-        100,
-    );
+    let again = readings(&mut wrap(analytic(false), cfg.clone()).unwrap(), 100);
     assert_eq!(&again[..], &r[..100]);
     let other = readings(
         &mut wrap(
@@ -213,22 +213,31 @@ fn torque_delay_applies_each_command_k_steps_late() {
 
 #[test]
 fn out_of_range_imperfections_are_refused() {
-    for cfg in [
-        ImperfectConfig {
-            force_noise_std: -1.0,
-            ..ImperfectConfig::default()
-        },
-        ImperfectConfig {
-            force_bias: [f64::NAN, 0.0, 0.0],
-            ..ImperfectConfig::default()
-        },
-        ImperfectConfig {
-            force_filter_time_constant: f64::INFINITY,
-            ..ImperfectConfig::default()
-        },
+    for (cfg, key) in [
+        (
+            ImperfectConfig {
+                force_noise_std: -1.0,
+                ..ImperfectConfig::default()
+            },
+            "`noise_std`",
+        ),
+        (
+            ImperfectConfig {
+                force_bias: [f64::NAN, 0.0, 0.0],
+                ..ImperfectConfig::default()
+            },
+            "`bias[0]`",
+        ),
+        (
+            ImperfectConfig {
+                force_filter_time_constant: f64::INFINITY,
+                ..ImperfectConfig::default()
+            },
+            "`filter_time_constant`",
+        ),
     ] {
         let e = wrap(analytic(false), cfg).err().expect("refused");
-        assert!(e.to_string().contains("force_"), "{e}");
+        assert!(e.to_string().contains(key), "{e}");
     }
 }
 
@@ -287,7 +296,16 @@ fn baselines_complete_and_settle_where_their_laws_say() {
         let mut s = Scenario::default();
         s.controller.kind = kind;
         let k = adpsim::setup::optimal_gain(&s).unwrap();
-        let run = task::run_task(&s, PlantKind::Analytic, &m, k, None, &adpsim::sim::CancelToken::new(), None).unwrap();
+        let run = task::run_task(
+            &s,
+            PlantKind::Analytic,
+            &m,
+            k,
+            None,
+            &adpsim::sim::CancelToken::new(),
+            None,
+        )
+        .unwrap();
         let sm = &run.summary;
         assert!(sm.completed, "{kind:?}: {:?}", sm.stop_reason);
         assert_eq!(sm.controller, kind.as_str());
@@ -610,7 +628,16 @@ fn timeseries_streams_while_running_and_matches_the_record_byte_for_byte() {
     .unwrap();
     let m = adpsim::setup::load_model(&s).unwrap();
     let k = adpsim::setup::optimal_gain(&s).unwrap();
-    let run = task::run_task(&s, PlantKind::Analytic, &m, k, None, &adpsim::sim::CancelToken::new(), None).unwrap();
+    let run = task::run_task(
+        &s,
+        PlantKind::Analytic,
+        &m,
+        k,
+        None,
+        &adpsim::sim::CancelToken::new(),
+        None,
+    )
+    .unwrap();
     let lib = dir.join("lib.csv");
     adpsim::app::output::logged_record(&s, &run)
         .write_csv(&lib)

@@ -1,8 +1,8 @@
 //! Scenario files: the shipped paper scenario equals the built-in default,
 //! overrides work, bad values are refused with the key named.
 
-use adpsim::setup::SetupError;
 use adpsim::scenario::{Scenario, ScenarioError};
+use adpsim::setup::SetupError;
 
 #[test]
 fn shipped_paper_toml_equals_the_builtin_default() {

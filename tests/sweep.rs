@@ -39,8 +39,22 @@ fn parallel_sweep_equals_serial_and_shards_merge_to_the_whole() {
     assert_eq!(f.plan().unwrap().len(), 8);
     let stop = AtomicBool::new(false);
     let (a, b) = (tmp("jobs2"), tmp("jobs1"));
-    let par = run_sweep(&f, &a, opts(2, (0, 1)), &stop, &adpsim::sim::CancelToken::new()).unwrap();
-    let ser = run_sweep(&f, &b, opts(1, (0, 1)), &stop, &adpsim::sim::CancelToken::new()).unwrap();
+    let par = run_sweep(
+        &f,
+        &a,
+        opts(2, (0, 1)),
+        &stop,
+        &adpsim::sim::CancelToken::new(),
+    )
+    .unwrap();
+    let ser = run_sweep(
+        &f,
+        &b,
+        opts(1, (0, 1)),
+        &stop,
+        &adpsim::sim::CancelToken::new(),
+    )
+    .unwrap();
     assert_eq!(par.rows.len(), 8);
     assert!(par.rows.iter().all(|r| r.status == "ok"), "{:?}", par.rows);
     // (Debug text: rows hold NaN for runs without contact, and NaN ≠ NaN.)
@@ -64,8 +78,22 @@ fn parallel_sweep_equals_serial_and_shards_merge_to_the_whole() {
     assert!(pen.windows(2).any(|w| w[0] != w[1]));
 
     let (s0, s1, merged) = (tmp("shard0"), tmp("shard1"), tmp("merged"));
-    let o0 = run_sweep(&f, &s0, opts(1, (0, 2)), &stop, &adpsim::sim::CancelToken::new()).unwrap();
-    let o1 = run_sweep(&f, &s1, opts(1, (1, 2)), &stop, &adpsim::sim::CancelToken::new()).unwrap();
+    let o0 = run_sweep(
+        &f,
+        &s0,
+        opts(1, (0, 2)),
+        &stop,
+        &adpsim::sim::CancelToken::new(),
+    )
+    .unwrap();
+    let o1 = run_sweep(
+        &f,
+        &s1,
+        opts(1, (1, 2)),
+        &stop,
+        &adpsim::sim::CancelToken::new(),
+    )
+    .unwrap();
     assert_eq!((o0.rows.len(), o1.rows.len()), (4, 4));
     assert_eq!(merge(&[s0.clone(), s1.clone()], &merged).unwrap(), 8);
     assert_eq!(
@@ -74,12 +102,26 @@ fn parallel_sweep_equals_serial_and_shards_merge_to_the_whole() {
     );
 
     // Resume: everything is complete, nothing runs again.
-    let again = run_sweep(&f, &a, opts(2, (0, 1)), &stop, &adpsim::sim::CancelToken::new()).unwrap();
+    let again = run_sweep(
+        &f,
+        &a,
+        opts(2, (0, 1)),
+        &stop,
+        &adpsim::sim::CancelToken::new(),
+    )
+    .unwrap();
     assert_eq!((again.executed, again.skipped), (0, 8));
     assert_eq!(format!("{:?}", again.rows), format!("{:?}", par.rows));
     // Remove one run's summary: only that one runs.
     std::fs::remove_file(a.join("runs/run_00003/summary.json")).unwrap();
-    let again = run_sweep(&f, &a, opts(2, (0, 1)), &stop, &adpsim::sim::CancelToken::new()).unwrap();
+    let again = run_sweep(
+        &f,
+        &a,
+        opts(2, (0, 1)),
+        &stop,
+        &adpsim::sim::CancelToken::new(),
+    )
+    .unwrap();
     assert_eq!((again.executed, again.skipped), (1, 7));
     assert_eq!(format!("{:?}", again.rows), format!("{:?}", par.rows));
 }
@@ -96,7 +138,14 @@ fn a_bad_value_is_a_row_and_the_sweep_goes_on() {
     )
     .unwrap();
     let out = tmp("bad");
-    let o = run_sweep(&f, &out, opts(2, (0, 1)), &AtomicBool::new(false), &adpsim::sim::CancelToken::new()).unwrap();
+    let o = run_sweep(
+        &f,
+        &out,
+        opts(2, (0, 1)),
+        &AtomicBool::new(false),
+        &adpsim::sim::CancelToken::new(),
+    )
+    .unwrap();
     assert_eq!(o.rows.len(), 2);
     assert_eq!(o.rows[0].status, "error");
     assert!(

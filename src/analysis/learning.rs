@@ -85,4 +85,3 @@ pub fn interval_data(
     }
     Ok((data, x0_hat))
 }
-

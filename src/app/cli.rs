@@ -291,13 +291,14 @@ fn dispatch(cli: Cli) -> Result<ExitCode, AppError> {
             shard,
             out,
         } => {
-            use sweep::{run_sweep, SweepFile, SweepOptions};
             use std::io::IsTerminal;
+            use sweep::{run_sweep, SweepFile, SweepOptions};
             let file = SweepFile::load(&sweep)?;
             let shard = match shard {
                 None => (0, 1),
                 Some(s) => {
-                    let bad = || AppError::Usage(format!("--shard {s}: expected K/N with 0 ≤ K < N"));
+                    let bad =
+                        || AppError::Usage(format!("--shard {s}: expected K/N with 0 ≤ K < N"));
                     let (k, n) = s.split_once('/').ok_or_else(bad)?;
                     let (k, n): (usize, usize) = (
                         k.trim().parse().map_err(|_| bad())?,

@@ -11,7 +11,6 @@ use crate::scenario::Scenario;
 use crate::setup;
 use crate::sim::{self, CancelToken, RunResult};
 use serde::Serialize;
-use std::io::Write;
 use std::path::Path;
 
 /// One plant's part of a comparison.
@@ -67,7 +66,11 @@ fn summarise(plant: PlantKind, r: &RunResult, duration: f64, n: usize) -> PlantS
 
 /// The open-loop demo: the scenario's torque profile, no contact, on both
 /// plants; writes `timeseries_<plant>.csv` and `comparison.json` into `out`.
-pub fn demo(scenario: &Scenario, out: &Path, cancel: &CancelToken) -> Result<DemoComparison, AppError> {
+pub fn demo(
+    scenario: &Scenario,
+    out: &Path,
+    cancel: &CancelToken,
+) -> Result<DemoComparison, AppError> {
     let model = setup::load_model(scenario)?;
     let n = model.dof();
     let mut s = scenario.clone();
@@ -99,10 +102,7 @@ pub fn demo(scenario: &Scenario, out: &Path, cancel: &CancelToken) -> Result<Dem
             .map(|(k, r)| summarise(*k, r, opts.duration, n))
             .collect(),
     };
-    sim::write_atomic(&out.join("comparison.json"), |w| {
-        serde_json::to_writer_pretty(&mut *w, &cmp)?;
-        writeln!(w)
-    })?;
+    write_json(&out.join("comparison.json"), &cmp)?;
     Ok(cmp)
 }
 
@@ -127,7 +127,8 @@ pub fn compare(s: &Scenario, out: &Path, cancel: &CancelToken) -> Result<Compari
     let runs: Vec<(PlantKind, TaskRun)> = [PlantKind::Analytic, PlantKind::Rapier]
         .into_iter()
         .map(|kind| {
-            experiment::run_task(s, kind, &model, k, learned.clone(), cancel, None).map(|r| (kind, r))
+            experiment::run_task(s, kind, &model, k, learned.clone(), cancel, None)
+                .map(|r| (kind, r))
         })
         .collect::<Result<_, _>>()?;
     std::fs::create_dir_all(out)?;
@@ -135,7 +136,9 @@ pub fn compare(s: &Scenario, out: &Path, cancel: &CancelToken) -> Result<Compari
         write_task_outputs(s, run, &out.join(kind.as_str()))?;
     }
     let (max, rms) = joint_difference(&runs[0].1.result, &runs[1].1.result, model.dof())
-        .ok_or_else(|| AppError::Usage("the two plants recorded no common rows to compare".into()))?;
+        .ok_or_else(|| {
+            AppError::Usage("the two plants recorded no common rows to compare".into())
+        })?;
     let cmp = Comparison {
         ke: k,
         max_joint_angle_difference_rad: max,

@@ -68,4 +68,3 @@ pub fn inspect(
         jacobian,
     })
 }
-

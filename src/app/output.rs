@@ -6,7 +6,6 @@ use crate::experiment::TaskRun;
 use crate::scenario::{ControllerKind, Scenario};
 use crate::sim::{self, Record};
 use serde::Serialize;
-use std::io::Write;
 use std::path::Path;
 
 /// Write a weight log (`[t, ŵ_1 … ŵ_l]` rows) as `weights.csv`.
@@ -52,11 +51,7 @@ pub fn logged_record(s: &Scenario, run: &TaskRun) -> Record {
 }
 
 /// Write a task run's files (timeseries, weights, summary, Figs. 4–5) into `out`.
-pub fn write_task_outputs(
-    s: &Scenario,
-    run: &TaskRun,
-    out: &Path,
-) -> Result<(), AppError> {
+pub fn write_task_outputs(s: &Scenario, run: &TaskRun, out: &Path) -> Result<(), AppError> {
     std::fs::create_dir_all(out)?;
     logged_record(s, run).write_csv(&out.join("timeseries.csv"))?;
     write_run_files(s, run, out)
@@ -64,17 +59,17 @@ pub fn write_task_outputs(
 
 /// Write a task run's files other than `timeseries.csv` (weights, summary,
 /// Figs. 4–5) into `out`.
-pub fn write_run_files(
-    s: &Scenario,
-    run: &TaskRun,
-    out: &Path,
-) -> Result<(), AppError> {
+pub fn write_run_files(s: &Scenario, run: &TaskRun, out: &Path) -> Result<(), AppError> {
     std::fs::create_dir_all(out)?;
     write_weights(&out.join("weights.csv"), &run.weights, run.nodes)?;
     write_json(&out.join("summary.json"), &run.summary)?;
     if s.output.plots && s.controller.kind != ControllerKind::OpenLoop {
         let rec = &run.result.record;
-        plot::fig4_tracking(&out.join("fig4_tracking.png"), rec, run.summary.plant.as_str())?;
+        plot::fig4_tracking(
+            &out.join("fig4_tracking.png"),
+            rec,
+            run.summary.plant.as_str(),
+        )?;
         plot::fig5_control(
             &out.join("fig5_control.png"),
             rec,
@@ -86,4 +81,3 @@ pub fn write_run_files(
     }
     Ok(())
 }
-

@@ -1,7 +1,7 @@
 //! `adpsim run`: one scenario on one plant, and its files.
 
-use super::output::write_run_files;
 use super::output::write_json;
+use super::output::write_run_files;
 use super::AppError;
 use crate::analysis::Summary;
 use crate::experiment;
@@ -27,7 +27,8 @@ pub fn run(
     std::fs::create_dir_all(out)?;
     let path = out.join("timeseries.csv");
     let mut stream = CsvStream::create(&path, s.output.log_every)?;
-    let mut run = match experiment::run_task(s, kind, &model, k, learned, cancel, Some(&mut stream)) {
+    let mut run = match experiment::run_task(s, kind, &model, k, learned, cancel, Some(&mut stream))
+    {
         Ok(r) => r,
         Err(e) => {
             drop(stream);
@@ -139,4 +140,3 @@ pub fn describe(s: &Summary) -> String {
     );
     o
 }
-

@@ -2,10 +2,10 @@
 //! states are replayed through the off-screen renderer at the scenario's
 //! frame rate; PNG writing and H.264 encoding run on a worker thread.
 
-use crate::scenario::{RenderSection, Scenario};
 use super::AppError;
 use crate::model::Model;
 use crate::render::{CameraKind, FrameSink, FrameState, RenderConfig, Renderer};
+use crate::scenario::{RenderSection, Scenario};
 use crate::sim::Record;
 use serde::Serialize;
 use std::path::Path;

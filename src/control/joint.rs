@@ -54,7 +54,8 @@ impl OpenLoopConfig {
     /// Range checks (keys `terms[i].amplitude` …).
     pub fn validate(&self) -> Result<(), InvalidSetting> {
         for (i, t) in self.terms.iter().enumerate() {
-            t.validate().map_err(|e| e.in_section(&format!("terms[{i}]")))?;
+            t.validate()
+                .map_err(|e| e.in_section(&format!("terms[{i}]")))?;
         }
         Ok(())
     }

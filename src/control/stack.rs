@@ -113,7 +113,11 @@ impl Controller for Stack {
         let mut v = vec![
             Signal::new("x_d", "m", "desired x, eq. (6)"),
             Signal::new("y_d", "m", "desired y"),
-            Signal::new("x_r", "m", "modified reference x (outer loop, plus the probe)"),
+            Signal::new(
+                "x_r",
+                "m",
+                "modified reference x (outer loop, plus the probe)",
+            ),
             Signal::new("y_r", "m", "modified reference y"),
             Signal::new(
                 "x_r_law",
@@ -122,14 +126,30 @@ impl Controller for Stack {
             ),
         ];
         for i in 0..self.n {
-            v.push(Signal::new(format!("q_r{i}"), "rad", "joint reference from CLIK"));
+            v.push(Signal::new(
+                format!("q_r{i}"),
+                "rad",
+                "joint reference from CLIK",
+            ));
         }
         for i in 0..self.n {
-            v.push(Signal::new(format!("qd_r{i}"), "rad/s", "joint reference rate from CLIK"));
+            v.push(Signal::new(
+                format!("qd_r{i}"),
+                "rad/s",
+                "joint reference rate from CLIK",
+            ));
         }
         v.extend(self.inner.signals());
-        v.push(Signal::new("modified", "1", "1 once the outer loop's modification is on"));
-        v.push(Signal::new("clamped", "1", "1 when x_r was clamped to the workspace"));
+        v.push(Signal::new(
+            "modified",
+            "1",
+            "1 once the outer loop's modification is on",
+        ));
+        v.push(Signal::new(
+            "clamped",
+            "1",
+            "1 when x_r was clamped to the workspace",
+        ));
         v
     }
 

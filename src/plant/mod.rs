@@ -18,8 +18,8 @@ mod kind;
 pub mod rapier;
 
 pub use analytic::{AnalyticConfig, AnalyticPlant, Integrator};
-pub use kind::PlantKind;
 pub use imperfect::{ActuatorConfig, Imperfect, SensorConfig};
+pub use kind::PlantKind;
 pub use rapier::{RapierConfig, RapierPlant};
 
 use crate::model::ModelError;

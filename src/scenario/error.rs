@@ -55,4 +55,3 @@ impl From<InvalidSetting> for ScenarioError {
         }
     }
 }
-

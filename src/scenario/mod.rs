@@ -152,7 +152,10 @@ impl Scenario {
             ("rapier", self.rapier.validate()),
             ("reference", self.reference.validate()),
             ("admittance", self.admittance.validate()),
-            ("learning", self.learning.validate(self.timing.control_period)),
+            (
+                "learning",
+                self.learning.validate(self.timing.control_period),
+            ),
             ("clik", self.clik.validate()),
             ("critic", self.critic_config().validate()),
             ("controller", self.controller.validate()),

@@ -336,4 +336,3 @@ impl Default for RenderSection {
         }
     }
 }
-

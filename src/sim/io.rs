@@ -25,4 +25,3 @@ pub fn write_atomic(
     }
     result
 }
-

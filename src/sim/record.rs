@@ -96,4 +96,3 @@ pub(crate) fn write_csv_row(w: &mut dyn Write, row: &[f64]) -> std::io::Result<(
     }
     w.write_all(b"\n")
 }
-

@@ -7,19 +7,34 @@ use nalgebra::DMatrix;
 
 /// Errors of the ARE and Lyapunov solvers.
 #[derive(Debug, Clone, thiserror::Error, PartialEq)]
+#[non_exhaustive]
 pub enum AreError {
     /// Matrix sizes do not fit together.
     #[error("ARE: matrix sizes do not match ({what})")]
-    Shape { what: String },
+    Shape {
+        /// Which sizes disagree.
+        what: String,
+    },
     /// A Lyapunov equation has no unique solution (e.g. a singular operator).
     #[error("ARE: the Lyapunov equation at iteration {iteration} is singular (is the system stabilisable?)")]
-    SingularLyapunov { iteration: usize },
+    SingularLyapunov {
+        /// The Newton iteration, from 0.
+        iteration: usize,
+    },
     /// No stabilising initial gain could be built.
     #[error("ARE: could not find a stabilising initial gain ({reason})")]
-    NotStabilisable { reason: String },
+    NotStabilisable {
+        /// Why not.
+        reason: String,
+    },
     /// Newton did not converge.
     #[error("ARE: Kleinman iteration did not converge in {iterations} iterations (residual {residual:.3e})")]
-    NoConvergence { iterations: usize, residual: f64 },
+    NoConvergence {
+        /// Iterations taken.
+        iterations: usize,
+        /// The ARE residual at the end.
+        residual: f64,
+    },
 }
 
 /// Solution of the ARE.

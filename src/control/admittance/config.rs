@@ -183,7 +183,8 @@ impl LearningConfig {
         check("eps", self.eps, |v| v > 0.0, "> 0")?;
         check_count("max_iterations", self.max_iterations, 1, 10_000)?;
         for (i, t) in self.probe.iter().enumerate() {
-            t.validate().map_err(|e| e.in_section(&format!("probe[{i}]")))?;
+            t.validate()
+                .map_err(|e| e.in_section(&format!("probe[{i}]")))?;
         }
         Ok(())
     }

@@ -111,22 +111,44 @@ impl IntervalData {
 
 /// Errors of the policy iteration.
 #[derive(Debug, Clone, thiserror::Error, PartialEq)]
+#[non_exhaustive]
 pub enum PiError {
     /// Fewer intervals than unknowns.
     #[error("policy iteration: {intervals} data intervals, but at least {needed} are needed (probe longer or sample more often)")]
-    TooLittleData { intervals: usize, needed: usize },
+    TooLittleData {
+        /// Intervals given.
+        intervals: usize,
+        /// Unknowns to solve for.
+        needed: usize,
+    },
     /// The rank condition (13) fails.
     #[error("policy iteration: rank condition (13) fails: rank [I_xx, I_xu] = {rank}, needs {needed} (the probing signal does not excite the system enough)")]
-    RankDeficient { rank: usize, needed: usize },
+    RankDeficient {
+        /// The rank of `[I_ξξ, I_ξF]`.
+        rank: usize,
+        /// The rank needed, `n(n+1)/2 + nm`.
+        needed: usize,
+    },
     /// The least-squares system is singular at some iteration.
     #[error("policy iteration: least-squares system singular at iteration {iteration}")]
-    Singular { iteration: usize },
+    Singular {
+        /// The iteration, from 0.
+        iteration: usize,
+    },
     /// No convergence within the iteration limit.
     #[error("policy iteration did not converge in {iterations} iterations (last change {last_change:.3e})")]
-    NoConvergence { iterations: usize, last_change: f64 },
+    NoConvergence {
+        /// Iterations taken.
+        iterations: usize,
+        /// `‖p̂^(k) − p̂^(k−1)‖` at the end.
+        last_change: f64,
+    },
     /// A non-finite number appeared.
     #[error("policy iteration produced a non-finite gain at iteration {iteration}")]
-    NotFinite { iteration: usize },
+    NotFinite {
+        /// The iteration, from 0.
+        iteration: usize,
+    },
 }
 
 /// Result of [`policy_iteration`].

@@ -136,7 +136,11 @@ impl InnerLoop for AdpCritic {
         v.extend([
             Signal::new("w_norm", "1", "‖ŵ‖ after the update"),
             Signal::new("h", "1", "the stabilising switch h of (45), 0 or 1"),
-            Signal::new("hamiltonian", "1", "the approximate Hamiltonian Ĥ, eq. (40)"),
+            Signal::new(
+                "hamiltonian",
+                "1",
+                "the approximate Hamiltonian Ĥ, eq. (40)",
+            ),
             Signal::new("psi", "1", "state cost ψ(s) = sᵀ Q s"),
             Signal::new("control_cost", "1", "control cost U(τ), eq. (21)"),
         ]);

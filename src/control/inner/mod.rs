@@ -9,8 +9,8 @@
 //! torques out, testable alone with fixed inputs.
 
 mod adp;
-pub mod critic;
 mod computed_torque;
+pub mod critic;
 
 pub use adp::AdpCritic;
 pub use computed_torque::{ComputedTorque, ComputedTorqueConfig};

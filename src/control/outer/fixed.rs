@@ -134,7 +134,13 @@ mod tests {
         FixedAdmittance::new(c, 1e-3, (0.01, 0.99))
     }
 
-    fn step(a: &mut FixedAdmittance, x_d: [f64; 2], xd_dot: [f64; 2], force: f64, contact: bool) -> OuterOutput {
+    fn step(
+        a: &mut FixedAdmittance,
+        x_d: [f64; 2],
+        xd_dot: [f64; 2],
+        force: f64,
+        contact: bool,
+    ) -> OuterOutput {
         a.step(&OuterInput {
             t: 0.0,
             x_d,

@@ -146,8 +146,14 @@ mod tests {
             contact: true,
         };
         let o = p.step(&i);
-        assert_eq!((o.x_r, o.xr_dot, o.active, o.clamped), ([0.3, 0.5], [-0.1, 0.0], false, false));
-        let o = p.step(&OuterInput { x_d: [2.0, 0.0], ..i });
+        assert_eq!(
+            (o.x_r, o.xr_dot, o.active, o.clamped),
+            ([0.3, 0.5], [-0.1, 0.0], false, false)
+        );
+        let o = p.step(&OuterInput {
+            x_d: [2.0, 0.0],
+            ..i
+        });
         assert!(o.clamped && (o.x_r[0] - 0.9).abs() < 1e-15 && o.xr_dot == [0.0, 0.0]);
         assert_eq!(p.clamped_steps(), 1);
     }
