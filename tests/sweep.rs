@@ -1,6 +1,6 @@
 //! Sweeps: parallel equals serial, shards merge to the whole, resume skips.
 
-use adpsim::app::sweep::{merge, run_sweep, SweepFile, SweepOptions};
+use adpsim::app::sweep::{merge, run_sweep, RunStatus, SweepFile, SweepOptions};
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 
@@ -56,7 +56,11 @@ fn parallel_sweep_equals_serial_and_shards_merge_to_the_whole() {
     )
     .unwrap();
     assert_eq!(par.rows.len(), 8);
-    assert!(par.rows.iter().all(|r| r.status == "ok"), "{:?}", par.rows);
+    assert!(
+        par.rows.iter().all(|r| r.status == RunStatus::Ok),
+        "{:?}",
+        par.rows
+    );
     // (Debug text: rows hold NaN for runs without contact, and NaN ≠ NaN.)
     assert_eq!(format!("{:?}", par.rows), format!("{:?}", ser.rows));
     let csv_a = std::fs::read_to_string(a.join("sweep.csv")).unwrap();
@@ -147,13 +151,13 @@ fn a_bad_value_is_a_row_and_the_sweep_goes_on() {
     )
     .unwrap();
     assert_eq!(o.rows.len(), 2);
-    assert_eq!(o.rows[0].status, "error");
+    assert_eq!(o.rows[0].status, RunStatus::Error);
     assert!(
         o.rows[0].message.contains("surface.stiffness"),
         "{}",
         o.rows[0].message
     );
-    assert_eq!(o.rows[1].status, "ok");
+    assert_eq!(o.rows[1].status, RunStatus::Ok);
 }
 
 #[test]

@@ -335,7 +335,11 @@ fn dispatch(cli: Cli) -> Result<ExitCode, AppError> {
             };
             let t0 = std::time::Instant::now();
             let o = run_sweep(&file, &out, opts, &stop, &cancel)?;
-            let failed = o.rows.iter().filter(|r| r.status != "ok").count();
+            let failed = o
+                .rows
+                .iter()
+                .filter(|r| r.status != sweep::RunStatus::Ok)
+                .count();
             println!(
                 "sweep `{}`: {} runs in this shard ({} run now, {} already complete, {} not ok) in {:.1} s with {jobs} jobs",
                 file.name,

@@ -29,7 +29,7 @@ use crate::experiment::{self, TaskRun};
 use crate::plant::PlantKind;
 use crate::scenario::{Scenario, ScenarioError};
 use crate::setup;
-use crate::sim::CancelToken;
+use crate::sim::{CancelToken, SplitMix64};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -141,7 +141,7 @@ impl SweepFile {
             ));
         }
         if let Some(r) = &self.random {
-            let mut rng = SplitMix(r.seed);
+            let mut rng = SplitMix64(r.seed);
             return Ok((0..r.samples)
                 .map(|index| PlannedRun {
                     index,
@@ -194,16 +194,26 @@ impl SweepFile {
     }
 }
 
-/// splitmix64: a small, seeded, platform-independent generator.
-struct SplitMix(u64);
-impl SplitMix {
-    fn unit(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        (z >> 11) as f64 / (1u64 << 53) as f64
+/// How one run of a sweep ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum RunStatus {
+    /// It ran to the end.
+    Ok,
+    /// It stopped early (divergence; the message says which signal).
+    Diverged,
+    /// It could not be built or run (the message says why).
+    Error,
+}
+
+impl RunStatus {
+    /// `ok`, `diverged` or `error`, as in `sweep.csv`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            RunStatus::Ok => "ok",
+            RunStatus::Diverged => "diverged",
+            RunStatus::Error => "error",
+        }
     }
 }
 
@@ -215,7 +225,7 @@ pub struct RunRow {
     /// Swept values, as TOML text.
     pub values: Vec<String>,
     /// `ok`, `diverged` or `error`.
-    pub status: String,
+    pub status: RunStatus,
     /// Stop reason or error message (empty when ok).
     pub message: String,
     /// The numbers (NaN when the run did not produce them; `null` in JSON).
@@ -293,10 +303,10 @@ fn run_one(
     cancel: &CancelToken,
 ) -> Option<RunRow> {
     let values: Vec<String> = run.values.iter().map(|(_, v)| v.clone()).collect();
-    let row = |status: &str, message: String, numbers: Vec<f64>| RunRow {
+    let row = |status: RunStatus, message: String, numbers: Vec<f64>| RunRow {
         index: run.index,
         values: values.clone(),
-        status: status.into(),
+        status,
         message,
         numbers,
     };
@@ -318,9 +328,9 @@ fn run_one(
         Ok(r) if !r.summary.completed && cancel.is_cancelled() => None,
         Ok(r) => {
             let status = if r.summary.completed {
-                "ok"
+                RunStatus::Ok
             } else {
-                "diverged"
+                RunStatus::Diverged
             };
             let out = row(
                 status,
@@ -332,7 +342,11 @@ fn run_one(
             Some(out)
         }
         Err(e) => {
-            let out = row("error", e.to_string(), vec![f64::NAN; NUMBER_COLUMNS.len()]);
+            let out = row(
+                RunStatus::Error,
+                e.to_string(),
+                vec![f64::NAN; NUMBER_COLUMNS.len()],
+            );
             let _ = std::fs::create_dir_all(dir)
                 .and_then(|_| write_json(&dir.join("summary.json"), &out));
             Some(out)
@@ -433,7 +447,7 @@ pub fn run_sweep(
                     None => eprintln!(
                         "run {:>5} ({i}/{total}) {}: {}",
                         r.index,
-                        row.status,
+                        row.status.as_str(),
                         describe(&r.values)
                     ),
                 }
@@ -495,7 +509,7 @@ pub fn write_csv(path: &Path, keys: &[String], rows: &[RunRow]) -> std::io::Resu
         for r in rows {
             let mut f = vec![r.index.to_string()];
             f.extend(r.values.iter().map(|v| csv_field(v)));
-            f.push(r.status.clone());
+            f.push(r.status.as_str().to_string());
             f.push(csv_field(&r.message));
             f.extend(r.numbers.iter().map(|v| v.to_string()));
             writeln!(w, "{}", f.join(","))?;
@@ -554,7 +568,7 @@ fn plot_sweep(path: &Path, keys: &[String], rows: &[RunRow]) -> Result<(), plot:
     let Some(key) = keys.first() else {
         return Ok(());
     };
-    let mut ok: Vec<&RunRow> = rows.iter().filter(|r| r.status == "ok").collect();
+    let mut ok: Vec<&RunRow> = rows.iter().filter(|r| r.status == RunStatus::Ok).collect();
     let x_of = |r: &RunRow| {
         r.values
             .first()

@@ -9,11 +9,13 @@
 mod cancel;
 mod io;
 mod record;
+mod splitmix;
 mod stream;
 
 pub use cancel::CancelToken;
 pub use io::write_atomic;
 pub use record::{MissingSignal, Record};
+pub use splitmix::SplitMix64;
 pub use stream::{CsvStream, RowSink, SINK_CHUNK_ROWS};
 
 use crate::control::Controller;

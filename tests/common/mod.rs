@@ -1,22 +1,4 @@
 //! Helpers shared by the integration tests.
 
-/// A small deterministic generator for random states (splitmix64).
-pub struct Rng(pub u64);
-
-impl Rng {
-    /// Uniform in `[lo, hi)`.
-    pub fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^= z >> 31;
-        lo + (hi - lo) * (z >> 11) as f64 / (1u64 << 53) as f64
-    }
-
-    /// `n` uniform values in `[lo, hi)`.
-    #[allow(dead_code)]
-    pub fn vec(&mut self, n: usize, lo: f64, hi: f64) -> Vec<f64> {
-        (0..n).map(|_| self.uniform(lo, hi)).collect()
-    }
-}
+/// The library's seeded generator, under the name the tests use.
+pub use adpsim::sim::SplitMix64 as Rng;
