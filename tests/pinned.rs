@@ -96,7 +96,7 @@ fn run_outputs_are_pinned(plant: &str, pins: [u64; 3]) {
 fn the_paper_run_on_the_analytic_plant_is_pinned() {
     run_outputs_are_pinned(
         "analytic",
-        [0xe221b26b76ef6f92, 0xf680a99296dfa941, 0xe138e2c8e676cd3d],
+        [0xe221b26b76ef6f92, 0xf680a99296dfa941, 0x857b3d5dccbdbdf8],
     );
 }
 
@@ -104,7 +104,7 @@ fn the_paper_run_on_the_analytic_plant_is_pinned() {
 fn the_paper_run_on_the_rapier_plant_is_pinned() {
     run_outputs_are_pinned(
         "rapier",
-        [0xd613d1fa192f00fc, 0x5bcf619715ebeaeb, 0x67f1509c3ef3caf9],
+        [0xd613d1fa192f00fc, 0x5bcf619715ebeaeb, 0xd3b471e901f83854],
     );
 }
 
@@ -115,7 +115,7 @@ fn the_reproduction_report_is_pinned() {
     let ok = check(
         "report.md",
         report_hash(&out.join("report.md")),
-        0xb246dc4d4b2358ff,
+        0x9379851c2e73ca62,
     );
     let _ = std::fs::remove_dir_all(&out);
     assert!(ok, "report.md moved (see the line above)");

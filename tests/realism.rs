@@ -507,11 +507,59 @@ fn seeded_noisy_runs_are_byte_identical_alone_and_in_a_parallel_sweep() {
     );
 }
 
+/// Collect the child's stderr on a thread; `wait_for(prefix)` blocks until a
+/// line starting with `prefix` has been printed (the program prints one
+/// once its Ctrl-C handler is in place), so no test sleeps and hopes.
+#[cfg(unix)]
+struct Stderr {
+    lines: std::sync::mpsc::Receiver<String>,
+    seen: Vec<String>,
+}
+
+#[cfg(unix)]
+impl Stderr {
+    fn of(child: &mut std::process::Child) -> Stderr {
+        use std::io::BufRead;
+        let pipe = child.stderr.take().unwrap();
+        let (tx, rx) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            for line in std::io::BufReader::new(pipe).lines() {
+                if tx.send(line.unwrap_or_default()).is_err() {
+                    break;
+                }
+            }
+        });
+        Stderr {
+            lines: rx,
+            seen: Vec::new(),
+        }
+    }
+
+    fn wait_for(&mut self, prefix: &str) {
+        loop {
+            let line = self
+                .lines
+                .recv_timeout(std::time::Duration::from_secs(120))
+                .unwrap_or_else(|_| panic!("no line `{prefix}…` in {:?}", self.seen));
+            let hit = line.starts_with(prefix);
+            self.seen.push(line);
+            if hit {
+                return;
+            }
+        }
+    }
+
+    fn rest(mut self) -> String {
+        self.seen.extend(self.lines.iter());
+        self.seen.join("\n")
+    }
+}
+
 #[cfg(unix)]
 #[test]
 fn ctrl_c_stops_a_run_and_keeps_what_it_recorded() {
     let dir = tmp("ctrl-c");
-    let child = adpsim()
+    let mut child = adpsim()
         .args([
             "run",
             "--plant",
@@ -525,17 +573,21 @@ fn ctrl_c_stops_a_run_and_keeps_what_it_recorded() {
         .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
-    std::thread::sleep(std::time::Duration::from_millis(1500));
+    let mut stderr = Stderr::of(&mut child);
+    stderr.wait_for("Ctrl-C ");
+    // The run is under way once its first chunk of rows reaches the partial file.
+    let partial = dir.join(".timeseries.csv.partial");
+    while std::fs::read_to_string(&partial)
+        .map(|t| t.lines().count() < 2)
+        .unwrap_or(true)
+    {
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
     // SAFETY: sending SIGINT to our own child process.
     let rc = unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGINT) };
     assert_eq!(rc, 0);
     let out = child.wait_with_output().unwrap();
-    assert_eq!(
-        out.status.code(),
-        Some(130),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_eq!(out.status.code(), Some(130), "{}", stderr.rest());
     let sum = summary(&dir);
     assert_eq!(sum["completed"], false);
     let reason = sum["stop_reason"].as_str().unwrap();
@@ -726,7 +778,7 @@ fn a_second_ctrl_c_stops_a_sweeps_runs_in_progress_and_they_stay_to_do() {
     )
     .unwrap();
     let out_dir = dir.join("out");
-    let child = adpsim()
+    let mut child = adpsim()
         .args(["sweep"])
         .arg(&file)
         .args(["--jobs", "2", "--out"])
@@ -736,13 +788,14 @@ fn a_second_ctrl_c_stops_a_sweeps_runs_in_progress_and_they_stay_to_do() {
         .spawn()
         .unwrap();
     let pid = child.id() as libc::pid_t;
-    std::thread::sleep(std::time::Duration::from_millis(1500));
+    let mut lines = Stderr::of(&mut child);
+    lines.wait_for("Ctrl-C ");
     // SAFETY: signalling our own child process.
     assert_eq!(unsafe { libc::kill(pid, libc::SIGINT) }, 0);
-    std::thread::sleep(std::time::Duration::from_millis(300));
+    lines.wait_for("interrupted: finishing");
     assert_eq!(unsafe { libc::kill(pid, libc::SIGINT) }, 0);
     let out = child.wait_with_output().unwrap();
-    let stderr = String::from_utf8_lossy(&out.stderr);
+    let stderr = lines.rest();
     assert_eq!(out.status.code(), Some(130), "{stderr}");
     assert!(stderr.contains("interrupted again"), "{stderr}");
     // No run finished, so none is marked complete: a resume reruns them all.

@@ -95,6 +95,9 @@ pub struct Summary {
     pub stop_reason: Option<String>,
     /// Largest applied `|τ_i|`, N·m, per joint.
     pub max_abs_torque: Vec<f64>,
+    /// Largest commanded `|τ_i|` (before the actuator's clamp), N·m, per
+    /// joint: what the controller's own bound is judged by.
+    pub max_abs_torque_command: Vec<f64>,
     /// Fraction of (step, joint) samples with `|τ| ≥ 0.99 A`.
     pub saturated_fraction: f64,
     /// First time the sensor read contact, s.
@@ -159,6 +162,14 @@ pub fn summarise(
     let rows = t.len();
     let a = p.torque_limit;
     let mut max_abs_torque = vec![0.0f64; n];
+    let mut max_abs_torque_command = vec![0.0f64; n];
+    for (i, m) in max_abs_torque_command.iter_mut().enumerate() {
+        for v in col(&format!("tau_cmd{i}"))? {
+            if v.is_finite() {
+                *m = m.max(v.abs());
+            }
+        }
+    }
     let mut saturated = 0usize;
     for (i, m) in max_abs_torque.iter_mut().enumerate() {
         for v in col(&format!("tau{i}"))? {
@@ -266,6 +277,7 @@ pub fn summarise(
         completed: r.completed,
         stop_reason: r.stop_reason.clone(),
         max_abs_torque,
+        max_abs_torque_command,
         saturated_fraction: saturated as f64 / (rows * n).max(1) as f64,
         contact_onset_s: onset_idx.map(|i| t[i]),
         contact_transitions: transitions,

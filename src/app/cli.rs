@@ -129,6 +129,10 @@ enum Command {
     Scenario,
 }
 
+/// The start of the stderr line printed once the Ctrl-C handler is in place
+/// (scripts and tests wait for it before they send SIGINT).
+pub const CTRL_C_READY: &str = "Ctrl-C";
+
 /// Parse the command line, run the command, print its summary; the exit
 /// code says how it went (0 done, 1 failed, 130 interrupted).
 pub fn main() -> ExitCode {
@@ -213,10 +217,14 @@ fn dispatch(cli: Cli) -> Result<ExitCode, AppError> {
             let s = Scenario::load(scenario.as_deref(), &set)?;
             let out = out.unwrap_or_else(|| PathBuf::from("runs").join(&s.name));
             let token = cancel.clone();
-            let _ = ctrlc::set_handler(move || {
+            if ctrlc::set_handler(move || {
                 eprintln!("interrupted: stopping the run and writing what it recorded");
                 token.cancel();
-            });
+            })
+            .is_ok()
+            {
+                eprintln!("{CTRL_C_READY} stops the run and keeps what it recorded");
+            }
             let summary = run::run(
                 &s,
                 plant,
@@ -315,14 +323,18 @@ fn dispatch(cli: Cli) -> Result<ExitCode, AppError> {
             let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
             let flag = stop.clone();
             let token = cancel.clone();
-            let _ = ctrlc::set_handler(move || {
+            if ctrlc::set_handler(move || {
                 if flag.swap(true, std::sync::atomic::Ordering::Relaxed) {
                     eprintln!("interrupted again: stopping the runs in progress too (they will rerun on resume)");
                     token.cancel();
                 } else {
                     eprintln!("interrupted: finishing the runs in progress, starting no new ones (Ctrl-C again stops them too)");
                 }
-            });
+            })
+            .is_ok()
+            {
+                eprintln!("{CTRL_C_READY} finishes the runs in progress and starts no new ones; twice stops them too");
+            }
             let jobs = jobs.unwrap_or_else(|| {
                 std::thread::available_parallelism()
                     .map(|n| n.get())

@@ -231,18 +231,18 @@ fn claims(s: &Scenario, runs: &[(String, TaskRun)]) -> Result<Vec<Claim>, Missin
             source: "Fig. 5".into(),
             claim: format!("the torques stay inside ±{} N·m", s.robot.torque_limit),
             measured: format!(
-                "max |τ| = {:?} N·m, {:.2} % of samples within 1 % of the bound",
-                sum.max_abs_torque
+                "max |τ_cmd| = {:?} N·m (the controller's command, before the actuator's clamp), {:.2} % of samples within 1 % of the bound",
+                sum.max_abs_torque_command
                     .iter()
                     .map(|v| (v * 1e4).round() / 1e4)
                     .collect::<Vec<_>>(),
                 sum.saturated_fraction * 100.0
             ),
-            criterion: "max |τ| ≤ A".into(),
+            criterion: "max |τ_cmd| ≤ A".into(),
             holds: sum
-                .max_abs_torque
+                .max_abs_torque_command
                 .iter()
-                .all(|v| *v <= s.robot.torque_limit + 1e-12),
+                .all(|v| *v <= s.robot.torque_limit),
         },
         Claim {
             source: "Fig. 5".into(),
