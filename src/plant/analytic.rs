@@ -3,20 +3,10 @@
 //! a fixed-step explicit Runge–Kutta method over a fixed number of substeps
 //! per control period.
 
-use super::{Actuator, Observation, Plant, PlantConfig, PlantError, Surface};
+use super::{Actuator, Integrator, Observation, Plant, PlantConfig, PlantError, Surface};
 use crate::model::{self, linalg, Data, Model};
 use nalgebra::Vector3;
 use std::sync::Arc;
-
-/// Fixed-step integrator of the analytic plant.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Integrator {
-    /// Bogacki–Shampine 3rd order (MATLAB's `ode3`, the paper's solver). Default.
-    Ode3,
-    /// Classical 4th-order Runge–Kutta.
-    Rk4,
-}
 
 /// Settings of the analytic plant beyond [`PlantConfig`].
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -49,8 +39,8 @@ pub struct AnalyticPlant {
     actuator: Actuator,
     /// State `[q; q̇]`, 2n.
     state: Vec<f64>,
-    /// Stage derivatives and the stage state, 2n each.
-    k: [Vec<f64>; 4],
+    /// Stage derivatives (one per tableau stage) and the stage state, 2n each.
+    k: Vec<Vec<f64>>,
     stage: Vec<f64>,
     /// Applied torque (after saturation), n.
     tau: Vec<f64>,
@@ -87,7 +77,7 @@ impl AnalyticPlant {
                 limit: cfg.torque_limit.clone(),
             },
             state,
-            k: [z.clone(), z.clone(), z.clone(), z.clone()],
+            k: vec![z.clone(); acfg.integrator.tableau().stages],
             stage: z,
             tau: vec![0.0; n],
             rhs: vec![0.0; n],
@@ -208,110 +198,13 @@ impl Plant for AnalyticPlant {
         let h = self.cfg.control_period / self.acfg.substeps as f64;
         let surface = self.cfg.surface.as_ref();
         let m = &*self.model;
-        let len = self.state.len();
+        let tableau = self.acfg.integrator.tableau();
         for _ in 0..self.acfg.substeps {
-            let [k1, k2, k3, k4] = &mut self.k;
-            let ok = match self.acfg.integrator {
-                Integrator::Ode3 => {
-                    // Bogacki–Shampine: c = (0, 1/2, 3/4), b = (2/9, 1/3, 4/9).
-                    let mut ok = derivative(
-                        m,
-                        &mut self.data,
-                        surface,
-                        &self.damping,
-                        &self.tau,
-                        &self.state,
-                        &mut self.rhs,
-                        k1,
-                    );
-                    for i in 0..len {
-                        self.stage[i] = self.state[i] + 0.5 * h * k1[i];
-                    }
-                    ok &= derivative(
-                        m,
-                        &mut self.data,
-                        surface,
-                        &self.damping,
-                        &self.tau,
-                        &self.stage,
-                        &mut self.rhs,
-                        k2,
-                    );
-                    for i in 0..len {
-                        self.stage[i] = self.state[i] + 0.75 * h * k2[i];
-                    }
-                    ok &= derivative(
-                        m,
-                        &mut self.data,
-                        surface,
-                        &self.damping,
-                        &self.tau,
-                        &self.stage,
-                        &mut self.rhs,
-                        k3,
-                    );
-                    for i in 0..len {
-                        self.state[i] +=
-                            h * (2.0 / 9.0 * k1[i] + 1.0 / 3.0 * k2[i] + 4.0 / 9.0 * k3[i]);
-                    }
-                    ok
-                }
-                Integrator::Rk4 => {
-                    let mut ok = derivative(
-                        m,
-                        &mut self.data,
-                        surface,
-                        &self.damping,
-                        &self.tau,
-                        &self.state,
-                        &mut self.rhs,
-                        k1,
-                    );
-                    for i in 0..len {
-                        self.stage[i] = self.state[i] + 0.5 * h * k1[i];
-                    }
-                    ok &= derivative(
-                        m,
-                        &mut self.data,
-                        surface,
-                        &self.damping,
-                        &self.tau,
-                        &self.stage,
-                        &mut self.rhs,
-                        k2,
-                    );
-                    for i in 0..len {
-                        self.stage[i] = self.state[i] + 0.5 * h * k2[i];
-                    }
-                    ok &= derivative(
-                        m,
-                        &mut self.data,
-                        surface,
-                        &self.damping,
-                        &self.tau,
-                        &self.stage,
-                        &mut self.rhs,
-                        k3,
-                    );
-                    for i in 0..len {
-                        self.stage[i] = self.state[i] + h * k3[i];
-                    }
-                    ok &= derivative(
-                        m,
-                        &mut self.data,
-                        surface,
-                        &self.damping,
-                        &self.tau,
-                        &self.stage,
-                        &mut self.rhs,
-                        k4,
-                    );
-                    for i in 0..len {
-                        self.state[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
-                    }
-                    ok
-                }
-            };
+            let (data, rhs, damping, tau) =
+                (&mut self.data, &mut self.rhs, &self.damping, &self.tau);
+            let ok = tableau.step(h, &mut self.state, &mut self.k, &mut self.stage, |y, dy| {
+                derivative(m, data, surface, damping, tau, y, rhs, dy)
+            });
             if !ok || self.state.iter().any(|v| !v.is_finite()) {
                 return Err(PlantError::Diverged {
                     signal:

@@ -14,10 +14,12 @@
 
 pub mod analytic;
 pub mod imperfect;
+pub mod integrator;
 pub mod rapier;
 
-pub use analytic::{AnalyticConfig, AnalyticPlant, Integrator};
+pub use analytic::{AnalyticConfig, AnalyticPlant};
 pub use imperfect::{Imperfect, ImperfectConfig};
+pub use integrator::{Integrator, Tableau};
 pub use rapier::{RapierConfig, RapierPlant};
 
 use crate::model::ModelError;
