@@ -4,16 +4,21 @@
 //! per control period.
 
 use super::{Actuator, Integrator, Observation, Plant, PlantConfig, PlantError, Surface};
+use crate::config::{check_count, InvalidSetting};
 use crate::model::{self, linalg, Data, Model};
 use nalgebra::Vector3;
 use std::sync::Arc;
 
-/// Settings of the analytic plant beyond [`PlantConfig`].
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// Settings of the analytic plant beyond [`PlantConfig`]; also the
+/// scenario's `[analytic]` section.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
 pub struct AnalyticConfig {
-    /// Integrator (default [`Integrator::Ode3`]).
+    /// Integration method: `ode3` (Bogacki–Shampine, the paper's solver) or
+    /// `rk4`. Default `ode3`.
     pub integrator: Integrator,
-    /// Integration substeps per control period, ≥ 1 (default 1).
+    /// Integration substeps per control period (each one step of
+    /// `integrator`). Integer in 1..=10000, default 1.
     pub substeps: usize,
 }
 
@@ -23,6 +28,14 @@ impl Default for AnalyticConfig {
             integrator: Integrator::Ode3,
             substeps: 1,
         }
+    }
+}
+
+impl AnalyticConfig {
+    /// Check every field against its range (see the field docs); the error's
+    /// key is the bare field name.
+    pub fn validate(&self) -> Result<(), InvalidSetting> {
+        check_count("substeps", self.substeps, 1, 10_000)
     }
 }
 
@@ -54,6 +67,10 @@ pub struct AnalyticPlant {
 
 impl AnalyticPlant {
     /// Build the plant at `cfg.q0, cfg.qd0`, t = 0.
+    ///
+    /// Errors: [`PlantError::BadConfig`] for an invalid `cfg`,
+    /// [`PlantError::Setting`] for an out-of-range `acfg` (keys
+    /// `analytic.…`).
     pub fn new(
         model: Arc<Model>,
         cfg: PlantConfig,
@@ -61,13 +78,7 @@ impl AnalyticPlant {
     ) -> Result<Self, PlantError> {
         let n = model.dof();
         cfg.validate(n)?;
-        if acfg.substeps == 0 {
-            return Err(PlantError::BadConfig {
-                key: "analytic.substeps",
-                value: "0".into(),
-                expected: "at least 1".into(),
-            });
-        }
+        acfg.validate().map_err(|e| e.in_section("analytic"))?;
         let mut state = cfg.q0.clone();
         state.extend_from_slice(&cfg.qd0);
         let z = vec![0.0; 2 * n];
@@ -95,20 +106,6 @@ impl AnalyticPlant {
     /// The model this plant integrates.
     pub fn model(&self) -> &Arc<Model> {
         &self.model
-    }
-
-    /// Total kinetic energy `½ q̇ᵀ M q̇` at the current state, J.
-    pub fn kinetic_energy(&mut self) -> f64 {
-        let n = self.model.dof();
-        let (q, qd) = self.state.split_at(n);
-        let m = model::crba(&self.model, &mut self.data, q);
-        let mut e = 0.0;
-        for i in 0..n {
-            for j in 0..n {
-                e += 0.5 * qd[i] * m[(i, j)] * qd[j];
-            }
-        }
-        e
     }
 
     fn update_observation(&mut self) {

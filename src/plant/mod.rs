@@ -22,6 +22,7 @@ pub use imperfect::{Imperfect, ImperfectConfig};
 pub use integrator::{Integrator, Tableau};
 pub use rapier::{RapierConfig, RapierPlant};
 
+use crate::config::InvalidSetting;
 use crate::model::ModelError;
 use nalgebra::Vector3;
 
@@ -134,20 +135,34 @@ pub struct PlantConfig {
 
 /// Errors from building or stepping a plant.
 #[derive(Debug, Clone, thiserror::Error, PartialEq)]
+#[non_exhaustive]
 pub enum PlantError {
     /// The robot model is invalid.
     #[error(transparent)]
     Model(#[from] ModelError),
-    /// A configuration value out of range.
+    /// A plant-specific setting ([`AnalyticConfig`], [`RapierConfig`]) out of
+    /// range; its key is `analytic.…` or `rapier.…`.
+    #[error("plant setting {0}")]
+    Setting(#[from] InvalidSetting),
+    /// A [`PlantConfig`] value out of range, or a model the plant cannot
+    /// simulate.
     #[error("plant setting `{key}` = {value} is out of range: {expected}")]
     BadConfig {
+        /// The setting, e.g. `torque_limit` or `surface.stiffness`.
         key: &'static str,
+        /// The offending value, as written.
         value: String,
+        /// What would be accepted.
         expected: String,
     },
     /// A signal became NaN/inf or ran past its bound.
     #[error("simulation diverged at t = {t:.4} s: {signal}")]
-    Diverged { signal: String, t: f64 },
+    Diverged {
+        /// What diverged.
+        signal: String,
+        /// Simulated time when it was detected, s.
+        t: f64,
+    },
 }
 
 impl PlantConfig {

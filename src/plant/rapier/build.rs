@@ -1,0 +1,364 @@
+//! Building the Rapier scene, step by step: the settings, the contact
+//! radius, the physics world and its solver parameters, the arm multibody
+//! from the model, the end-effector ball, the plate on its prismatic
+//! spring-damper, and the initial state `q0, q̇0`. The order of the steps is
+//! the order of insertion into the world, which Rapier's results depend on.
+
+use super::convert::{mass_properties, to_pose, to_vec};
+use super::{Plate, RapierConfig, RapierPlant, EE_GROUP, PLATE_GROUP};
+use crate::model::Model;
+use crate::plant::{Actuator, Observation, PlantConfig, PlantError, Surface};
+use nalgebra::{Isometry3, UnitQuaternion};
+use rapier3d_f64::dynamics::{GenericJointBuilder, RigidBodyVelocity};
+use rapier3d_f64::math::{Pose, Rotation, Vector};
+use rapier3d_f64::prelude::{
+    ColliderBuilder, ColliderHandle, Group, InteractionGroups, InteractionTestMode, JointAxesMask,
+    JointAxis, MassProperties, MotorModel, MultibodyIndex, PhysicsWorld, RigidBodyBuilder,
+    RigidBodyHandle,
+};
+use std::sync::Arc;
+
+/// Plate thickness along x, m.
+const PLATE_THICKNESS: f64 = 0.02;
+/// Plate half-extent along y, m.
+const PLATE_HALF_Y: f64 = 1.5;
+/// Plate half-extent along z, m.
+const PLATE_HALF_Z: f64 = 0.2;
+/// Ball radius when there is no surface: the ball touches nothing then, so
+/// any small radius will do, m.
+const FREE_SPACE_RADIUS: f64 = 0.01;
+
+/// The arm in the world: its multibody and, per joint, its body and link.
+struct Arm {
+    index: MultibodyIndex,
+    /// Rigid body of each joint's child link, n.
+    bodies: Vec<RigidBodyHandle>,
+    /// Multibody link id of each joint's body, n.
+    links: Vec<usize>,
+}
+
+fn bad(key: &'static str, value: String, expected: &str) -> PlantError {
+    PlantError::BadConfig {
+        key,
+        value,
+        expected: expected.to_string(),
+    }
+}
+
+impl RapierPlant {
+    /// Build the scene at `cfg.q0, cfg.qd0`, t = 0.
+    ///
+    /// Errors: [`PlantError::Setting`] for an out-of-range `rcfg` (keys
+    /// `rapier.…`), [`PlantError::BadConfig`] for an invalid `cfg`, when
+    /// `cfg.surface` is set and the model has no end-effector sphere (the
+    /// contact needs its radius), or when Rapier does not accept the chain.
+    pub fn new(
+        model: Arc<Model>,
+        cfg: PlantConfig,
+        rcfg: RapierConfig,
+    ) -> Result<Self, PlantError> {
+        let n = model.dof();
+        cfg.validate(n)?;
+        rcfg.validate().map_err(|e| e.in_section("rapier"))?;
+        let ee_radius = contact_radius(&model, &cfg)?;
+        let mut world = physics_world(&model, &cfg, &rcfg);
+        let arm = build_arm(&mut world, &model, &cfg.q0)?;
+        let ee_collider = attach_ball(&mut world, &model, arm.bodies[model.ee.body], ee_radius);
+        let plate = cfg
+            .surface
+            .as_ref()
+            .map(|s| build_plate(&mut world, s, ee_radius, rcfg.plate_mass));
+        let plate_mb = plate.as_ref().and_then(|pl| {
+            world
+                .multibody_joints
+                .rigid_body_link(pl.body)
+                .map(|l| l.multibody)
+        });
+        collapse_free_roots(&mut world, arm.index, plate_mb);
+        set_arm_state(&mut world, &model, &cfg, &arm)?;
+        if let Some(mb_index) = plate_mb {
+            place_bodies(&mut world, mb_index);
+        }
+
+        let mut plant = Self {
+            actuator: Actuator {
+                limit: cfg.torque_limit.clone(),
+            },
+            world,
+            arm: arm.index,
+            bodies: arm.bodies,
+            links: arm.links,
+            ee_collider,
+            ee_radius,
+            plate,
+            substeps: rcfg.substeps,
+            tau: vec![0.0; n],
+            body_torque: vec![Vector::ZERO; n],
+            last_impulse: Vector::ZERO,
+            dropouts: 0,
+            obs: Observation::zeros(n),
+            steps: 0,
+            model,
+            cfg,
+        };
+        plant.set_initial_body_velocities();
+        plant.update_observation(Vector::ZERO, false);
+        Ok(plant)
+    }
+
+    /// Give the arm bodies the velocities of `q̇0` (Rapier only derives them
+    /// from the generalized velocities inside a step), from the multibody's
+    /// own body Jacobians.
+    fn set_initial_body_velocities(&mut self) {
+        let mb = &self.world.multibody_joints[self.arm];
+        let qd = mb.generalized_velocity();
+        for (i, &l) in self.links.iter().enumerate() {
+            let jac = mb.body_jacobian(l);
+            let v = jac * qd;
+            let vels = RigidBodyVelocity::new(
+                Vector::new(v[0], v[1], v[2]),
+                Vector::new(v[3], v[4], v[5]),
+            );
+            self.world.bodies[self.bodies[i]].set_vels(vels, false);
+        }
+    }
+}
+
+/// Radius of the end-effector ball: the model's end-effector sphere, which a
+/// surface needs (contact begins when the point reaches `x0`, the ball's
+/// radius ahead of the plate face).
+fn contact_radius(model: &Model, cfg: &PlantConfig) -> Result<f64, PlantError> {
+    match (model.ee.sphere_radius, &cfg.surface) {
+        (Some(r), _) if r.is_finite() && r > 0.0 => Ok(r),
+        (_, Some(_)) => Err(bad(
+            "surface",
+            format!(
+                "{:?} with end-effector sphere radius {:?}",
+                cfg.surface, model.ee.sphere_radius
+            ),
+            "a model whose end-effector link has a sphere (its radius sets the contact)",
+        )),
+        _ => Ok(FREE_SPACE_RADIUS),
+    }
+}
+
+/// An empty world with the model's gravity and the solver parameters: step
+/// `control_period / substeps`, `solver_iterations` solver substeps, the
+/// contact's natural frequency, no contact recycling and no CCD (see the
+/// module doc).
+fn physics_world(model: &Model, cfg: &PlantConfig, rcfg: &RapierConfig) -> PhysicsWorld {
+    let mut world = PhysicsWorld::new();
+    world.gravity = to_vec(&model.gravity);
+    let p = &mut world.integration_parameters;
+    p.dt = cfg.control_period / rcfg.substeps as f64;
+    p.num_solver_iterations = rcfg.solver_iterations;
+    p.contact_recycling = false;
+    p.max_ccd_substeps = 0;
+    p.contact_softness.natural_frequency = rcfg.contact_frequency;
+    world
+}
+
+/// The arm multibody: a fixed root, then per joint a dynamic body with the
+/// joint's inertia at its pose for `q0`, attached to the previous body by a
+/// revolute multibody joint.
+fn build_arm(world: &mut PhysicsWorld, model: &Model, q0: &[f64]) -> Result<Arm, PlantError> {
+    let n = model.dof();
+    let root = world.bodies.insert(RigidBodyBuilder::fixed());
+    let mut bodies = Vec::with_capacity(n);
+    let mut parent_body = root;
+    let mut parent_pose = Isometry3::identity();
+    for (i, joint) in model.joints.iter().enumerate() {
+        let frame = parent_pose * joint.origin;
+        let pose = frame * UnitQuaternion::from_axis_angle(&joint.axis, q0[i]);
+        let inertia = &joint.inertia;
+        let body = world.bodies.insert(
+            RigidBodyBuilder::dynamic()
+                .pose(to_pose(&pose))
+                .additional_mass_properties(mass_properties(
+                    inertia.mass,
+                    &inertia.com,
+                    &inertia.inertia,
+                ))
+                .can_sleep(false),
+        );
+        // Rapier's revolute joint turns about the joint frames' local x:
+        // rotate x onto the URDF axis in both frames, so the child frame
+        // is the joint frame rotated by q about `joint.axis`.
+        let a = Rotation::from_rotation_arc(Vector::X, to_vec(&joint.axis));
+        let data = GenericJointBuilder::new(JointAxesMask::LOCKED_REVOLUTE_AXES)
+            .local_frame1(to_pose(&joint.origin) * Pose::from_rotation(a))
+            .local_frame2(Pose::from_rotation(a))
+            .contacts_enabled(false)
+            .build();
+        if world
+            .multibody_joints
+            .insert(parent_body, body, data, true)
+            .is_none()
+        {
+            return Err(bad(
+                "model",
+                model.name.clone(),
+                "a serial chain Rapier accepts as a multibody",
+            ));
+        }
+        bodies.push(body);
+        parent_body = body;
+        parent_pose = pose;
+    }
+    let index = world
+        .multibody_joints
+        .rigid_body_link(bodies[0])
+        .expect("the first joint's body is in the arm multibody")
+        .multibody;
+    let links = bodies
+        .iter()
+        .map(|b| {
+            world
+                .multibody_joints
+                .rigid_body_link(*b)
+                .expect("arm link")
+                .id
+        })
+        .collect();
+    Ok(Arm {
+        index,
+        bodies,
+        links,
+    })
+}
+
+/// Collision and solver groups in which `own` meets only `other`.
+fn only_with(own: Group, other: Group) -> InteractionGroups {
+    InteractionGroups::new(own, other, InteractionTestMode::And)
+}
+
+/// The end-effector ball on `body`: centred on the end-effector point,
+/// density 0 (the arm's inertia is the model's), frictionless, no bounce,
+/// meeting only the plate.
+fn attach_ball(
+    world: &mut PhysicsWorld,
+    model: &Model,
+    body: RigidBodyHandle,
+    radius: f64,
+) -> ColliderHandle {
+    world.colliders.insert_with_parent(
+        ColliderBuilder::ball(radius)
+            .translation(to_vec(&model.ee.offset))
+            .density(0.0)
+            .friction(0.0)
+            .restitution(0.0)
+            .collision_groups(only_with(EE_GROUP, PLATE_GROUP))
+            .solver_groups(only_with(EE_GROUP, PLATE_GROUP)),
+        body,
+        &mut world.bodies,
+    )
+}
+
+/// The plate: a box of mass `mass` whose +x face rests at `x0 − r`, on a
+/// prismatic joint along x to a fixed ground body, held at rest by a
+/// force-based position motor with stiffness `G_E` and damping `C_E` (none
+/// when both are 0); frictionless, no bounce, meeting only the ball.
+fn build_plate(world: &mut PhysicsWorld, s: &Surface, r: f64, mass: f64) -> Plate {
+    let face_rest = s.x0 - r;
+    let centre_rest = face_rest - 0.5 * PLATE_THICKNESS;
+    let ground = world.bodies.insert(RigidBodyBuilder::fixed());
+    let (hx, hy, hz) = (0.5 * PLATE_THICKNESS, PLATE_HALF_Y, PLATE_HALF_Z);
+    let box_inertia = Vector::new(
+        mass / 3.0 * (hy * hy + hz * hz),
+        mass / 3.0 * (hx * hx + hz * hz),
+        mass / 3.0 * (hx * hx + hy * hy),
+    );
+    let body = world.bodies.insert(
+        RigidBodyBuilder::dynamic()
+            .translation(Vector::new(centre_rest, 0.0, 0.0))
+            .additional_mass_properties(MassProperties::new(Vector::ZERO, mass, box_inertia))
+            .can_sleep(false),
+    );
+    let mut joint = GenericJointBuilder::new(JointAxesMask::LOCKED_PRISMATIC_AXES)
+        .local_frame1(Pose::from_translation(Vector::new(centre_rest, 0.0, 0.0)))
+        .local_frame2(Pose::IDENTITY)
+        .contacts_enabled(false);
+    if s.stiffness > 0.0 || s.damping > 0.0 {
+        joint = joint
+            .motor_model(JointAxis::LinX, MotorModel::ForceBased)
+            .motor_position(JointAxis::LinX, 0.0, s.stiffness, s.damping);
+    }
+    world
+        .multibody_joints
+        .insert(ground, body, joint.build(), true)
+        .expect("plate joint");
+    let collider = world.colliders.insert_with_parent(
+        ColliderBuilder::cuboid(hx, hy, hz)
+            .density(0.0)
+            .friction(0.0)
+            .restitution(0.0)
+            .collision_groups(only_with(PLATE_GROUP, EE_GROUP))
+            .solver_groups(only_with(PLATE_GROUP, EE_GROUP)),
+        body,
+        &mut world.bodies,
+    );
+    Plate {
+        body,
+        collider,
+        face_rest,
+        centre_rest,
+    }
+}
+
+/// Collapse the multibodies' free roots into fixed ones (their DoFs go
+/// away) and clear Rapier's default joint damping.
+fn collapse_free_roots(
+    world: &mut PhysicsWorld,
+    arm: MultibodyIndex,
+    plate: Option<MultibodyIndex>,
+) {
+    for mb_index in std::iter::once(arm).chain(plate) {
+        let mb = world
+            .multibody_joints
+            .get_multibody_mut(mb_index)
+            .expect("multibody");
+        mb.forward_kinematics(&world.bodies, true);
+        mb.damping_mut().fill(0.0);
+    }
+}
+
+/// Set the arm's joint damping, `q0` and `q̇0`, and place its bodies.
+fn set_arm_state(
+    world: &mut PhysicsWorld,
+    model: &Model,
+    cfg: &PlantConfig,
+    arm: &Arm,
+) -> Result<(), PlantError> {
+    let n = model.dof();
+    let mb = world
+        .multibody_joints
+        .get_multibody_mut(arm.index)
+        .expect("arm multibody");
+    if mb.ndofs() != n {
+        return Err(bad(
+            "model",
+            format!("{} DoFs in Rapier", mb.ndofs()),
+            &format!("{n} revolute DoFs"),
+        ));
+    }
+    let mut disp = vec![0.0; n];
+    for (i, &l) in arm.links.iter().enumerate() {
+        let a = mb.link(l).expect("arm link").assembly_id();
+        disp[a] = cfg.q0[i];
+        mb.damping_mut()[a] = cfg.joint_damping(model, i);
+        mb.generalized_velocity_mut()[a] = cfg.qd0[i];
+    }
+    mb.apply_displacements(&disp);
+    place_bodies(world, arm.index);
+    Ok(())
+}
+
+/// Move a multibody's rigid bodies to the poses of its coordinates.
+fn place_bodies(world: &mut PhysicsWorld, mb_index: MultibodyIndex) {
+    let mb = world
+        .multibody_joints
+        .get_multibody_mut(mb_index)
+        .expect("multibody");
+    mb.forward_kinematics(&world.bodies, false);
+    mb.update_rigid_bodies(&mut world.bodies, true);
+}
