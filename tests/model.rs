@@ -79,6 +79,38 @@ fn mass_coriolis_gravity_match_closed_form() {
     }
 }
 
+/// `½ Σ (m v·v + ω·I ω)` over the two rods, from each rod's COM velocity
+/// and angular velocity written out for the planar arm (COM at `L/2` along
+/// each rod, vertical axes, so `ω·I ω = I_zz ω²`).
+fn closed_form_kinetic_energy(q: &[f64], qd: &[f64]) -> f64 {
+    let lc = L / 2.0;
+    let izz = MASS * L * L / 12.0;
+    let (s1, c1) = q[0].sin_cos();
+    let (s12, c12) = (q[0] + q[1]).sin_cos();
+    let (w1, w2) = (qd[0], qd[0] + qd[1]);
+    let v1 = [-lc * s1 * w1, lc * c1 * w1];
+    let v2 = [-L * s1 * w1 - lc * s12 * w2, L * c1 * w1 + lc * c12 * w2];
+    let dot = |v: [f64; 2]| v[0] * v[0] + v[1] * v[1];
+    0.5 * (MASS * dot(v1) + izz * w1 * w1) + 0.5 * (MASS * dot(v2) + izz * w2 * w2)
+}
+
+#[test]
+fn kinetic_energy_matches_the_sum_over_the_links() {
+    let m = two_link();
+    let mut d = Data::new(&m);
+    let mut rng = Rng(23);
+    for _ in 0..200 {
+        let q = rng.vec(2, -3.0, 3.0);
+        let qd = rng.vec(2, -5.0, 5.0);
+        let got = model::kinetic_energy(&m, &mut d, &q, &qd);
+        let want = closed_form_kinetic_energy(&q, &qd);
+        assert!(
+            (got - want).abs() < 1e-12,
+            "T at {q:?} {qd:?}: {got} ≠ {want}"
+        );
+    }
+}
+
 #[test]
 fn forward_kinematics_at_paper_start() {
     let m = two_link();

@@ -13,17 +13,6 @@ fn scenario(sets: &[&str]) -> Scenario {
     Scenario::from_toml_str("", &sets).unwrap()
 }
 
-fn kinetic_energy(m: &model::Model, d: &mut Data, q: &[f64], qd: &[f64]) -> f64 {
-    let mm = model::crba(m, d, q);
-    let mut e = 0.0;
-    for i in 0..q.len() {
-        for j in 0..q.len() {
-            e += 0.5 * qd[i] * mm[(i, j)] * qd[j];
-        }
-    }
-    e
-}
-
 #[test]
 fn zero_torque_conserves_kinetic_energy_on_both_plants() {
     let s = scenario(&["surface.enabled=false", "robot.qd0=[1.0, -1.5]"]);
@@ -32,12 +21,12 @@ fn zero_torque_conserves_kinetic_energy_on_both_plants() {
     for kind in KINDS {
         let mut plant = s.build_plant(kind, &model).unwrap();
         let o = plant.observation();
-        let e0 = kinetic_energy(&model, &mut d, &o.q.clone(), &o.qd.clone());
+        let e0 = model::kinetic_energy(&model, &mut d, &o.q, &o.qd);
         let mut worst = 0.0f64;
         for _ in 0..5000 {
             plant.step(&[0.0, 0.0]).unwrap();
             let o = plant.observation();
-            let e = kinetic_energy(&model, &mut d, &o.q.clone(), &o.qd.clone());
+            let e = model::kinetic_energy(&model, &mut d, &o.q, &o.qd);
             worst = worst.max((e - e0).abs() / e0);
         }
         eprintln!(
@@ -261,4 +250,127 @@ fn a_non_finite_command_stops_the_run() {
             .unwrap()
             .contains("tau_cmd0 is not finite at t = 0.2500"));
     }
+}
+
+#[test]
+fn plant_configs_read_as_sections_with_defaults_and_refuse_unknown_keys() {
+    use adpsim::plant::{AnalyticConfig, Integrator, RapierConfig};
+    let a: AnalyticConfig = toml::from_str("integrator = \"rk4\"").unwrap();
+    assert_eq!(
+        a,
+        AnalyticConfig {
+            integrator: Integrator::Rk4,
+            ..AnalyticConfig::default()
+        }
+    );
+    let r: RapierConfig = toml::from_str("plate_mass = 0.01").unwrap();
+    assert_eq!(
+        r,
+        RapierConfig {
+            plate_mass: 0.01,
+            ..RapierConfig::default()
+        }
+    );
+    assert!(toml::from_str::<RapierConfig>("plate_mas = 0.01").is_err());
+    assert!(toml::from_str::<AnalyticConfig>("substep = 2").is_err());
+    let back: RapierConfig = toml::from_str(&toml::to_string(&r).unwrap()).unwrap();
+    assert_eq!(back, r);
+    assert!(AnalyticConfig::default().validate().is_ok());
+    assert!(RapierConfig::default().validate().is_ok());
+}
+
+#[test]
+fn out_of_range_plant_settings_are_refused_with_their_key() {
+    use adpsim::plant::{
+        AnalyticConfig, AnalyticPlant, PlantConfig, PlantError, RapierConfig, RapierPlant,
+    };
+    let s = scenario(&["surface.enabled=false"]);
+    let model = s.load_model().unwrap();
+    let cfg = PlantConfig {
+        control_period: 1e-3,
+        torque_limit: model.effort_limits(),
+        surface: None,
+        q0: s.robot.q0.clone(),
+        qd0: vec![0.0; 2],
+        joint_friction: Vec::new(),
+    };
+    let key = |e: PlantError| match e {
+        PlantError::Setting(e) => e.key,
+        other => panic!("expected a setting error, got {other}"),
+    };
+    for (substeps, bad) in [(0, true), (1, false), (10_000, false), (10_001, true)] {
+        let acfg = AnalyticConfig {
+            substeps,
+            ..AnalyticConfig::default()
+        };
+        assert_eq!(acfg.validate().is_err(), bad, "substeps {substeps}");
+        if bad {
+            assert_eq!(acfg.validate().unwrap_err().key, "substeps");
+            let e = AnalyticPlant::new(model.clone(), cfg.clone(), acfg).err();
+            assert_eq!(key(e.unwrap()), "analytic.substeps");
+        }
+    }
+    let d = RapierConfig::default();
+    for (rcfg, want) in [
+        (RapierConfig { substeps: 0, ..d }, "substeps"),
+        (
+            RapierConfig {
+                substeps: 10_001,
+                ..d
+            },
+            "substeps",
+        ),
+        (
+            RapierConfig {
+                solver_iterations: 0,
+                ..d
+            },
+            "solver_iterations",
+        ),
+        (
+            RapierConfig {
+                solver_iterations: 1_001,
+                ..d
+            },
+            "solver_iterations",
+        ),
+        (
+            RapierConfig {
+                plate_mass: 0.0,
+                ..d
+            },
+            "plate_mass",
+        ),
+        (
+            RapierConfig {
+                plate_mass: f64::NAN,
+                ..d
+            },
+            "plate_mass",
+        ),
+        (
+            RapierConfig {
+                contact_frequency: -1.0,
+                ..d
+            },
+            "contact_frequency",
+        ),
+        (
+            RapierConfig {
+                contact_frequency: f64::INFINITY,
+                ..d
+            },
+            "contact_frequency",
+        ),
+    ] {
+        assert_eq!(rcfg.validate().unwrap_err().key, want);
+        let e = RapierPlant::new(model.clone(), cfg.clone(), rcfg).err();
+        assert_eq!(key(e.unwrap()), format!("rapier.{want}"));
+    }
+    let edge = RapierConfig {
+        substeps: 10_000,
+        solver_iterations: 1_000,
+        ..d
+    };
+    assert!(edge.validate().is_ok());
 }

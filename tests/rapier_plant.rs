@@ -65,17 +65,6 @@ fn pd(obs: &Observation, q_ref: [f64; 2], qd_ref: [f64; 2], kp: f64, kd: f64) ->
     ]
 }
 
-fn kinetic_energy(model: &Model, data: &mut Data, q: &[f64], qd: &[f64]) -> f64 {
-    let m = model::crba(model, data, q);
-    let mut e = 0.0;
-    for i in 0..q.len() {
-        for j in 0..q.len() {
-            e += 0.5 * qd[i] * m[(i, j)] * qd[j];
-        }
-    }
-    e
-}
-
 /// The open-loop torque profile of test 2: sums of sinusoids, |τ| ≤ 5 N·m.
 fn torque_profile(t: f64) -> [f64; 2] {
     use std::f64::consts::TAU;
@@ -211,7 +200,10 @@ fn surface_needs_an_end_effector_sphere() {
         substeps: 0,
         ..RapierConfig::default()
     };
-    assert!(RapierPlant::new(model.clone(), config(&model, &Q0, &[0.0; 2], None), zero).is_err());
+    assert!(matches!(
+        RapierPlant::new(model.clone(), config(&model, &Q0, &[0.0; 2], None), zero).err(),
+        Some(PlantError::Setting(_))
+    ));
 }
 
 // 2. Open loop against the analytic plant (RK4).
@@ -264,12 +256,12 @@ fn free_motion_conserves_kinetic_energy() {
         RapierConfig::default(),
     )
     .unwrap();
-    let e0 = kinetic_energy(&model, &mut data, &Q0, &qd0);
+    let e0 = model::kinetic_energy(&model, &mut data, &Q0, &qd0);
     let mut worst = 0.0f64;
     for _ in 0..5000 {
         plant.step(&[0.0, 0.0]).unwrap();
         let o = plant.observation();
-        let e = kinetic_energy(&model, &mut data, &o.q, &o.qd);
+        let e = model::kinetic_energy(&model, &mut data, &o.q, &o.qd);
         worst = worst.max((e - e0).abs() / e0);
     }
     eprintln!(

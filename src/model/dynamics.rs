@@ -113,6 +113,24 @@ pub fn crba<'a>(model: &Model, data: &'a mut Data, q: &[f64]) -> &'a nalgebra::D
     &data.mass_matrix
 }
 
+/// Kinetic energy of the chain, `T = ½ q̇ᵀ M(q) q̇`, J (Pinocchio's
+/// `computeKineticEnergy`): the quantity a torque-free, undamped plant must
+/// conserve, which is how the plants' integrators are checked.
+///
+/// In: `q` (rad), `qd` (rad/s), each n. Out: `T`; `data.mass_matrix` holds
+/// `M(q)` afterwards (it runs [`crba`]).
+pub fn kinetic_energy(model: &Model, data: &mut Data, q: &[f64], qd: &[f64]) -> f64 {
+    let m = crba(model, data, q);
+    let n = model.dof();
+    let mut e = 0.0;
+    for i in 0..n {
+        for j in 0..n {
+            e += 0.5 * qd[i] * m[(i, j)] * qd[j];
+        }
+    }
+    e
+}
+
 /// [`crba`] over the poses already in `data`.
 pub(crate) fn crba_after_fk(model: &Model, data: &mut Data) {
     let n = model.dof();

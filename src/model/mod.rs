@@ -6,7 +6,8 @@
 //! `(&Model, &mut Data, q, …)`:
 //!
 //! - [`forward_kinematics`], [`ee_jacobian`] (kinematics.rs),
-//! - [`rnea`], [`crba`], [`coriolis_matrix`], [`gravity_torques`] (dynamics.rs).
+//! - [`rnea`], [`crba`], [`coriolis_matrix`], [`gravity_torques`],
+//!   [`kinetic_energy`] (dynamics.rs).
 //!
 //! Conventions: SI units throughout (m, kg, rad, N·m); all world-frame
 //! quantities are expressed in the URDF root link's frame, which is the world.
@@ -17,7 +18,8 @@ pub mod linalg;
 mod urdf;
 
 pub use dynamics::{
-    bias_torques, coriolis_matrix, crba, gravity_torques, mass_matrix_from_jacobians, rnea,
+    bias_torques, coriolis_matrix, crba, gravity_torques, kinetic_energy,
+    mass_matrix_from_jacobians, rnea,
 };
 pub(crate) use dynamics::{crba_after_fk, rnea_after_fk};
 pub(crate) use kinematics::jacobian_after_fk;
