@@ -24,7 +24,7 @@ pub struct Data {
     pub jacobian: Matrix3xX<f64>,
     /// Joint-space mass matrix `M(q)`, n × n, kg·m² (set by `crba`).
     pub mass_matrix: DMatrix<f64>,
-    /// Coriolis matrix `C(q, q̇)`, n × n, N·m·s (set by `coriolis_matrix`).
+    /// Coriolis matrix `C(q, q̇)`, n × n, N·m·s/rad (set by `coriolis_matrix`).
     pub coriolis: DMatrix<f64>,
     /// Generalised force output of `rnea` / `gravity_torques`, n, N·m.
     pub tau: DVector<f64>,

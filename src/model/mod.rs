@@ -110,16 +110,34 @@ pub struct Joint {
 #[derive(Debug, Clone, PartialEq)]
 pub enum Geometry {
     /// Box with full side lengths, m.
-    Box { size: Vector3<f64> },
+    Box {
+        /// Side lengths along x, y, z, m.
+        size: Vector3<f64>,
+    },
     /// Cylinder along its local z axis, m.
-    Cylinder { radius: f64, length: f64 },
+    Cylinder {
+        /// Radius, m.
+        radius: f64,
+        /// Length along z, m.
+        length: f64,
+    },
     /// Capsule along its local z axis (cylinder length, without the caps), m.
-    Capsule { radius: f64, length: f64 },
+    Capsule {
+        /// Radius of the cylinder and the caps, m.
+        radius: f64,
+        /// Cylinder length along z, without the caps, m.
+        length: f64,
+    },
     /// Sphere, m.
-    Sphere { radius: f64 },
+    Sphere {
+        /// Radius, m.
+        radius: f64,
+    },
     /// Mesh file (resolved path) and scale.
     Mesh {
+        /// Mesh file; a relative path is resolved against the URDF file's folder.
         filename: String,
+        /// Scale along x, y, z.
         scale: Vector3<f64>,
     },
 }

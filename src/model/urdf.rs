@@ -10,42 +10,80 @@ use std::path::Path;
 pub enum ModelError {
     /// The file could not be read.
     #[error("cannot read URDF file `{path}`: {message}")]
-    Io { path: String, message: String },
+    Io {
+        /// The path as given.
+        path: String,
+        /// The operating system's reason.
+        message: String,
+    },
     /// Not well-formed XML, or not a URDF document.
     #[error("URDF is not valid: {message}")]
-    Parse { message: String },
+    Parse {
+        /// The parser's message.
+        message: String,
+    },
     /// A joint type other than revolute, continuous or fixed.
     #[error("joint `{joint}` has type `{kind}`, which adpsim does not support (revolute, continuous and fixed only)")]
-    UnsupportedJoint { joint: String, kind: String },
+    UnsupportedJoint {
+        /// The joint's name.
+        joint: String,
+        /// Its URDF type.
+        kind: String,
+    },
     /// A joint names a link that does not exist.
     #[error("joint `{joint}` names {role} link `{link}`, which is not defined")]
     UnknownLink {
+        /// The joint's name.
         joint: String,
+        /// `"parent"` or `"child"`.
         role: &'static str,
+        /// The missing link's name.
         link: String,
     },
     /// The links do not form one serial chain.
     #[error("URDF is not a serial chain: {reason}")]
-    NotSerialChain { reason: String },
+    NotSerialChain {
+        /// Where the chain branches, loops or breaks.
+        reason: String,
+    },
     /// A moving link without a positive mass.
     #[error("link `{link}` moves (joint `{joint}`) but has no <inertial> with positive mass")]
-    MissingInertial { link: String, joint: String },
+    MissingInertial {
+        /// The link's name.
+        link: String,
+        /// The joint that moves it.
+        joint: String,
+    },
     /// A non-physical inertia tensor.
     #[error("link `{link}`: inertia is not positive semi-definite or not finite")]
-    BadInertia { link: String },
+    BadInertia {
+        /// The link's name.
+        link: String,
+    },
     /// A zero or non-finite joint axis.
     #[error("joint `{joint}` has an invalid axis {axis:?}")]
-    BadAxis { joint: String, axis: [f64; 3] },
+    BadAxis {
+        /// The joint's name.
+        joint: String,
+        /// The axis as written.
+        axis: [f64; 3],
+    },
     /// Lower limit above upper limit on a revolute joint.
     #[error("joint `{joint}`: lower limit {lower} is above upper limit {upper}")]
     BadLimits {
+        /// The joint's name.
         joint: String,
+        /// Lower limit, rad.
         lower: f64,
+        /// Upper limit, rad.
         upper: f64,
     },
     /// A number in the file is NaN or infinite.
     #[error("{element}: value is not finite")]
-    NotFinite { element: String },
+    NotFinite {
+        /// The element holding it.
+        element: String,
+    },
     /// No moving joint at all.
     #[error("URDF has no revolute or continuous joint: nothing to simulate")]
     NoMovingJoint,

@@ -1,7 +1,10 @@
 //! The analytic plant: `M q̈ + C q̇ + G = sat_A(τ) + Jᵀ F_ext` (paper eq. 1
 //! with the contact term), `F_ext` from the surface law (48), integrated with
-//! a fixed-step explicit Runge–Kutta method over a fixed number of substeps
-//! per control period.
+//! a fixed-step explicit Runge–Kutta method (the one routine driven by the
+//! method's [`Tableau`](super::Tableau)) over a fixed number of substeps per
+//! control period. The torque is held over the period, so the right-hand
+//! side does not depend on time; each stage costs one forward-kinematics,
+//! RNEA and CRBA pass and one Cholesky solve.
 
 use super::{Actuator, Integrator, Observation, Plant, PlantConfig, PlantError, Surface};
 use crate::config::{check_count, InvalidSetting};

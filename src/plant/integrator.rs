@@ -2,10 +2,10 @@
 //! routine that takes a step with any of them (MuJoCo keeps its RK4 the same
 //! way, as `A`, `B`, `C` arrays).
 //!
-//! The tableaux are written so that the routine performs, operation for
-//! operation, the arithmetic of the hand-written stages it replaced; that is
-//! what keeps results bit-identical across the change (see
-//! [`Tableau::b_den`] and [`Tableau::step`]).
+//! The coefficients are written, and the routine orders its arithmetic, so
+//! that a step performs exactly the operations of the classic hand-written
+//! stages of each method, and so gives their results to the bit (see
+//! [`Tableau::b_den`]; a unit test checks it).
 
 /// Fixed-step integrator of the analytic plant.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]

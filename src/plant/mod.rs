@@ -2,8 +2,9 @@
 //! [`Plant`] trait.
 //!
 //! - [`AnalyticPlant`]: the model's own `M, C, G` integrated with a fixed-step
-//!   solver, contact force from the surface law (48) — the plant the paper's
-//!   proofs assume.
+//!   explicit Runge–Kutta method ([`Integrator`], given by its [`Tableau`]),
+//!   contact force from the surface law (48) — the plant the paper's proofs
+//!   assume.
 //! - [`RapierPlant`]: a reduced-coordinate multibody in Rapier, pressing on a
 //!   real plate whose contact force is read from the contact solver.
 //!

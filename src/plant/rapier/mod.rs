@@ -27,7 +27,7 @@
 //!   1.5] m and z ∈ [−0.2, 0.2] m, whose +x face rests at `x0 − r`, so contact
 //!   begins when the end-effector point reaches `x0`, as in the law. The plate
 //!   (mass [`RapierConfig::plate_mass`]) slides on a prismatic multibody joint
-//!   along x to a fixed ground body; a [`MotorModel::ForceBased`] position
+//!   along x to a fixed ground body; a `MotorModel::ForceBased` position
 //!   motor with stiffness `G_E` (N/m) and damping `C_E` (N·s/m) holds it at its
 //!   rest position (the default `AccelerationBased` model would scale both by
 //!   the plate's mass). The plate never sleeps (a sleeping plate is walked
