@@ -72,7 +72,6 @@ fn controller(c: &mut Criterion) {
     let mut tau = [0.0; 2];
     c.bench_function("controller/adp_stack", |b| {
         b.iter(|| {
-            use adpsim::control::Controller;
             obs.t += 1e-3;
             ctrl.compute(black_box(&obs), &mut tau);
         })

@@ -172,10 +172,8 @@ pub fn build_plant(
 ) -> Result<Box<dyn Plant + Send>, SetupError> {
     let cfg = plant_config(s, model);
     let plant: Box<dyn Plant + Send> = match kind {
-        PlantKind::Analytic => {
-            Box::new(AnalyticPlant::new(model.clone(), cfg, s.analytic.config())?)
-        }
-        PlantKind::Rapier => Box::new(RapierPlant::new(model.clone(), cfg, s.rapier.config())?),
+        PlantKind::Analytic => Box::new(AnalyticPlant::new(model.clone(), cfg, s.analytic)?),
+        PlantKind::Rapier => Box::new(RapierPlant::new(model.clone(), cfg, s.rapier)?),
     };
     Ok(if s.sensor.is_ideal() && s.actuator.is_ideal() {
         plant

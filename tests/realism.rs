@@ -1,7 +1,6 @@
 //! Sensor and actuator imperfections, the baselines, reproducibility of
 //! noisy runs and Ctrl-C.
 
-use adpsim::control::Controller;
 use adpsim::experiment as task;
 use adpsim::plant::PlantKind;
 use adpsim::plant::{
@@ -219,21 +218,21 @@ fn out_of_range_imperfections_are_refused() {
                 force_noise_std: -1.0,
                 ..ImperfectConfig::default()
             },
-            "`noise_std`",
+            "`sensor.noise_std`",
         ),
         (
             ImperfectConfig {
                 force_bias: [f64::NAN, 0.0, 0.0],
                 ..ImperfectConfig::default()
             },
-            "`bias[0]`",
+            "`sensor.bias[0]`",
         ),
         (
             ImperfectConfig {
                 force_filter_time_constant: f64::INFINITY,
                 ..ImperfectConfig::default()
             },
-            "`filter_time_constant`",
+            "`sensor.filter_time_constant`",
         ),
     ] {
         let e = wrap(analytic(false), cfg).err().expect("refused");

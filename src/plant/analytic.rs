@@ -1,29 +1,27 @@
 //! The analytic plant: `M q̈ + C q̇ + G = sat_A(τ) + Jᵀ F_ext` (paper eq. 1
 //! with the contact term), `F_ext` from the surface law (48), integrated with
-//! a fixed-step explicit Runge–Kutta method over a fixed number of substeps
-//! per control period.
+//! a fixed-step explicit Runge–Kutta method (the one routine driven by the
+//! method's [`Tableau`](super::Tableau)) over a fixed number of substeps per
+//! control period. The torque is held over the period, so the right-hand
+//! side does not depend on time; each stage costs one forward-kinematics,
+//! RNEA and CRBA pass and one Cholesky solve.
 
-use super::{Actuator, Observation, Plant, PlantConfig, PlantError, Surface};
+use super::{Actuator, Integrator, Observation, Plant, PlantConfig, PlantError, Surface};
+use crate::config::{check_count, InvalidSetting};
 use crate::model::{self, linalg, Data, Model};
 use nalgebra::Vector3;
 use std::sync::Arc;
 
-/// Fixed-step integrator of the analytic plant.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Integrator {
-    /// Bogacki–Shampine 3rd order (MATLAB's `ode3`, the paper's solver). Default.
-    Ode3,
-    /// Classical 4th-order Runge–Kutta.
-    Rk4,
-}
-
-/// Settings of the analytic plant beyond [`PlantConfig`].
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// Settings of the analytic plant beyond [`PlantConfig`]; also the
+/// scenario's `[analytic]` section.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
 pub struct AnalyticConfig {
-    /// Integrator (default [`Integrator::Ode3`]).
+    /// Integration method: `ode3` (Bogacki–Shampine, the paper's solver) or
+    /// `rk4`. Default `ode3`.
     pub integrator: Integrator,
-    /// Integration substeps per control period, ≥ 1 (default 1).
+    /// Integration substeps per control period (each one step of
+    /// `integrator`). Integer in 1..=10000, default 1.
     pub substeps: usize,
 }
 
@@ -33,6 +31,14 @@ impl Default for AnalyticConfig {
             integrator: Integrator::Ode3,
             substeps: 1,
         }
+    }
+}
+
+impl AnalyticConfig {
+    /// Check every field against its range (see the field docs); the error's
+    /// key is the bare field name.
+    pub fn validate(&self) -> Result<(), InvalidSetting> {
+        check_count("substeps", self.substeps, 1, 10_000)
     }
 }
 
@@ -49,8 +55,8 @@ pub struct AnalyticPlant {
     actuator: Actuator,
     /// State `[q; q̇]`, 2n.
     state: Vec<f64>,
-    /// Stage derivatives and the stage state, 2n each.
-    k: [Vec<f64>; 4],
+    /// Stage derivatives (one per tableau stage) and the stage state, 2n each.
+    k: Vec<Vec<f64>>,
     stage: Vec<f64>,
     /// Applied torque (after saturation), n.
     tau: Vec<f64>,
@@ -64,6 +70,10 @@ pub struct AnalyticPlant {
 
 impl AnalyticPlant {
     /// Build the plant at `cfg.q0, cfg.qd0`, t = 0.
+    ///
+    /// Errors: [`PlantError::BadConfig`] for an invalid `cfg`,
+    /// [`PlantError::Setting`] for an out-of-range `acfg` (keys
+    /// `analytic.…`).
     pub fn new(
         model: Arc<Model>,
         cfg: PlantConfig,
@@ -71,13 +81,7 @@ impl AnalyticPlant {
     ) -> Result<Self, PlantError> {
         let n = model.dof();
         cfg.validate(n)?;
-        if acfg.substeps == 0 {
-            return Err(PlantError::BadConfig {
-                key: "analytic.substeps",
-                value: "0".into(),
-                expected: "at least 1".into(),
-            });
-        }
+        acfg.validate().map_err(|e| e.in_section("analytic"))?;
         let mut state = cfg.q0.clone();
         state.extend_from_slice(&cfg.qd0);
         let z = vec![0.0; 2 * n];
@@ -87,7 +91,7 @@ impl AnalyticPlant {
                 limit: cfg.torque_limit.clone(),
             },
             state,
-            k: [z.clone(), z.clone(), z.clone(), z.clone()],
+            k: vec![z.clone(); acfg.integrator.tableau().stages],
             stage: z,
             tau: vec![0.0; n],
             rhs: vec![0.0; n],
@@ -105,20 +109,6 @@ impl AnalyticPlant {
     /// The model this plant integrates.
     pub fn model(&self) -> &Arc<Model> {
         &self.model
-    }
-
-    /// Total kinetic energy `½ q̇ᵀ M q̇` at the current state, J.
-    pub fn kinetic_energy(&mut self) -> f64 {
-        let n = self.model.dof();
-        let (q, qd) = self.state.split_at(n);
-        let m = model::crba(&self.model, &mut self.data, q);
-        let mut e = 0.0;
-        for i in 0..n {
-            for j in 0..n {
-                e += 0.5 * qd[i] * m[(i, j)] * qd[j];
-            }
-        }
-        e
     }
 
     fn update_observation(&mut self) {
@@ -208,110 +198,13 @@ impl Plant for AnalyticPlant {
         let h = self.cfg.control_period / self.acfg.substeps as f64;
         let surface = self.cfg.surface.as_ref();
         let m = &*self.model;
-        let len = self.state.len();
+        let tableau = self.acfg.integrator.tableau();
         for _ in 0..self.acfg.substeps {
-            let [k1, k2, k3, k4] = &mut self.k;
-            let ok = match self.acfg.integrator {
-                Integrator::Ode3 => {
-                    // Bogacki–Shampine: c = (0, 1/2, 3/4), b = (2/9, 1/3, 4/9).
-                    let mut ok = derivative(
-                        m,
-                        &mut self.data,
-                        surface,
-                        &self.damping,
-                        &self.tau,
-                        &self.state,
-                        &mut self.rhs,
-                        k1,
-                    );
-                    for i in 0..len {
-                        self.stage[i] = self.state[i] + 0.5 * h * k1[i];
-                    }
-                    ok &= derivative(
-                        m,
-                        &mut self.data,
-                        surface,
-                        &self.damping,
-                        &self.tau,
-                        &self.stage,
-                        &mut self.rhs,
-                        k2,
-                    );
-                    for i in 0..len {
-                        self.stage[i] = self.state[i] + 0.75 * h * k2[i];
-                    }
-                    ok &= derivative(
-                        m,
-                        &mut self.data,
-                        surface,
-                        &self.damping,
-                        &self.tau,
-                        &self.stage,
-                        &mut self.rhs,
-                        k3,
-                    );
-                    for i in 0..len {
-                        self.state[i] +=
-                            h * (2.0 / 9.0 * k1[i] + 1.0 / 3.0 * k2[i] + 4.0 / 9.0 * k3[i]);
-                    }
-                    ok
-                }
-                Integrator::Rk4 => {
-                    let mut ok = derivative(
-                        m,
-                        &mut self.data,
-                        surface,
-                        &self.damping,
-                        &self.tau,
-                        &self.state,
-                        &mut self.rhs,
-                        k1,
-                    );
-                    for i in 0..len {
-                        self.stage[i] = self.state[i] + 0.5 * h * k1[i];
-                    }
-                    ok &= derivative(
-                        m,
-                        &mut self.data,
-                        surface,
-                        &self.damping,
-                        &self.tau,
-                        &self.stage,
-                        &mut self.rhs,
-                        k2,
-                    );
-                    for i in 0..len {
-                        self.stage[i] = self.state[i] + 0.5 * h * k2[i];
-                    }
-                    ok &= derivative(
-                        m,
-                        &mut self.data,
-                        surface,
-                        &self.damping,
-                        &self.tau,
-                        &self.stage,
-                        &mut self.rhs,
-                        k3,
-                    );
-                    for i in 0..len {
-                        self.stage[i] = self.state[i] + h * k3[i];
-                    }
-                    ok &= derivative(
-                        m,
-                        &mut self.data,
-                        surface,
-                        &self.damping,
-                        &self.tau,
-                        &self.stage,
-                        &mut self.rhs,
-                        k4,
-                    );
-                    for i in 0..len {
-                        self.state[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
-                    }
-                    ok
-                }
-            };
+            let (data, rhs, damping, tau) =
+                (&mut self.data, &mut self.rhs, &self.damping, &self.tau);
+            let ok = tableau.step(h, &mut self.state, &mut self.k, &mut self.stage, |y, dy| {
+                derivative(m, data, surface, damping, tau, y, rhs, dy)
+            });
             if !ok || self.state.iter().any(|v| !v.is_finite()) {
                 return Err(PlantError::Diverged {
                     signal:

@@ -133,8 +133,8 @@ impl Imperfect {
         sensor: SensorConfig,
         actuator: &ActuatorConfig,
     ) -> Result<Self, PlantError> {
-        sensor.validate()?;
-        actuator.validate()?;
+        sensor.validate().map_err(|e| e.in_section("sensor"))?;
+        actuator.validate().map_err(|e| e.in_section("actuator"))?;
         let n = inner.dof();
         let dt = inner.control_period();
         let tau = sensor.filter_time_constant;

@@ -2,8 +2,9 @@
 //! [`Plant`] trait.
 //!
 //! - [`AnalyticPlant`]: the model's own `M, C, G` integrated with a fixed-step
-//!   solver, contact force from the surface law (48) — the plant the paper's
-//!   proofs assume.
+//!   explicit Runge–Kutta method ([`Integrator`], given by its [`Tableau`]),
+//!   contact force from the surface law (48) — the plant the paper's proofs
+//!   assume.
 //! - [`RapierPlant`]: a reduced-coordinate multibody in Rapier, pressing on a
 //!   real plate whose contact force is read from the contact solver.
 //!
@@ -14,14 +15,17 @@
 
 pub mod analytic;
 pub mod imperfect;
+pub mod integrator;
 mod kind;
 pub mod rapier;
 
-pub use analytic::{AnalyticConfig, AnalyticPlant, Integrator};
+pub use analytic::{AnalyticConfig, AnalyticPlant};
 pub use imperfect::{ActuatorConfig, Imperfect, SensorConfig};
+pub use integrator::{Integrator, Tableau};
 pub use kind::PlantKind;
 pub use rapier::{RapierConfig, RapierPlant};
 
+use crate::config::InvalidSetting;
 use crate::model::ModelError;
 use nalgebra::Vector3;
 
@@ -142,23 +146,34 @@ pub struct PlantConfig {
 
 /// Errors from building or stepping a plant.
 #[derive(Debug, Clone, thiserror::Error, PartialEq)]
+#[non_exhaustive]
 pub enum PlantError {
     /// The robot model is invalid.
     #[error(transparent)]
     Model(#[from] ModelError),
-    /// A configuration value out of range.
+    /// A plant-specific setting ([`AnalyticConfig`], [`RapierConfig`]) out of
+    /// range; its key is `analytic.…` or `rapier.…`.
+    #[error("plant setting {0}")]
+    Setting(#[from] InvalidSetting),
+    /// A [`PlantConfig`] value out of range, or a model the plant cannot
+    /// simulate.
     #[error("plant setting `{key}` = {value} is out of range: {expected}")]
     BadConfig {
+        /// The setting, e.g. `torque_limit` or `surface.stiffness`.
         key: &'static str,
+        /// The offending value, as written.
         value: String,
+        /// What would be accepted.
         expected: String,
     },
-    /// A setting out of range.
-    #[error(transparent)]
-    Setting(#[from] crate::config::InvalidSetting),
     /// A signal became NaN/inf or ran past its bound.
     #[error("simulation diverged at t = {t:.4} s: {signal}")]
-    Diverged { signal: String, t: f64 },
+    Diverged {
+        /// What diverged.
+        signal: String,
+        /// Simulated time when it was detected, s.
+        t: f64,
+    },
 }
 
 impl PlantConfig {

@@ -15,8 +15,8 @@ pub mod sections;
 
 pub use error::ScenarioError;
 pub use sections::{
-    AnalyticSection, ControllerKind, ControllerSection, OutputSection, RapierSection,
-    RenderSection, RobotSection, SurfaceSection, TimingSection,
+    ControllerKind, ControllerSection, OutputSection, RenderSection, RobotSection, SurfaceSection,
+    TimingSection,
 };
 
 use crate::config::InvalidSetting;
@@ -25,7 +25,7 @@ use crate::control::clik::ClikConfig;
 use crate::control::inner::{ComputedTorqueConfig, CriticConfig};
 use crate::control::outer::FixedAdmittanceConfig;
 use crate::control::{OpenLoopConfig, ReferenceConfig};
-use crate::plant::{ActuatorConfig, SensorConfig};
+use crate::plant::{ActuatorConfig, AnalyticConfig, RapierConfig, SensorConfig};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -43,9 +43,9 @@ pub struct Scenario {
     /// The environment.
     pub surface: SurfaceSection,
     /// Analytic plant settings.
-    pub analytic: AnalyticSection,
+    pub analytic: AnalyticConfig,
     /// Rapier plant settings.
-    pub rapier: RapierSection,
+    pub rapier: RapierConfig,
     /// Desired trajectory (Sec. 4.1).
     pub reference: ReferenceConfig,
     /// Trajectory modifier.
@@ -81,8 +81,8 @@ impl Default for Scenario {
             robot: RobotSection::default(),
             timing: TimingSection::default(),
             surface: SurfaceSection::default(),
-            analytic: AnalyticSection::default(),
-            rapier: RapierSection::default(),
+            analytic: AnalyticConfig::default(),
+            rapier: RapierConfig::default(),
             reference: ReferenceConfig::default(),
             admittance: AdmittanceConfig::default(),
             learning: LearningConfig::default(),

@@ -2,7 +2,7 @@
 //! settings (the robot, timing, the surface, which controller, what to write).
 
 use crate::config::{check, check_count, check_each, InvalidSetting};
-use crate::plant::{AnalyticConfig, Integrator, RapierConfig, Surface};
+use crate::plant::Surface;
 use serde::{Deserialize, Serialize};
 
 /// `[robot]`: which arm, where it starts, its actuator bound.
@@ -132,92 +132,6 @@ impl SurfaceSection {
             damping: self.damping,
         }
         .validate()
-    }
-}
-
-/// `[analytic]`: the analytic plant's integrator.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct AnalyticSection {
-    /// `ode3` (Bogacki–Shampine, the paper's) or `rk4`. Default `ode3`.
-    pub integrator: Integrator,
-    /// Integration substeps per control period. Default 1.
-    pub substeps: usize,
-}
-
-impl Default for AnalyticSection {
-    fn default() -> Self {
-        let d = AnalyticConfig::default();
-        Self {
-            integrator: d.integrator,
-            substeps: d.substeps,
-        }
-    }
-}
-
-impl AnalyticSection {
-    /// The plant settings.
-    pub fn config(&self) -> AnalyticConfig {
-        AnalyticConfig {
-            integrator: self.integrator,
-            substeps: self.substeps,
-        }
-    }
-
-    /// Range checks (key `substeps`).
-    pub fn validate(&self) -> Result<(), InvalidSetting> {
-        check_count("substeps", self.substeps, 1, 10_000)
-    }
-}
-
-/// `[rapier]`: the physics engine plant.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct RapierSection {
-    /// Physics steps per control period. Default 1.
-    pub substeps: usize,
-    /// Solver iterations per physics step. Default 4.
-    pub solver_iterations: usize,
-    /// Mass of the surface plate, kg. Default 1e−4 (see `RapierConfig::plate_mass`).
-    pub plate_mass: f64,
-    /// Natural frequency of the ball–plate contact, Hz. Default 10 000.
-    pub contact_frequency: f64,
-}
-
-impl Default for RapierSection {
-    fn default() -> Self {
-        let d = RapierConfig::default();
-        Self {
-            substeps: d.substeps,
-            solver_iterations: d.solver_iterations,
-            plate_mass: d.plate_mass,
-            contact_frequency: d.contact_frequency,
-        }
-    }
-}
-
-impl RapierSection {
-    /// The plant settings.
-    pub fn config(&self) -> RapierConfig {
-        RapierConfig {
-            substeps: self.substeps,
-            solver_iterations: self.solver_iterations,
-            plate_mass: self.plate_mass,
-            contact_frequency: self.contact_frequency,
-        }
-    }
-
-    /// Range checks (keys are the field names).
-    pub fn validate(&self) -> Result<(), InvalidSetting> {
-        check_count("substeps", self.substeps, 1, 10_000)?;
-        check_count("solver_iterations", self.solver_iterations, 1, 1_000)?;
-        check("plate_mass", self.plate_mass, |v| v > 0.0, "> 0 kg")?;
-        check(
-            "contact_frequency",
-            self.contact_frequency,
-            |v| v > 0.0,
-            "> 0 Hz",
-        )
     }
 }
 
