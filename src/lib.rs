@@ -18,7 +18,6 @@ pub mod control;
 pub mod model;
 pub mod plant;
 pub mod plot;
-#[cfg(feature = "render")]
 pub mod render;
 pub mod scenario;
 pub mod sim;

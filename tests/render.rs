@@ -321,7 +321,7 @@ fn missing_backend_is_an_error_not_a_panic() {
     };
     assert!(matches!(
         Renderer::new(&model(), &bogus),
-        Err(RenderError::Config(_))
+        Err(RenderError::Config(e)) if e.key == "backends"
     ));
 }
 
@@ -339,7 +339,7 @@ fn bad_frames_are_errors() {
     assert!(r.render(&frame(&[0.1, 0.2])).is_ok());
     assert!(matches!(
         Renderer::new(&model(), &small(0, 32)),
-        Err(RenderError::Config(_))
+        Err(RenderError::Config(e)) if e.key == "width"
     ));
 }
 
@@ -809,6 +809,10 @@ fn config_defaults_from_json() {
         serde_json::from_str(r#"{"camera": "top_down", "width": 640}"#).unwrap();
     assert_eq!(cfg.camera, CameraKind::TopDown);
     assert!(serde_json::from_str::<RenderConfig>(r#"{"widht": 640}"#).is_err());
+    // The same struct is a scenario's `[render]` table.
+    let cfg: RenderConfig = toml::from_str("camera = \"top_down\"\nbackends = \"gl\"").unwrap();
+    assert_eq!((cfg.camera, cfg.backends.as_str()), (CameraKind::TopDown, "gl"));
+    assert!(toml::from_str::<RenderConfig>("camera = \"side\"").is_err());
 }
 
 #[test]

@@ -2,10 +2,29 @@
 //! markers, force arrow and ground, as a list of mesh instances.
 
 use super::mesh::{self, MeshData};
-use super::{FrameState, RenderConfig, RenderError};
+use super::{RenderConfig, RenderError};
 use crate::model::{forward_kinematics, Data, Geometry, Model};
 use nalgebra::{Isometry3, Matrix3, Matrix4, Point3, Translation3, UnitQuaternion, Vector3};
 use std::path::Path;
+
+/// What one frame shows: the state of the run at time `t`.
+#[derive(Debug, Clone, PartialEq, Default, serde::Serialize, serde::Deserialize)]
+pub struct FrameState {
+    /// Simulated time, s (shown in the overlay).
+    pub t: f64,
+    /// Joint positions, rad; length = the model's number of joints.
+    pub q: Vec<f64>,
+    /// Position of the plate's face along world `x`, m (its normal is `+x`);
+    /// `None`: no plate drawn.
+    pub surface_x: Option<f64>,
+    /// Desired end-effector point `x_d`, world, m; `None`: no marker.
+    pub x_d: Option<[f64; 3]>,
+    /// Modified reference `x_r`, world, m; `None`: no marker.
+    pub x_r: Option<[f64; 3]>,
+    /// Sensed contact force at the end effector, world, N; drawn as an arrow
+    /// from the end effector, `force_scale` m/N long.
+    pub force: [f64; 3],
+}
 
 /// Mesh slots of the built-in primitives; loaded mesh files follow.
 pub(crate) const CUBE: usize = 0;
