@@ -142,6 +142,8 @@ fn run(
 }
 
 fn main() {
+    // Before any thread starts (it sets an environment variable).
+    adpsim::render::use_private_runtime_dir();
     let frames: usize = std::env::var("ADPSIM_BENCH_FRAMES")
         .ok()
         .and_then(|v| v.parse().ok())

@@ -846,8 +846,23 @@ fn adpsim_run(out: &Path, extra: &[&str]) -> std::process::Output {
         .arg("--video")
         .arg("--out")
         .arg(out)
+        // As on a server or in a container: no session, no runtime directory.
+        .env_remove("XDG_RUNTIME_DIR")
         .output()
         .unwrap()
+}
+
+/// Mesa's Vulkan device-selection layer, where installed, probes for a
+/// Wayland display, and libwayland complains on stderr when there is no
+/// `XDG_RUNTIME_DIR`; [`adpsim::render::use_private_runtime_dir`] at the
+/// start of `main` keeps it quiet. (Only exercised where that layer is
+/// installed, i.e. with Mesa's Vulkan drivers.)
+fn assert_no_wayland_probe_noise(stderr: &str) {
+    assert!(
+        !stderr.contains("XDG_RUNTIME_DIR"),
+        "Mesa's Wayland probe reached stderr (main must call \
+         adpsim::render::use_private_runtime_dir() before any thread starts):\n{stderr}"
+    );
 }
 
 fn summary_json(dir: &Path) -> serde_json::Value {
@@ -874,6 +889,7 @@ fn cli_run_writes_the_video() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{stderr}");
     assert!(stderr.contains("rendering with"), "{stderr}");
+    assert_no_wayland_probe_noise(&stderr);
 
     let frames = expected_frames(&dir, 25.0);
     assert_eq!(frames, 5, "0.2 s at 25 frames/s");

@@ -20,6 +20,8 @@
 //!   [`VideoWriter::finish`].
 //! - [`FrameSink`]: PNG writing and/or video encoding on a second thread fed
 //!   through a bounded channel, so they overlap with the simulation.
+//! - [`use_private_runtime_dir`]: keeps Mesa's Wayland probe off stderr on
+//!   machines without `XDG_RUNTIME_DIR`; for `main`, before threads start.
 //!
 //! Conventions: world frame = the URDF root frame, SI units (m, N, s);
 //! colours are RGBA in 0–1, written to the image as given (no sRGB
@@ -27,8 +29,10 @@
 //! `(128, 128, 128, 255)`.
 
 mod config;
+mod runtime_dir;
 
 pub use config::{CameraKind, RenderConfig, BACKEND_NAMES};
+pub use runtime_dir::use_private_runtime_dir;
 
 #[cfg(feature = "render")]
 mod camera;
