@@ -811,7 +811,10 @@ fn config_defaults_from_json() {
     assert!(serde_json::from_str::<RenderConfig>(r#"{"widht": 640}"#).is_err());
     // The same struct is a scenario's `[render]` table.
     let cfg: RenderConfig = toml::from_str("camera = \"top_down\"\nbackends = \"gl\"").unwrap();
-    assert_eq!((cfg.camera, cfg.backends.as_str()), (CameraKind::TopDown, "gl"));
+    assert_eq!(
+        (cfg.camera, cfg.backends.as_str()),
+        (CameraKind::TopDown, "gl")
+    );
     assert!(toml::from_str::<RenderConfig>("camera = \"side\"").is_err());
 }
 

@@ -242,7 +242,10 @@ mod tests {
         assert_eq!(key(|c| c.fps = 0.0), "fps");
         assert_eq!(key(|c| c.fps = f64::NAN), "fps");
         assert_eq!(key(|c| c.force_scale = -1.0), "force_scale");
-        assert_eq!(key(|c| c.force_max_length = f64::INFINITY), "force_max_length");
+        assert_eq!(
+            key(|c| c.force_max_length = f64::INFINITY),
+            "force_max_length"
+        );
         assert_eq!(key(|c| c.msaa = 2), "msaa");
         assert_eq!(key(|c| c.view_radius = Some(0.0)), "view_radius");
         assert_eq!(key(|c| c.backends = "glide".into()), "backends");
@@ -258,7 +261,10 @@ mod tests {
             ("vk", BackendChoice::Only(vec![Vulkan])),
             ("GL, vulkan", BackendChoice::Only(vec![Gl, Vulkan])),
             ("gles,opengl", BackendChoice::Only(vec![Gl, Gl])),
-            ("metal,mtl,dx12,d3d12", BackendChoice::Only(vec![Metal, Metal, Dx12, Dx12])),
+            (
+                "metal,mtl,dx12,d3d12",
+                BackendChoice::Only(vec![Metal, Metal, Dx12, Dx12]),
+            ),
         ] {
             assert_eq!(parse_backends("backends", text), Ok(want), "{text:?}");
         }
@@ -266,7 +272,9 @@ mod tests {
             let e = parse_backends("backends", bad).unwrap_err();
             assert_eq!(e.key, "backends");
             let msg = e.to_string();
-            for name in ["auto", "all", "vulkan", "vk", "gl", "gles", "opengl", "metal", "dx12"] {
+            for name in [
+                "auto", "all", "vulkan", "vk", "gl", "gles", "opengl", "metal", "dx12",
+            ] {
                 assert!(msg.contains(name), "{msg} lacks {name}");
             }
         }
@@ -285,6 +293,9 @@ mod tests {
         let e = "side".parse::<CameraKind>().unwrap_err();
         assert_eq!(e.key, "camera");
         let msg = e.to_string();
-        assert!(msg.contains("perspective") && msg.contains("top_down"), "{msg}");
+        assert!(
+            msg.contains("perspective") && msg.contains("top_down"),
+            "{msg}"
+        );
     }
 }

@@ -71,6 +71,7 @@ pub enum RenderError {
 }
 
 impl RenderError {
+    /// An [`Io`](RenderError::Io) error about `path`.
     pub(crate) fn io(path: &std::path::Path, source: std::io::Error) -> Self {
         RenderError::Io {
             path: path.display().to_string(),

@@ -8,14 +8,18 @@ use std::path::Path;
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub(crate) struct Vertex {
+    /// Position, mesh frame.
     pub pos: [f32; 3],
+    /// Outward unit normal, mesh frame.
     pub normal: [f32; 3],
 }
 
 /// An indexed triangle list, counter-clockwise seen from outside.
 #[derive(Debug, Clone, Default)]
 pub(crate) struct MeshData {
+    /// The vertices.
     pub vertices: Vec<Vertex>,
+    /// Three indices into `vertices` per triangle.
     pub indices: Vec<u32>,
 }
 

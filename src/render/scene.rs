@@ -26,10 +26,14 @@ pub struct FrameState {
     pub force: [f64; 3],
 }
 
-/// Mesh slots of the built-in primitives; loaded mesh files follow.
+// Mesh slots of the built-in primitives; loaded mesh files follow.
+/// Slot of the unit cube ([`mesh::cube`]).
 pub(crate) const CUBE: usize = 0;
+/// Slot of the unit cylinder ([`mesh::cylinder`]).
 pub(crate) const CYLINDER: usize = 1;
+/// Slot of the unit sphere ([`mesh::sphere`]).
 pub(crate) const SPHERE: usize = 2;
+/// Slot of the unit cone ([`mesh::cone`]).
 pub(crate) const CONE: usize = 3;
 
 /// Colour of the desired-point marker `x_d` (green).
@@ -71,8 +75,11 @@ pub(crate) enum Pass {
 /// One instance to draw.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Item {
+    /// Mesh slot.
     pub mesh: usize,
+    /// The pass that draws it.
     pub pass: Pass,
+    /// Its transform and colour.
     pub inst: InstanceRaw,
 }
 

@@ -46,21 +46,18 @@ pub struct VideoInfo {
 /// Frames go to a temporary file `.<name>.partial` in the same folder, which
 /// [`finish`](VideoWriter::finish) renames to the final name; a writer
 /// dropped without `finish` removes it, so no half-written video is left.
-/// The muxer keeps the encoded frames in memory until `finish` (a few MB per
-/// minute at the default bit rate).
+/// The muxer keeps the encoded frames in memory until `finish` (about the
+/// size of the final file).
 ///
 /// Encoder settings: openh264's quality rate control at the target bit rate
 /// with frame skipping allowed (a skipped frame is counted in
 /// [`VideoInfo::skipped_frames`] and the previous one stays on screen),
 /// `max_frame_rate = fps`, an IDR frame every 2 s, QP 4–36, BT.601
 /// limited-range colour (matching openh264's RGB → YUV conversion),
-/// low complexity, one encoder thread. Low complexity makes a frame
-/// (RGBA → YUV included) about 0.5 ms cheaper at 640×480 (3.4 instead of
-/// 3.9 ms) and 0.8 ms at 1280×720 (9.1 instead of 9.9 ms) on a 2-core
-/// Xeon, for a file about 5 % larger at the same picture quality (every
-/// frame of the tests decodes to ≥ 30 dB PSNR). openh264's automatic
-/// threading does not speed up these single-slice frames, so one thread it
-/// is: no extra threads competing with the renderer's.
+/// low complexity (cheaper frames for a slightly larger file at the same
+/// picture quality), one encoder thread (openh264's automatic threading
+/// does not speed up these single-slice frames, and extra threads would
+/// compete with the renderer's).
 pub struct VideoWriter {
     encoder: Encoder,
     muxer: Option<muxide::api::Muxer<BufWriter<File>>>,

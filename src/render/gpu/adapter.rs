@@ -28,8 +28,11 @@ pub struct AdapterSummary {
 
 /// The opened device, its queue, and the validation errors it reports.
 pub(super) struct Gpu {
+    /// The device every resource is created on.
     pub device: wgpu::Device,
+    /// Its queue.
     pub queue: wgpu::Queue,
+    /// What was opened, MSAA sample count included.
     pub summary: AdapterSummary,
     /// Uncaptured errors, collected by the device's callback (which may run
     /// on any thread) and turned into a [`RenderError::Gpu`] by

@@ -10,14 +10,19 @@ use wgpu::util::DeviceExt;
 /// Where one mesh lies in the shared buffers.
 #[derive(Debug, Clone, Copy)]
 pub(super) struct MeshRange {
+    /// First index in the index buffer.
     pub first_index: u32,
+    /// Number of indices.
     pub index_count: u32,
+    /// Offset added to each index: the mesh's first vertex.
     pub base_vertex: i32,
 }
 
 /// Every mesh of the scene, uploaded once.
 pub(super) struct MeshBuffers {
+    /// Every mesh's vertices, one after the other.
     pub vertex: wgpu::Buffer,
+    /// Every mesh's indices, relative to its own first vertex.
     pub index: wgpu::Buffer,
     /// Indexed by the scene's mesh slots.
     pub ranges: Vec<MeshRange>,
@@ -83,6 +88,7 @@ const INITIAL_INSTANCES: usize = 256;
 
 /// The per-instance vertex buffer and this frame's instances.
 pub(super) struct InstanceBuffer {
+    /// Per-instance vertex buffer (slot 1).
     pub buf: wgpu::Buffer,
     /// Instances `buf` holds.
     cap: usize,
@@ -91,6 +97,7 @@ pub(super) struct InstanceBuffer {
 }
 
 impl InstanceBuffer {
+    /// A buffer for `INITIAL_INSTANCES` instances.
     pub fn new(device: &wgpu::Device) -> InstanceBuffer {
         InstanceBuffer {
             buf: create_instance_buffer(device, INITIAL_INSTANCES),

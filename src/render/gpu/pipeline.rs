@@ -38,9 +38,13 @@ impl Globals {
 
 /// The pipelines and the bind group of the uniforms they read.
 pub(super) struct Pipelines {
+    /// Opaque triangles, depth written.
     pub opaque: wgpu::RenderPipeline,
+    /// The ground grid's line list, depth written.
     pub lines: wgpu::RenderPipeline,
+    /// Alpha-blended triangles, depth tested only.
     pub translucent: wgpu::RenderPipeline,
+    /// The uniforms (group 0) every pipeline reads.
     pub bind_group: wgpu::BindGroup,
 }
 

@@ -7,9 +7,11 @@ use super::{COLOR_FORMAT, DEPTH_FORMAT};
 pub(super) struct Targets {
     /// Single-sampled colour: drawn into directly, or the MSAA resolve target.
     pub color_tex: wgpu::Texture,
+    /// View of `color_tex`.
     pub color_view: wgpu::TextureView,
     /// Multisampled colour, when MSAA is on.
     pub msaa_view: Option<wgpu::TextureView>,
+    /// Depth buffer, as many samples as the colour target drawn into.
     pub depth_view: wgpu::TextureView,
     /// `padded_row × height` bytes, mapped to copy the image out.
     pub readback: wgpu::Buffer,
