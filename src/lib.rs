@@ -52,7 +52,6 @@ pub mod control;
 pub mod experiment;
 pub mod model;
 pub mod plant;
-#[cfg(feature = "render")]
 pub mod render;
 pub mod scenario;
 pub mod setup;

@@ -321,7 +321,7 @@ fn missing_backend_is_an_error_not_a_panic() {
     };
     assert!(matches!(
         Renderer::new(&model(), &bogus),
-        Err(RenderError::Config(_))
+        Err(RenderError::Config(e)) if e.key == "backends"
     ));
 }
 
@@ -339,7 +339,7 @@ fn bad_frames_are_errors() {
     assert!(r.render(&frame(&[0.1, 0.2])).is_ok());
     assert!(matches!(
         Renderer::new(&model(), &small(0, 32)),
-        Err(RenderError::Config(_))
+        Err(RenderError::Config(e)) if e.key == "width"
     ));
 }
 
@@ -809,6 +809,13 @@ fn config_defaults_from_json() {
         serde_json::from_str(r#"{"camera": "top_down", "width": 640}"#).unwrap();
     assert_eq!(cfg.camera, CameraKind::TopDown);
     assert!(serde_json::from_str::<RenderConfig>(r#"{"widht": 640}"#).is_err());
+    // The same struct is a scenario's `[render]` table.
+    let cfg: RenderConfig = toml::from_str("camera = \"top_down\"\nbackends = \"gl\"").unwrap();
+    assert_eq!(
+        (cfg.camera, cfg.backends.as_str()),
+        (CameraKind::TopDown, "gl")
+    );
+    assert!(toml::from_str::<RenderConfig>("camera = \"side\"").is_err());
 }
 
 #[test]
@@ -842,8 +849,23 @@ fn adpsim_run(out: &Path, extra: &[&str]) -> std::process::Output {
         .arg("--video")
         .arg("--out")
         .arg(out)
+        // As on a server or in a container: no session, no runtime directory.
+        .env_remove("XDG_RUNTIME_DIR")
         .output()
         .unwrap()
+}
+
+/// Mesa's Vulkan device-selection layer, where installed, probes for a
+/// Wayland display, and libwayland complains on stderr when there is no
+/// `XDG_RUNTIME_DIR`; [`adpsim::render::use_private_runtime_dir`] at the
+/// start of `main` keeps it quiet. (Only exercised where that layer is
+/// installed, i.e. with Mesa's Vulkan drivers.)
+fn assert_no_wayland_probe_noise(stderr: &str) {
+    assert!(
+        !stderr.contains("XDG_RUNTIME_DIR"),
+        "Mesa's Wayland probe reached stderr (main must call \
+         adpsim::render::use_private_runtime_dir() before any thread starts):\n{stderr}"
+    );
 }
 
 fn summary_json(dir: &Path) -> serde_json::Value {
@@ -870,6 +892,7 @@ fn cli_run_writes_the_video() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "{stderr}");
     assert!(stderr.contains("rendering with"), "{stderr}");
+    assert_no_wayland_probe_noise(&stderr);
 
     let frames = expected_frames(&dir, 25.0);
     assert_eq!(frames, 5, "0.2 s at 25 frames/s");

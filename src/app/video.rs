@@ -4,8 +4,8 @@
 
 use super::AppError;
 use crate::model::Model;
-use crate::render::{CameraKind, FrameSink, FrameState, RenderConfig, Renderer};
-use crate::scenario::{RenderSection, Scenario};
+use crate::render::{FrameSink, FrameState, Renderer};
+use crate::scenario::Scenario;
 use crate::sim::Record;
 use serde::Serialize;
 use std::path::Path;
@@ -28,23 +28,6 @@ pub struct RenderReport {
     pub frames_per_second: f64,
 }
 
-/// The renderer settings of a scenario's `[render]` section.
-pub fn render_config(r: &RenderSection) -> RenderConfig {
-    RenderConfig {
-        width: r.width,
-        height: r.height,
-        fps: r.fps,
-        camera: if r.camera == "top_down" {
-            CameraKind::TopDown
-        } else {
-            CameraKind::Perspective
-        },
-        force_scale: r.force_scale,
-        backends: r.backends.clone(),
-        ..RenderConfig::default()
-    }
-}
-
 /// Render `record` into `out/frames/` (if `frames`) and `out/video.mp4`
 /// (if `video`), with a progress bar on a terminal.
 pub fn render_record(
@@ -55,9 +38,12 @@ pub fn render_record(
     frames: bool,
     video: bool,
 ) -> Result<RenderReport, AppError> {
-    let cfg = render_config(&s.render);
+    let cfg = &s.render;
     let start = std::time::Instant::now();
-    let mut renderer = Renderer::new(model, &cfg)?;
+    let mut renderer = Renderer::new(model, cfg)?;
+    for w in renderer.warnings() {
+        eprintln!("adpsim render: warning: {w}");
+    }
     eprintln!(
         "rendering with {} ({}, {})",
         renderer.adapter().name,

@@ -15,8 +15,7 @@ pub mod sections;
 
 pub use error::ScenarioError;
 pub use sections::{
-    ControllerKind, ControllerSection, OutputSection, RenderSection, RobotSection, SurfaceSection,
-    TimingSection,
+    ControllerKind, ControllerSection, OutputSection, RobotSection, SurfaceSection, TimingSection,
 };
 
 use crate::config::InvalidSetting;
@@ -26,6 +25,7 @@ use crate::control::inner::{ComputedTorqueConfig, CriticConfig};
 use crate::control::outer::FixedAdmittanceConfig;
 use crate::control::{OpenLoopConfig, ReferenceConfig};
 use crate::plant::{ActuatorConfig, AnalyticConfig, RapierConfig, SensorConfig};
+use crate::render::RenderConfig;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -71,7 +71,7 @@ pub struct Scenario {
     /// What to write.
     pub output: OutputSection,
     /// Frames and video.
-    pub render: RenderSection,
+    pub render: RenderConfig,
 }
 
 impl Default for Scenario {
@@ -95,7 +95,7 @@ impl Default for Scenario {
             sensor: SensorConfig::default(),
             actuator: ActuatorConfig::default(),
             output: OutputSection::default(),
-            render: RenderSection::default(),
+            render: RenderConfig::default(),
         }
     }
 }
@@ -144,7 +144,7 @@ impl Scenario {
     /// (sizes of `q0`, joint limits, reach) need the URDF: see
     /// [`crate::setup::load_model`].
     pub fn validate(&self) -> Result<(), ScenarioError> {
-        let sections: [(&str, Result<(), InvalidSetting>); 17] = [
+        let sections: [(&str, Result<(), InvalidSetting>); 18] = [
             ("robot", self.robot.validate()),
             ("timing", self.timing.validate()),
             ("surface", self.surface.validate()),
@@ -165,6 +165,7 @@ impl Scenario {
             ("sensor", self.sensor.validate()),
             ("actuator", self.actuator.validate()),
             ("output", self.output.validate()),
+            ("render", self.render.validate()),
         ];
         for (name, result) in sections {
             result.map_err(|e| ScenarioError::from(e.in_section(name)))?;

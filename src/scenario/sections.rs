@@ -219,34 +219,3 @@ impl OutputSection {
         check_count("weight_log_every", self.weight_log_every, 0, 1_000_000)
     }
 }
-
-/// `[render]`: frames and video (`adpsim run --render/--video`, `reproduce`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct RenderSection {
-    /// Image width, pixels (even). Default 1280.
-    pub width: u32,
-    /// Image height, pixels (even). Default 720.
-    pub height: u32,
-    /// Frames per second of simulated time, also the video's rate. Default 50.
-    pub fps: f64,
-    /// `perspective` (default) or `top_down`.
-    pub camera: String,
-    /// Force arrow length per newton, m/N. Default 5.
-    pub force_scale: f64,
-    /// Graphics backends: `auto` (default), `all`, `gl`, `vulkan`, …
-    pub backends: String,
-}
-
-impl Default for RenderSection {
-    fn default() -> Self {
-        Self {
-            width: 1280,
-            height: 720,
-            fps: 50.0,
-            camera: "perspective".into(),
-            force_scale: 5.0,
-            backends: "auto".into(),
-        }
-    }
-}
