@@ -180,3 +180,161 @@ fn scenario_prints_what_run_accepts() {
     let s = adpsim::scenario::Scenario::from_toml_str(&text, &[]).unwrap();
     assert_eq!(s, adpsim::scenario::Scenario::default());
 }
+
+/// Run the binary; `(exit code, stderr)`.
+fn run_args(args: &[&str]) -> (Option<i32>, String) {
+    let out = adpsim().args(args).output().unwrap();
+    (
+        out.status.code(),
+        String::from_utf8_lossy(&out.stderr).to_string(),
+    )
+}
+
+#[test]
+fn every_command_reports_bad_input_by_name_and_writes_nothing() {
+    let dir = tmp("errors");
+    std::fs::create_dir_all(&dir).unwrap();
+    let bad_urdf = dir.join("bad.urdf");
+    std::fs::write(&bad_urdf, "<robot name='x'><link name='a'/>").unwrap();
+    let malformed = dir.join("malformed.toml");
+    std::fs::write(&malformed, "[timing\nduration = ").unwrap();
+    let urdf_set = format!("robot.urdf=\"{}\"", bad_urdf.display());
+    let malformed_s = malformed.display().to_string();
+    let out = dir.join("out");
+    let out_s = out.display().to_string();
+    // (arguments, a piece of the message that names the problem)
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (vec!["run", "--set", &urdf_set, "--out", &out_s], "bad.urdf"),
+        (
+            vec!["run", "--set", "timing.duration=-1", "--out", &out_s],
+            "timing.duration",
+        ),
+        (vec!["run", &malformed_s, "--out", &out_s], "line"),
+        (
+            vec!["compare", "--set", "surface.stiffness=-1", "--out", &out_s],
+            "surface.stiffness",
+        ),
+        (
+            vec!["demo", "--duration=-1", "--out", &out_s],
+            "timing.duration",
+        ),
+        (
+            vec![
+                "reproduce",
+                "--no-video",
+                "--set",
+                "learning.eps=0",
+                "--out",
+                &out_s,
+            ],
+            "learning.eps",
+        ),
+        (
+            vec![
+                "sweep",
+                "sweeps/surface_stiffness.toml",
+                "--shard",
+                "3/2",
+                "--out",
+                &out_s,
+            ],
+            "--shard 3/2",
+        ),
+        (
+            vec!["merge", "/no/such/shard", "--out", &out_s],
+            "/no/such/shard",
+        ),
+    ];
+    for (args, names) in cases {
+        let (code, err) = run_args(&args);
+        assert_eq!(code, Some(1), "{args:?}: {err}");
+        let msg = err
+            .lines()
+            .find(|l| l.starts_with("error: "))
+            .unwrap_or_else(|| panic!("{args:?}: no error line in {err}"));
+        assert!(msg.contains(names), "{args:?} should name `{names}`: {err}");
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+        assert!(!out.exists(), "{args:?} left an output folder");
+    }
+}
+
+#[test]
+fn reproduce_writes_its_report_with_every_claim() {
+    let dir = tmp("reproduce");
+    let out = adpsim()
+        .args(["reproduce", "--plant", "analytic", "--no-video", "--out"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let rep: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("reproduce.json")).unwrap()).unwrap();
+    assert_eq!(rep["plant"], "analytic");
+    let labels: Vec<&str> = rep["runs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r[0].as_str().unwrap())
+        .collect();
+    assert_eq!(labels, ["opt", "pro", "pro-contact"]);
+    for (_, b) in rep["baselines"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|b| (b[0].clone(), b[1].clone()))
+    {
+        assert!(b.get("Ok").is_some(), "a baseline failed: {b}");
+    }
+    // Every claim of the table, with the verdict the findings record: the
+    // Sec. 4.2 facts hold, Fig. 6's (a learnt gain beats K_e^opt) does not.
+    let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    let rows: Vec<&str> = md
+        .lines()
+        .filter(|l| l.starts_with("| Fig.") || l.starts_with("| law"))
+        .collect();
+    let expect = [
+        ("a large transient while the weights are untrained", "yes"),
+        ("tracking error reduced to an acceptable range", "yes"),
+        ("the modified trajectory departs from the reference", "yes"),
+        ("the actual trajectory follows the modified one", "yes"),
+        ("the torques stay inside ±6 N·m", "yes"),
+        ("the weights settle to constants", "yes"),
+        ("the penetration is x0 (1 − 1/√2)", "yes"),
+        ("with K_e^pro the cost (9) is smaller", "**no**"),
+        (
+            "with K_e^pro the tracking error x − x_d is smaller",
+            "**no**",
+        ),
+        ("with K_e^pro-contact the cost (9) is smaller", "**no**"),
+        (
+            "with K_e^pro-contact the tracking error x − x_d is smaller",
+            "**no**",
+        ),
+    ];
+    assert_eq!(rows.len(), expect.len(), "{md}");
+    for (claim, verdict) in expect {
+        let row = rows
+            .iter()
+            .find(|r| r.contains(claim))
+            .unwrap_or_else(|| panic!("no row for `{claim}` in {md}"));
+        assert!(row.trim_end().ends_with(&format!("| {verdict} |")), "{row}");
+    }
+    let claims = rep["claims"].as_array().unwrap();
+    assert_eq!(claims.len(), expect.len());
+    for f in ["fig4_tracking.png", "fig5_control.png", "fig6_gains.png"] {
+        assert!(dir.join(f).is_file(), "{f}");
+    }
+    for d in [
+        "opt",
+        "pro",
+        "pro-contact",
+        "baselines/computed_torque",
+        "baselines/fixed_admittance",
+    ] {
+        assert!(dir.join(d).join("summary.json").is_file(), "{d}");
+    }
+}

@@ -215,7 +215,10 @@ impl Model {
             path: path.display().to_string(),
             message: e.to_string(),
         })?;
-        urdf::build(&text, path.parent())
+        urdf::build(&text, path.parent()).map_err(|e| ModelError::InFile {
+            path: path.display().to_string(),
+            source: Box::new(e),
+        })
     }
 
     /// Per-joint actuator bound `A` from the URDF effort limits, N·m; joints

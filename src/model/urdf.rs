@@ -7,7 +7,16 @@ use std::path::Path;
 
 /// Everything that can be wrong with a robot description.
 #[derive(Debug, Clone, thiserror::Error, PartialEq)]
+#[non_exhaustive]
 pub enum ModelError {
+    /// Any of the others, in a named file.
+    #[error("URDF `{path}`: {source}")]
+    InFile {
+        /// The file.
+        path: String,
+        /// What is wrong in it.
+        source: Box<ModelError>,
+    },
     /// The file could not be read.
     #[error("cannot read URDF file `{path}`: {message}")]
     Io {
@@ -17,7 +26,7 @@ pub enum ModelError {
         message: String,
     },
     /// Not well-formed XML, or not a URDF document.
-    #[error("URDF is not valid: {message}")]
+    #[error("not a valid URDF document: {message}")]
     Parse {
         /// The parser's message.
         message: String,
