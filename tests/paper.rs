@@ -15,7 +15,7 @@ fn paper_run(kind: PlantKind) -> TaskRun {
 }
 
 /// The reference `x_d = x_start e^(U_d t)` reaches the face `x0` at
-/// `t_c = ln(x0 / x_start) / U_d` (= 2 ln(0.3 / 0.0367) = 4.2019 s).
+/// `t_c = ln(x0 / x_start) / U_d` (= 2 ln(0.3 / 0.0367) = 4.2020 s).
 fn contact_time(s: &Scenario) -> f64 {
     (s.surface.x0 / s.reference.x_start).ln() / s.reference.u_d
 }
@@ -44,7 +44,7 @@ fn check_paper_facts(kind: PlantKind, sum: &Summary) {
     // below); at the approach speed |U_d| x0 = 18.4 mm/s a lag of 0.2 mm
     // is 11 ms, so first contact is within 10 ms of t_c.
     let tc = contact_time(&s);
-    assert!((tc - 4.2019).abs() < 1e-4, "{tc}");
+    assert!((tc - 4.2020).abs() < 1e-4, "{tc}");
     let onset = sum.contact_onset_s.expect("the arm reaches the surface");
     assert!(
         (onset - tc).abs() <= 0.010,
