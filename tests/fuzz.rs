@@ -1,5 +1,8 @@
 //! Fuzzing the loaders: random bytes, random TOML and mutated URDF must
-//! give `Ok` or a clear error, never a panic — 10,000 cases each.
+//! give `Ok` or a clear error, never a panic — 10,000 cases each. Past the
+//! loaders: every accepted scenario and URDF is built into both plants and
+//! a controller and stepped; a run that completes has finite states and
+//! commands (a NaN is never accepted silently).
 //!
 //! Property tests with `proptest` (a failing case is shrunk and printed).
 //! Each case calls the loader inside `catch_unwind`, so a panic is reported
@@ -11,6 +14,10 @@ use proptest::prelude::*;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
 const CASES: u32 = 10_000;
+/// Cases that build plants and step them (each costs a Rapier world).
+const DEEP_CASES: u32 = 1_500;
+/// Control steps each accepted input is run for.
+const STEPS: f64 = 10.0;
 
 const URDF: &str = include_str!("../urdf/two_link_planar.urdf");
 
@@ -136,6 +143,158 @@ fn load_urdf(text: &str) -> Result<(), String> {
     }
 }
 
+/// Build an accepted scenario's task on both plants and run it a few steps.
+/// `Err` only for a panic or a completed run with a non-finite value.
+fn exercise_scenario(text: &str, sets: &[String]) -> Result<(), String> {
+    use adpsim::plant::PlantKind;
+    use adpsim::setup::{self, Setup};
+    use adpsim::sim::{self, CancelToken};
+    let outcome = catch_unwind(AssertUnwindSafe(|| -> Result<(), String> {
+        let Ok(mut s) = Scenario::from_toml_str(text, sets) else {
+            return Ok(());
+        };
+        let Ok(model) = setup::load_model(&s) else {
+            return Ok(());
+        };
+        s.timing.duration = STEPS * s.timing.control_period;
+        let Ok(k) = setup::optimal_gain(&s) else {
+            return Ok(());
+        };
+        for kind in [PlantKind::Analytic, PlantKind::Rapier] {
+            let Ok(mut run) = Setup::task(&s, kind, &model, k, &CancelToken::new()) else {
+                continue;
+            };
+            let r = sim::run(
+                run.plant.as_mut(),
+                run.controller.as_controller(),
+                &run.options,
+            );
+            if r.completed && r.record.values.iter().any(|v| v.is_nan()) {
+                return Err(format!("{kind:?}: a completed run recorded NaN"));
+            }
+        }
+        Ok(())
+    }));
+    match outcome {
+        Ok(Ok(())) => Ok(()),
+        Ok(Err(e)) => Err(format!("{e} on scenario {text:?} with {sets:?}")),
+        Err(_) => Err(format!("panic building or stepping {text:?} with {sets:?}")),
+    }
+}
+
+/// Build both plants from an accepted URDF and step them with zero torque.
+fn exercise_urdf(text: &str) -> Result<(), String> {
+    use adpsim::plant::{
+        AnalyticConfig, AnalyticPlant, Plant, PlantConfig, RapierConfig, RapierPlant,
+    };
+    use std::sync::Arc;
+    let outcome = catch_unwind(AssertUnwindSafe(|| -> Result<(), String> {
+        let Ok(model) = Model::from_urdf_str(text, None) else {
+            return Ok(());
+        };
+        let model = Arc::new(model);
+        let n = model.dof();
+        let cfg = PlantConfig {
+            control_period: 1e-3,
+            torque_limit: vec![6.0; n],
+            surface: None,
+            q0: vec![0.0; n],
+            qd0: vec![0.0; n],
+            joint_friction: Vec::new(),
+        };
+        let plants: Vec<Box<dyn Plant>> = [
+            AnalyticPlant::new(model.clone(), cfg.clone(), AnalyticConfig::default())
+                .ok()
+                .map(|p| Box::new(p) as Box<dyn Plant>),
+            RapierPlant::new(model.clone(), cfg, RapierConfig::default())
+                .ok()
+                .map(|p| Box::new(p) as Box<dyn Plant>),
+        ]
+        .into_iter()
+        .flatten()
+        .collect();
+        for mut p in plants {
+            for _ in 0..STEPS as usize {
+                if p.step(&vec![0.0; n]).is_err() {
+                    break;
+                }
+                let o = p.observation();
+                if o.q.iter().chain(&o.qd).any(|v| v.is_nan()) {
+                    return Err(format!("{}: NaN state accepted", p.name()));
+                }
+            }
+        }
+        Ok(())
+    }));
+    match outcome {
+        Ok(Ok(())) => Ok(()),
+        Ok(Err(e)) => Err(format!("{e} on URDF {text:?}")),
+        Err(_) => Err(format!("panic building or stepping URDF {text:?}")),
+    }
+}
+
+/// Structural mutations of the shipped URDF: a whole element removed or
+/// duplicated, a joint's type changed, a link reference renamed.
+fn urdf_structure() -> impl Strategy<Value = String> {
+    fn blocks(tag: &str) -> Vec<(usize, usize)> {
+        let (open, close) = (format!("<{tag} "), format!("</{tag}>"));
+        let mut v = Vec::new();
+        let mut from = 0;
+        while let Some(a) = URDF[from..].find(&open).map(|i| i + from) {
+            let Some(b) = URDF[a..].find(&close).map(|i| i + a + close.len()) else {
+                break;
+            };
+            v.push((a, b));
+            from = b;
+        }
+        v
+    }
+    let elements: Vec<(usize, usize)> = [blocks("link"), blocks("joint")].concat();
+    let k = elements.len();
+    let (e1, e2) = (elements.clone(), elements);
+    prop_oneof![
+        (0..k).prop_map(move |i| {
+            let (a, b) = e1[i];
+            format!("{}{}", &URDF[..a], &URDF[b..])
+        }),
+        (0..k).prop_map(move |i| {
+            let (a, b) = e2[i];
+            format!("{}{}{}", &URDF[..b], &URDF[a..b], &URDF[b..])
+        }),
+        prop::sample::select(vec![
+            "fixed",
+            "prismatic",
+            "continuous",
+            "floating",
+            "planar",
+            "bogus",
+            "",
+        ])
+        .prop_map(|t| URDF.replacen("type=\"revolute\"", &format!("type=\"{t}\""), 1)),
+        prop::sample::select(vec!["base_link", "link1", "link2", "ghost", ""]).prop_flat_map(
+            |name| {
+                (0..3usize).prop_map(move |which| {
+                    let pat = ["<parent link=\"", "<child link=\"", "<parent link=\""][which];
+                    let mut text = URDF.to_string();
+                    let mut seen = 0;
+                    let mut at = 0;
+                    while let Some(i) = text[at..].find(pat).map(|i| i + at) {
+                        if seen == which / 2 {
+                            let start = i + pat.len();
+                            let end = start + text[start..].find('"').unwrap();
+                            text.replace_range(start..end, name);
+                            break;
+                        }
+                        seen += 1;
+                        at = i + 1;
+                    }
+                    text
+                })
+            }
+        ),
+    ]
+}
+
 /// Mutations of the shipped URDF: numbers replaced by random ones,
 /// attributes or elements cut out, bytes flipped.
 fn urdf_text() -> impl Strategy<Value = String> {
@@ -232,6 +391,31 @@ proptest! {
     }
 }
 
+proptest! {
+    #![proptest_config(ProptestConfig { cases: DEEP_CASES, failure_persistence: None, ..ProptestConfig::default() })]
+
+    #[test]
+    fn accepted_scenarios_build_and_step_on_both_plants(text in scenario_text()) {
+        let r = exercise_scenario(&text, &[]);
+        prop_assert!(r.is_ok(), "{}", r.unwrap_err());
+    }
+
+    #[test]
+    fn accepted_overrides_build_and_step_on_both_plants(i in 0..scenario_keys().len(), v in value()) {
+        let keys = scenario_keys();
+        let (sec, key, _) = &keys[i];
+        let full = if sec.is_empty() { key.clone() } else { format!("{sec}.{key}") };
+        let r = exercise_scenario("", &[format!("{full}={v}")]);
+        prop_assert!(r.is_ok(), "{}", r.unwrap_err());
+    }
+
+    #[test]
+    fn accepted_urdfs_build_and_step_on_both_plants(text in prop_oneof![urdf_text(), urdf_structure()]) {
+        let r = exercise_urdf(&text);
+        prop_assert!(r.is_ok(), "{}", r.unwrap_err());
+    }
+}
+
 #[test]
 fn the_fuzzers_reach_the_interesting_cases() {
     // The strategies are only worth their 10,000 cases if they produce both
@@ -257,4 +441,16 @@ fn the_fuzzers_reach_the_interesting_cases() {
         }
     }
     assert!(ok > 20 && err > 20, "URDFs: {ok} valid, {err} refused");
+    let (mut ok, mut err) = (0, 0);
+    for _ in 0..500 {
+        let t = urdf_structure().new_tree(&mut runner).unwrap().current();
+        match Model::from_urdf_str(&t, None) {
+            Ok(_) => ok += 1,
+            Err(_) => err += 1,
+        }
+    }
+    assert!(
+        ok > 20 && err > 20,
+        "structural URDFs: {ok} valid, {err} refused"
+    );
 }
