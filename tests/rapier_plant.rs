@@ -206,42 +206,39 @@ fn surface_needs_an_end_effector_sphere() {
     ));
 }
 
-// 2. Open loop against the analytic plant (RK4).
+// 2. Open loop against the analytic plant (RK4, 4 substeps: its error is
+// far below Rapier's). Rapier's solver iterations are substeps of a first-
+// order (symplectic Euler) integrator, so its error is first order in
+// h = control period / (substeps · iterations): halving h halves it.
 #[test]
-fn open_loop_matches_the_analytic_plant() {
-    let d = open_loop_max_diff(RapierConfig::default());
-    eprintln!("open loop, 2 s, substeps 1, 4 iterations: max |Δq| = {d:.3e} rad");
-    // Measured 3.7e-4 rad (the error is first order in the 0.25 ms solver substep).
-    assert!(d < 8e-4, "max joint-angle difference {d:e} rad");
-}
-
-/// The sweep behind the figures in the report (slow: `--ignored`).
-#[test]
-#[ignore]
-fn open_loop_sweep() {
-    for (substeps, iters) in [
-        (1, 1),
-        (1, 2),
-        (1, 4),
-        (1, 8),
-        (2, 1),
-        (2, 4),
-        (4, 1),
-        (4, 4),
-        (8, 1),
-    ] {
-        let rcfg = RapierConfig {
-            substeps,
-            solver_iterations: iters,
-            ..RapierConfig::default()
-        };
-        let d = open_loop_max_diff(rcfg);
-        let model = two_link();
-        let mut plant =
-            RapierPlant::new(model.clone(), config(&model, &Q0, &[0.0; 2], None), rcfg).unwrap();
-        let us = 1e6 * best_step_time(&mut plant, &|_, k| torque_profile(k as f64 * 1e-3));
-        eprintln!("substeps {substeps}, iterations {iters}: max |Δq| = {d:.3e} rad, {us:.1} µs per control step");
+fn open_loop_converges_to_the_analytic_plant_at_first_order() {
+    let errs: Vec<f64> = [1usize, 2, 4, 8]
+        .iter()
+        .map(|&substeps| {
+            open_loop_max_diff(RapierConfig {
+                substeps,
+                solver_iterations: 1,
+                ..RapierConfig::default()
+            })
+        })
+        .collect();
+    eprintln!("open loop, 2 s, h = 1, 1/2, 1/4, 1/8 ms: max |Δq| = {errs:?} rad");
+    for w in errs.windows(2) {
+        let ratio = w[0] / w[1];
+        // First order: 2, within the O(h²) term's share at these h.
+        assert!(
+            (1.7..2.3).contains(&ratio),
+            "error ratio {ratio} for h → h/2 ({errs:?})"
+        );
     }
+    // Iterations count as substeps: 1 substep × 4 iterations has the
+    // error of h = 0.25 ms, the same first-order constant, within 20 %.
+    let d = open_loop_max_diff(RapierConfig::default());
+    let expect = errs[2];
+    assert!(
+        (d / expect - 1.0).abs() < 0.2,
+        "1 × 4 iterations: {d:e} rad; 4 substeps × 1: {expect:e} rad"
+    );
 }
 
 // 3. Energy conservation with zero torque.
@@ -666,10 +663,11 @@ fn force_sensor_has_no_dropouts_in_contact() {
         );
         assert_eq!(plant.sensor_dropouts(), want_dropouts);
         assert_eq!(switches, 2, "contact should start and end once");
-        // The impact impulse accelerates the 10 g plate to the ball's speed:
-        // m v / dt ≈ 1.9 N over the first 1 ms step.
+        // The impact impulse accelerates the 10 g plate to the ball's speed
+        // (0.2 m/s, set above): m v / dt = 2 N over the first 1 ms step, less
+        // the little the arm slows in the step and the spring's share.
         assert!(
-            (impact_force - 0.01 * 0.194 / 1e-3).abs() < 0.2,
+            (impact_force - 0.01 * 0.2 / 1e-3).abs() < 0.2,
             "force at impact {impact_force}"
         );
         assert!(
@@ -723,56 +721,4 @@ fn same_inputs_give_bit_identical_trajectories() {
         }
         assert_eq!(x.force.x.to_bits(), y.force.x.to_bits());
     }
-}
-
-/// Wall time per control step, s: the best of 10 batches of 200 steps (the
-/// figure is noisy on a busy machine). `control(obs, k)` gives step k's torque.
-fn best_step_time(
-    plant: &mut RapierPlant,
-    control: &dyn Fn(&Observation, usize) -> [f64; 2],
-) -> f64 {
-    let mut best = f64::INFINITY;
-    let mut k = 0;
-    for _ in 0..10 {
-        let t0 = std::time::Instant::now();
-        for _ in 0..200 {
-            let tau = control(plant.observation(), k);
-            plant.step(&tau).unwrap();
-            k += 1;
-        }
-        best = best.min(t0.elapsed().as_secs_f64() / 200.0);
-    }
-    best
-}
-
-// 9. Cost per control step (reported, not asserted).
-#[test]
-fn cost_per_control_step() {
-    let model = two_link();
-    let mut plant = RapierPlant::new(
-        model.clone(),
-        config(&model, &Q0, &[0.0; 2], None),
-        RapierConfig::default(),
-    )
-    .unwrap();
-    let free = best_step_time(&mut plant, &|_, k| torque_profile(k as f64 * 1e-3));
-    let surface = Surface {
-        x0: 0.0367,
-        stiffness: 200.0,
-        damping: 0.1,
-    };
-    let q_ref = ik(surface.x0 - 0.01, 0.5);
-    let mut plant = RapierPlant::new(
-        model.clone(),
-        config(&model, &q_ref, &[0.0; 2], Some(surface)),
-        RapierConfig::default(),
-    )
-    .unwrap();
-    let contact = best_step_time(&mut plant, &|o, _| pd(o, q_ref, [0.0; 2], 400.0, 40.0));
-    assert!(plant.observation().contact);
-    eprintln!(
-        "cost per control step (1 substep, 4 iterations): free {:.1} µs, in contact {:.1} µs",
-        free * 1e6,
-        contact * 1e6
-    );
 }
