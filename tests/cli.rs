@@ -159,7 +159,10 @@ fn run_writes_its_files_and_a_bad_value_writes_nothing() {
     // No temporary files left behind.
     for e in std::fs::read_dir(&dir).unwrap() {
         let name = e.unwrap().file_name().to_string_lossy().to_string();
-        assert!(!name.contains(".tmp"), "{name}");
+        assert!(
+            !name.contains(".tmp") && !name.contains(".partial"),
+            "{name}"
+        );
     }
     let bad = tmp("bad-run");
     let out = adpsim()

@@ -808,3 +808,38 @@ fn a_second_ctrl_c_stops_a_sweeps_runs_in_progress_and_they_stay_to_do() {
     let csv = std::fs::read_to_string(out_dir.join("sweep.csv")).unwrap();
     assert_eq!(csv.lines().count(), 1, "header only: {csv}");
 }
+
+#[test]
+fn a_force_bias_shifts_the_contact_equilibrium_as_the_law_says() {
+    // Law (16) reads F + b: K1 x = −(F + b) − K2 x_d with F = G_E (x0 − x),
+    // so the equilibrium moves out of the surface by b / (G_E − K1). Both
+    // runs average over the same window, so what the prediction leaves out
+    // (x_d not yet 0, the tracking error) cancels in the difference.
+    let penetration = |sets: &[&str]| {
+        let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+        let s = Scenario::from_toml_str("", &sets).unwrap();
+        let m = adpsim::setup::load_model(&s).unwrap();
+        let k = adpsim::setup::optimal_gain(&s).unwrap();
+        let run = task::run_task(
+            &s,
+            PlantKind::Analytic,
+            &m,
+            k,
+            None,
+            &adpsim::sim::CancelToken::new(),
+            None,
+        )
+        .unwrap();
+        assert!(run.summary.completed);
+        (run.summary.steady_penetration_m, k, s.surface.stiffness)
+    };
+    let b = 0.002;
+    let (p0, k, g) = penetration(&[]);
+    let (pb, _, _) = penetration(&["sensor.bias=[0.002, 0.0, 0.0]"]);
+    let want = b / (g - k[0]);
+    let shift = p0 - pb;
+    assert!(
+        (shift / want - 1.0).abs() < 0.01,
+        "shift {shift} m, the law predicts {want} m"
+    );
+}
