@@ -99,7 +99,18 @@ fn parallel_sweep_equals_serial_and_shards_merge_to_the_whole() {
     )
     .unwrap();
     assert_eq!((o0.rows.len(), o1.rows.len()), (4, 4));
-    assert_eq!(merge(&[s0.clone(), s1.clone()], &merged).unwrap(), 8);
+    // One shard alone is not the sweep: merge says which runs are missing
+    // and writes nothing, unless told to write a partial table.
+    let e = merge(std::slice::from_ref(&s0), &merged, false).unwrap_err();
+    assert!(
+        e.to_string().contains("4 of 8 runs") && e.to_string().contains("runs 1, 3, 5, 7"),
+        "{e}"
+    );
+    assert!(!merged.join("sweep.csv").exists());
+    let part = merge(std::slice::from_ref(&s0), &merged, true).unwrap();
+    assert_eq!((part.rows, part.missing), (4, vec![1, 3, 5, 7]));
+    let whole = merge(&[s0.clone(), s1.clone()], &merged, false).unwrap();
+    assert_eq!((whole.rows, whole.missing.len()), (8, 0));
     assert_eq!(
         std::fs::read_to_string(merged.join("sweep.csv")).unwrap(),
         csv_a
@@ -152,6 +163,20 @@ fn a_bad_value_is_a_row_and_the_sweep_goes_on() {
     .unwrap();
     assert_eq!(o.rows.len(), 2);
     assert_eq!(o.rows[0].status, RunStatus::Error);
+    // A misspelt key fails the plan before any run, naming the key.
+    let typo: SweepFile = toml::from_str(
+        "name = \"t\"\nplant = \"analytic\"\n[grid]\n\"surface.stifness\" = [1.0]\n",
+    )
+    .unwrap();
+    let e = run_sweep(
+        &typo,
+        &tmp("typo"),
+        opts(1, (0, 1)),
+        &AtomicBool::new(false),
+        &adpsim::sim::CancelToken::new(),
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("surface.stiffness"), "{e}");
     assert!(
         o.rows[0].message.contains("surface.stiffness"),
         "{}",

@@ -124,6 +124,9 @@ enum Command {
         /// Output folder for the merged sweep.csv.
         #[arg(long)]
         out: PathBuf,
+        /// Write what is there even when runs of the sweep are missing.
+        #[arg(long)]
+        partial: bool,
     },
     /// Print the default scenario (the paper's values) as TOML.
     Scenario,
@@ -335,6 +338,11 @@ fn dispatch(cli: Cli) -> Result<ExitCode, AppError> {
             {
                 eprintln!("{CTRL_C_READY} finishes the runs in progress and starts no new ones; twice stops them too");
             }
+            if jobs == Some(0) {
+                return Err(AppError::Usage(
+                    "--jobs 0: at least one run must go at a time".into(),
+                ));
+            }
             let jobs = jobs.unwrap_or_else(|| {
                 std::thread::available_parallelism()
                     .map(|n| n.get())
@@ -368,13 +376,17 @@ fn dispatch(cli: Cli) -> Result<ExitCode, AppError> {
                 ExitCode::SUCCESS
             })
         }
-        Command::Merge { dirs, out } => {
-            let n = sweep::merge(&dirs, &out)?;
+        Command::Merge { dirs, out, partial } => {
+            let m = sweep::merge(&dirs, &out, partial)?;
             println!(
-                "merged {n} runs from {} folders into {}",
+                "merged {} runs from {} folders into {}",
+                m.rows,
                 dirs.len(),
                 out.join("sweep.csv").display()
             );
+            if !m.missing.is_empty() {
+                println!("  {} runs missing (--partial)", m.missing.len());
+            }
             Ok(ExitCode::SUCCESS)
         }
         Command::Scenario => {

@@ -135,6 +135,10 @@ impl SweepFile {
 
     /// Every run of the sweep, in a fixed order.
     pub fn plan(&self) -> Result<Vec<PlannedRun>, SweepError> {
+        // A misspelt key would fail every run: refuse the plan instead.
+        for k in self.keys() {
+            Scenario::check_key(&k)?;
+        }
         if self.random.is_some() && !self.grid.is_empty() {
             return Err(SweepError::File(
                 "give either [grid] or [random], not both".into(),
@@ -354,6 +358,18 @@ fn run_one(
     }
 }
 
+/// `plan.json` of a sweep folder: how many runs the whole sweep has, so
+/// that `merge` can tell a complete set of shards from a partial one.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PlanInfo {
+    /// The sweep's name.
+    pub name: String,
+    /// Runs in the whole (unsharded) sweep.
+    pub total_runs: usize,
+    /// `[K, N]`: this folder ran indices `i` with `i mod N = K`.
+    pub shard: [usize; 2],
+}
+
 /// What a sweep did.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SweepOutcome {
@@ -395,12 +411,18 @@ pub fn run_sweep(
     let base = sweep.base_text()?;
     // Fail early on a broken base scenario.
     Scenario::from_toml_str(&base, &sweep.set)?;
-    let plan: Vec<PlannedRun> = sweep
-        .plan()?
-        .into_iter()
-        .filter(|r| r.index % n == k)
-        .collect();
+    let full = sweep.plan()?;
+    let total_planned = full.len();
+    let plan: Vec<PlannedRun> = full.into_iter().filter(|r| r.index % n == k).collect();
     std::fs::create_dir_all(out.join("runs"))?;
+    write_json(
+        &out.join("plan.json"),
+        &PlanInfo {
+            name: sweep.name.clone(),
+            total_runs: total_planned,
+            shard: [k, n],
+        },
+    )?;
     let dir_of = |r: &PlannedRun| out.join("runs").join(format!("run_{:05}", r.index));
     let mut done: Vec<RunRow> = Vec::new();
     let mut todo = Vec::new();
@@ -520,10 +542,40 @@ pub fn write_csv(path: &Path, keys: &[String], rows: &[RunRow]) -> std::io::Resu
 
 /// `adpsim merge`: join the `sweep.csv` of several shard folders into one,
 /// sorted by run index (a run present twice is kept once).
-pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<usize, SweepError> {
+/// What `merge` found: the runs it joined and those of the plan it did not find.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MergeOutcome {
+    /// Rows written.
+    pub rows: usize,
+    /// Runs of the whole sweep in no shard, by index.
+    pub missing: Vec<usize>,
+}
+
+/// Join the `sweep.csv` of shard folders into `out/sweep.csv`. Every run of
+/// the plan (from each folder's `plan.json`) must be there, or it is an
+/// error naming the missing ones and nothing is written — unless `partial`.
+pub fn merge(dirs: &[PathBuf], out: &Path, partial: bool) -> Result<MergeOutcome, SweepError> {
     let mut header: Option<String> = None;
     let mut rows: BTreeMap<usize, String> = BTreeMap::new();
+    let mut total: Option<usize> = None;
     for d in dirs {
+        let plan = d.join("plan.json");
+        let info: PlanInfo = std::fs::read_to_string(&plan)
+            .map_err(|e| SweepError::File(format!("{}: {e}", plan.display())))
+            .and_then(|t| {
+                serde_json::from_str(&t)
+                    .map_err(|e| SweepError::File(format!("{}: {e}", plan.display())))
+            })?;
+        match total {
+            Some(t) if t != info.total_runs => {
+                return Err(SweepError::File(format!(
+                    "{}: a sweep of {} runs, but the first folder's has {t}",
+                    plan.display(),
+                    info.total_runs
+                )))
+            }
+            _ => total = Some(info.total_runs),
+        }
         let p = d.join("sweep.csv");
         let text = std::fs::read_to_string(&p)
             .map_err(|e| SweepError::File(format!("{}: {e}", p.display())))?;
@@ -550,6 +602,19 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<usize, SweepError> {
             rows.insert(idx, line.to_string());
         }
     }
+    let missing: Vec<usize> = (0..total.unwrap_or(0))
+        .filter(|i| !rows.contains_key(i))
+        .collect();
+    if !missing.is_empty() && !partial {
+        let shown: Vec<String> = missing.iter().take(20).map(|i| i.to_string()).collect();
+        return Err(SweepError::File(format!(
+            "{} of {} runs are in none of the folders (runs {}{}): merge the missing shards too, or pass --partial",
+            missing.len(),
+            total.unwrap_or(0),
+            shown.join(", "),
+            if missing.len() > 20 { ", …" } else { "" }
+        )));
+    }
     std::fs::create_dir_all(out)?;
     let header = header.unwrap_or_default();
     crate::sim::write_atomic(&out.join("sweep.csv"), |w| {
@@ -559,7 +624,10 @@ pub fn merge(dirs: &[PathBuf], out: &Path) -> Result<usize, SweepError> {
         }
         Ok(())
     })?;
-    Ok(rows.len())
+    Ok(MergeOutcome {
+        rows: rows.len(),
+        missing,
+    })
 }
 
 /// `sweep.png`: headline numbers against the first swept key.

@@ -38,6 +38,14 @@ pub(super) fn apply_override(table: &mut toml::Table, arg: &str) -> Result<(), S
     Ok(())
 }
 
+/// Check that `section.key` names a setting (for a sweep's keys, before
+/// any run), with the nearest valid key suggested when it does not.
+pub(super) fn check_key(path: &str) -> Result<(), ScenarioError> {
+    let mut table = toml::Table::new();
+    apply_override(&mut table, &format!("{path}=0"))?;
+    check_known_keys(&table)
+}
+
 /// Reject keys the scenario does not have, suggesting the nearest valid one.
 pub(super) fn check_known_keys(table: &toml::Table) -> Result<(), ScenarioError> {
     let defaults: toml::Table = toml::Value::try_from(Scenario::default())

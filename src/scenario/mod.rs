@@ -134,6 +134,12 @@ impl Scenario {
         Scenario::from_toml_str(&text, overrides)
     }
 
+    /// `Ok` when `key` (`section.key`) names a setting of the scenario; else
+    /// the error, with the nearest valid key.
+    pub fn check_key(key: &str) -> Result<(), ScenarioError> {
+        keys::check_key(key)
+    }
+
     /// The scenario as TOML text.
     pub fn to_toml(&self) -> String {
         toml::to_string(self).expect("a scenario always serialises")
