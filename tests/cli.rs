@@ -341,3 +341,70 @@ fn reproduce_writes_its_report_with_every_claim() {
         assert!(dir.join(d).join("summary.json").is_file(), "{d}");
     }
 }
+
+#[test]
+fn a_run_owns_its_folder() {
+    let dir = tmp("owned");
+    let run = |extra: &[&str]| {
+        let mut c = adpsim();
+        c.args([
+            "run",
+            "--plant",
+            "analytic",
+            "--set",
+            "timing.duration=0.5",
+            "--out",
+        ])
+        .arg(&dir)
+        .args(extra);
+        c.output().unwrap()
+    };
+    let first = run(&[]);
+    assert!(
+        first.status.success(),
+        "{}",
+        String::from_utf8_lossy(&first.stderr)
+    );
+    // The folder holds the scenario that made it, which runs again as it is.
+    let saved = std::fs::read_to_string(dir.join("scenario.toml")).unwrap();
+    let s = adpsim::scenario::Scenario::from_toml_str(&saved, &[]).unwrap();
+    assert_eq!(s.timing.duration, 0.5);
+    // A second run into it is refused, names the folder, and changes nothing.
+    let before = std::fs::read(dir.join("timeseries.csv")).unwrap();
+    let again = run(&["--set", "timing.duration=0.2"]);
+    assert_eq!(again.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&again.stderr);
+    assert!(
+        err.contains("--force") && err.contains("summary.json"),
+        "{err}"
+    );
+    assert_eq!(std::fs::read(dir.join("timeseries.csv")).unwrap(), before);
+    // With --force the earlier files go: no video or frames of the first
+    // run survive beside the second's data.
+    std::fs::create_dir_all(dir.join("frames")).unwrap();
+    std::fs::write(dir.join("video.mp4"), b"old").unwrap();
+    let forced = run(&["--force", "--set", "timing.duration=0.2"]);
+    assert!(
+        forced.status.success(),
+        "{}",
+        String::from_utf8_lossy(&forced.stderr)
+    );
+    assert!(!dir.join("video.mp4").exists() && !dir.join("frames").exists());
+    let rows = std::fs::read_to_string(dir.join("timeseries.csv"))
+        .unwrap()
+        .lines()
+        .count();
+    assert_eq!(rows, 1 + 200);
+    // A folder with files adpsim did not write is never touched.
+    std::fs::write(dir.join("notes.txt"), b"mine").unwrap();
+    let foreign = run(&["--force"]);
+    assert_eq!(foreign.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&foreign.stderr).contains("notes.txt"));
+    assert!(dir.join("summary.json").exists());
+    // A file where the folder should be is an error that says so.
+    let file = tmp("a-file");
+    std::fs::write(&file, b"x").unwrap();
+    let out = adpsim().args(["run", "--out"]).arg(&file).output().unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("a file is there"));
+}

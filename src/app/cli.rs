@@ -1,6 +1,6 @@
 //! The command-line grammar (clap) and the dispatch to the commands.
 
-use super::{compare, inspect, reproduce, run, sweep, AppError};
+use super::{compare, inspect, output, reproduce, run, sweep, AppError};
 use crate::control::admittance::GainChoice;
 use crate::plant::PlantKind;
 use crate::scenario::Scenario;
@@ -47,6 +47,9 @@ enum Command {
         /// Output folder (default runs/demo/).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Replace an earlier run's files in the output folder.
+        #[arg(long)]
+        force: bool,
     },
     /// Run one scenario on one plant; writes timeseries.csv, weights.csv, summary.json and plots.
     Run {
@@ -73,6 +76,9 @@ enum Command {
         /// Output folder (default runs/<name>/).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Replace an earlier run's files in the output folder.
+        #[arg(long)]
+        force: bool,
     },
     /// Run the same scenario on both plants and compare them.
     Compare {
@@ -84,6 +90,9 @@ enum Command {
         /// Output folder (default runs/<name>-compare/).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Replace an earlier run's files in the output folder.
+        #[arg(long)]
+        force: bool,
     },
     /// The main job: learn K_e^pro, run the task with K_e^opt and K_e^pro, write the paper's figures and report.md.
     Reproduce {
@@ -98,6 +107,9 @@ enum Command {
         /// Output folder (default runs/reproduce/).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Replace an earlier run's files in the output folder.
+        #[arg(long)]
+        force: bool,
         /// Skip the video of the K_e^opt run.
         #[arg(long)]
         no_video: bool,
@@ -163,10 +175,12 @@ fn dispatch(cli: Cli) -> Result<ExitCode, AppError> {
             mut set,
             duration,
             out,
+            force,
         } => {
             set.push(format!("timing.duration={duration}"));
             let s = Scenario::load(scenario.as_deref(), &set)?;
             let out = out.unwrap_or_else(|| PathBuf::from("runs/demo"));
+            output::claim_folder(&out, force)?;
             let cmp = compare::demo(&s, &out, &cancel)?;
             println!(
                 "open-loop demo: {:.1} s at {} ms control period, no contact",
@@ -210,6 +224,7 @@ fn dispatch(cli: Cli) -> Result<ExitCode, AppError> {
             render,
             video,
             out,
+            force,
         } => {
             if let Some(k) = ke {
                 set.push(format!("admittance.gain=\"{}\"", k.as_str()));
@@ -219,6 +234,7 @@ fn dispatch(cli: Cli) -> Result<ExitCode, AppError> {
             }
             let s = Scenario::load(scenario.as_deref(), &set)?;
             let out = out.unwrap_or_else(|| PathBuf::from("runs").join(&s.name));
+            output::claim_folder(&out, force)?;
             let token = cancel.clone();
             if ctrlc::set_handler(move || {
                 eprintln!("interrupted: stopping the run and writing what it recorded");
@@ -248,10 +264,16 @@ fn dispatch(cli: Cli) -> Result<ExitCode, AppError> {
                 ExitCode::FAILURE
             })
         }
-        Command::Compare { scenario, set, out } => {
+        Command::Compare {
+            scenario,
+            set,
+            out,
+            force,
+        } => {
             let s = Scenario::load(scenario.as_deref(), &set)?;
             let out =
                 out.unwrap_or_else(|| PathBuf::from("runs").join(format!("{}-compare", s.name)));
+            output::claim_folder(&out, force)?;
             let cmp = compare::compare(&s, &out, &cancel)?;
             for p in &cmp.plants {
                 print!("{}", run::describe(p));
@@ -272,10 +294,12 @@ fn dispatch(cli: Cli) -> Result<ExitCode, AppError> {
             set,
             plant,
             out,
+            force,
             no_video,
         } => {
             let s = Scenario::load(scenario.as_deref(), &set)?;
             let out = out.unwrap_or_else(|| PathBuf::from("runs/reproduce"));
+            output::claim_folder(&out, force)?;
             let rep = reproduce::reproduce(&s, plant, &out, !no_video, &cancel)?;
             println!(
                 "reproduction of Sec. 4.2 on the {} plant ({:.1} s wall):",

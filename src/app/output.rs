@@ -61,6 +61,11 @@ pub fn write_task_outputs(s: &Scenario, run: &TaskRun, out: &Path) -> Result<(),
 /// Figs. 4–5) into `out`.
 pub fn write_run_files(s: &Scenario, run: &TaskRun, out: &Path) -> Result<(), AppError> {
     std::fs::create_dir_all(out)?;
+    // The exact scenario that produced the folder: `adpsim run scenario.toml`
+    // runs it again.
+    sim::write_atomic(&out.join("scenario.toml"), |w| {
+        w.write_all(s.to_toml().as_bytes())
+    })?;
     write_weights(&out.join("weights.csv"), &run.weights, run.nodes)?;
     write_json(&out.join("summary.json"), &run.summary)?;
     if s.output.plots && s.controller.kind != ControllerKind::OpenLoop {
@@ -78,6 +83,90 @@ pub fn write_run_files(s: &Scenario, run: &TaskRun, out: &Path) -> Result<(), Ap
             s.robot.torque_limit,
             s.robot.q0.len(),
         )?;
+    }
+    Ok(())
+}
+
+/// The names a command of adpsim writes into its output folder.
+const OUTPUT_NAMES: &[&str] = &[
+    "timeseries.csv",
+    ".timeseries.csv.partial",
+    "weights.csv",
+    "summary.json",
+    "scenario.toml",
+    "fig4_tracking.png",
+    "fig5_control.png",
+    "fig6_gains.png",
+    "comparison.json",
+    "comparison.png",
+    "timeseries_analytic.csv",
+    "timeseries_rapier.csv",
+    "video.mp4",
+    "frames",
+    "report.md",
+    "reproduce.json",
+    "opt",
+    "pro",
+    "pro-contact",
+    "baselines",
+    "analytic",
+    "rapier",
+];
+
+/// Make `out` this run's folder: a run never mixes its files with another
+/// run's. A missing or empty folder is taken as it is; one that holds
+/// another run's outputs is refused unless `force`, which removes them
+/// first; one that holds anything adpsim did not write is refused always.
+pub fn claim_folder(out: &Path, force: bool) -> Result<(), AppError> {
+    if !out.exists() {
+        return Ok(());
+    }
+    if !out.is_dir() {
+        return Err(AppError::Usage(format!(
+            "--out {}: a file is there, not a folder",
+            out.display()
+        )));
+    }
+    let mut ours = Vec::new();
+    let mut foreign = Vec::new();
+    for e in std::fs::read_dir(out)? {
+        let e = e?;
+        let name = e.file_name().to_string_lossy().to_string();
+        if OUTPUT_NAMES.contains(&name.as_str()) || name.ends_with(".tmp") {
+            ours.push(e.path());
+        } else {
+            foreign.push(name);
+        }
+    }
+    if !foreign.is_empty() {
+        foreign.sort();
+        return Err(AppError::Usage(format!(
+            "--out {}: it holds files adpsim did not write ({}); choose another folder",
+            out.display(),
+            foreign.join(", ")
+        )));
+    }
+    if ours.is_empty() {
+        return Ok(());
+    }
+    if !force {
+        let mut names: Vec<String> = ours
+            .iter()
+            .filter_map(|p| p.file_name().map(|n| n.to_string_lossy().to_string()))
+            .collect();
+        names.sort();
+        return Err(AppError::Usage(format!(
+            "--out {}: it holds an earlier run's files ({}); pass --force to replace them, or choose another folder",
+            out.display(),
+            names.join(", ")
+        )));
+    }
+    for p in ours {
+        if p.is_dir() {
+            std::fs::remove_dir_all(&p)?;
+        } else {
+            std::fs::remove_file(&p)?;
+        }
     }
     Ok(())
 }
