@@ -217,3 +217,36 @@ fn shipped_example_sweep_parses() {
     .unwrap();
     assert_eq!(f.plan().unwrap().len(), 7);
 }
+
+#[test]
+fn a_resumed_sweep_reruns_the_runs_whose_scenario_changed() {
+    let dir = tmp("stale");
+    let stop = AtomicBool::new(false);
+    let cancel = adpsim::sim::CancelToken::new();
+    let first = run_sweep(&sweep_file(), &dir, opts(2, (0, 1)), &stop, &cancel).unwrap();
+    assert_eq!((first.executed, first.skipped, first.stale), (8, 0, 0));
+    // The same file again: nothing to do.
+    let same = run_sweep(&sweep_file(), &dir, opts(2, (0, 1)), &stop, &cancel).unwrap();
+    assert_eq!((same.executed, same.skipped, same.stale), (0, 8, 0));
+    // A base setting edited: every recorded run is stale and runs again,
+    // and the table holds the new results, not the old ones.
+    let mut edited = sweep_file();
+    edited.set = vec![
+        "timing.duration=1.0".into(),
+        "reference.x_start=0.05".into(),
+    ];
+    let again = run_sweep(&edited, &dir, opts(2, (0, 1)), &stop, &cancel).unwrap();
+    assert_eq!((again.executed, again.skipped, again.stale), (8, 0, 8));
+    assert!(
+        again.rows.iter().all(|r| r.numbers[0] == 1000.0),
+        "steps of a 1 s run"
+    );
+    // A grid value edited: only the runs it touches rerun.
+    let mut grid = edited.clone();
+    grid.grid.insert(
+        "surface.stiffness".into(),
+        vec![0.5.into(), 1.0.into(), 5.0.into(), 60.0.into()],
+    );
+    let some = run_sweep(&grid, &dir, opts(2, (0, 1)), &stop, &cancel).unwrap();
+    assert_eq!((some.executed, some.skipped, some.stale), (2, 6, 2));
+}

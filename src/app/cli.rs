@@ -393,6 +393,12 @@ fn dispatch(cli: Cli) -> Result<ExitCode, AppError> {
                 failed,
                 t0.elapsed().as_secs_f64()
             );
+            if o.stale > 0 {
+                println!(
+                    "  {} runs in the folder had another scenario (the sweep file or its base changed) and ran again",
+                    o.stale
+                );
+            }
             println!("  wrote {}", out.join("sweep.csv").display());
             Ok(if o.interrupted {
                 ExitCode::from(130)

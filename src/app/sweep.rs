@@ -235,6 +235,9 @@ pub struct RunRow {
     /// The numbers (NaN when the run did not produce them; `null` in JSON).
     #[serde(serialize_with = "nan_as_null", deserialize_with = "null_as_nan")]
     pub numbers: Vec<f64>,
+    /// The resolved scenario the run ran, as TOML (what a resume compares).
+    #[serde(default)]
+    pub scenario: String,
 }
 
 fn nan_as_null<S: serde::Serializer>(v: &[f64], s: S) -> Result<S::Ok, S::Error> {
@@ -296,6 +299,24 @@ fn numbers(s: &Summary) -> Vec<f64> {
     ]
 }
 
+/// The overrides of one planned run: the sweep's `set`, then its values.
+fn run_sets(sweep: &SweepFile, run: &PlannedRun) -> Vec<String> {
+    let mut sets = sweep.set.clone();
+    sets.extend(run.values.iter().map(|(k, v)| format!("{k}={v}")));
+    sets.push("output.plots=false".into());
+    sets
+}
+
+/// What identifies a run's work: its whole resolved scenario as TOML (or,
+/// when it does not resolve, the base and overrides and why not). A resumed
+/// sweep keeps a recorded run only if this is the same.
+fn planned_scenario(base: &str, sets: &[String]) -> String {
+    match Scenario::from_toml_str(base, sets) {
+        Ok(s) => s.to_toml(),
+        Err(e) => format!("# invalid: {e}\n{base}\n# set: {sets:?}\n"),
+    }
+}
+
 /// Run one planned run in its folder; returns its row (a bad value is a row
 /// with status `error`), or `None` when `cancel` interrupted it (it writes
 /// nothing, so a resumed sweep runs it again).
@@ -307,16 +328,16 @@ fn run_one(
     cancel: &CancelToken,
 ) -> Option<RunRow> {
     let values: Vec<String> = run.values.iter().map(|(_, v)| v.clone()).collect();
+    let sets = run_sets(sweep, run);
+    let scenario = planned_scenario(base, &sets);
     let row = |status: RunStatus, message: String, numbers: Vec<f64>| RunRow {
         index: run.index,
         values: values.clone(),
         status,
         message,
         numbers,
+        scenario: scenario.clone(),
     };
-    let mut sets = sweep.set.clone();
-    sets.extend(run.values.iter().map(|(k, v)| format!("{k}={v}")));
-    sets.push("output.plots=false".into());
     let result = (|| -> Result<TaskRun, AppError> {
         let s = Scenario::from_toml_str(base, &sets)?;
         let model = setup::load_model(&s)?;
@@ -375,8 +396,11 @@ pub struct PlanInfo {
 pub struct SweepOutcome {
     /// Rows of this shard (complete, sorted by index).
     pub rows: Vec<RunRow>,
-    /// Runs skipped because they were already complete.
+    /// Runs skipped because they were already complete, with the same scenario.
     pub skipped: usize,
+    /// Runs recorded in the folder whose scenario differs from the plan's
+    /// (the sweep file or its base changed): run again.
+    pub stale: usize,
     /// Runs executed now.
     pub executed: usize,
     /// Stopped by Ctrl-C before every run finished.
@@ -426,13 +450,20 @@ pub fn run_sweep(
     let dir_of = |r: &PlannedRun| out.join("runs").join(format!("run_{:05}", r.index));
     let mut done: Vec<RunRow> = Vec::new();
     let mut todo = Vec::new();
+    let mut stale = 0;
     for r in &plan {
         let f = dir_of(r).join("summary.json");
         match std::fs::read_to_string(&f)
             .ok()
             .and_then(|t| serde_json::from_str::<RunRow>(&t).ok())
         {
-            Some(row) => done.push(row),
+            Some(row) if row.scenario == planned_scenario(&base, &run_sets(sweep, r)) => {
+                done.push(row)
+            }
+            Some(_) => {
+                stale += 1;
+                todo.push(r.clone());
+            }
             None => todo.push(r.clone()),
         }
     }
@@ -491,6 +522,7 @@ pub fn run_sweep(
     Ok(SweepOutcome {
         rows: done,
         skipped,
+        stale,
         executed,
         interrupted,
     })
