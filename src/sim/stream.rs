@@ -4,7 +4,7 @@ use super::record::write_csv_row;
 use std::io::Write;
 use std::path::Path;
 
-/// Receives the rows of a [`run_with_sink`] as they are recorded.
+/// Receives the rows of a [`run_with_sink`](super::run_with_sink) as they are recorded.
 pub trait RowSink {
     /// The column names, once, before any rows.
     fn header(&mut self, names: &[String]);
@@ -17,11 +17,11 @@ pub trait RowSink {
 pub const SINK_CHUNK_ROWS: usize = 1024;
 
 /// A CSV file written while the run goes: a background thread formats the
-/// rows [`run_with_sink`] hands over and appends them to `.<name>.partial`
+/// rows [`run_with_sink`](super::run_with_sink) hands over and appends them to `.<name>.partial`
 /// beside `path`, flushed after every chunk, so a crash leaves the data up
 /// to the last chunk (≤ [`SINK_CHUNK_ROWS`] rows short) in the partial
 /// file. [`CsvStream::finish`] syncs it and renames it to `path`; the
-/// bytes equal those of [`Record::write_csv`] for the same rows. Keeps
+/// bytes equal those of [`Record::write_csv`](super::Record::write_csv) for the same rows. Keeps
 /// every `every`-th row (row 0, `every`, `2·every`, …).
 pub struct CsvStream {
     tx: Option<std::sync::mpsc::SyncSender<StreamMsg>>,

@@ -43,7 +43,7 @@ impl FixedAdmittanceConfig {
 ///
 /// In: desired `x_d, ẋ_d` (m, m/s, task space), sensed force `F` along x
 /// (N, + pushes the end effector back) and the contact flag. Out:
-/// [`ModifierOutput`] with `x_r = x_d + [e, 0]`, `ẋ_r = ẋ_d + [ė, 0]`,
+/// [`OuterOutput`] with `x_r = x_d + [e, 0]`, `ẋ_r = ẋ_d + [ė, 0]`,
 /// where `M_a ë + D_a ė + K_a e = F` is integrated by semi-implicit Euler at
 /// the control period from `e = ė = 0`. It acts from the first step (with no
 /// force it leaves `x_r = x_d`); `active` reports that contact has been seen.
