@@ -152,37 +152,82 @@ fn force_noise_has_its_std_bias_its_mean_and_the_filter_its_variance_ratio() {
     );
 }
 
+/// A plant whose sensed force steps from 0 to `F` at `t_step`: the input a
+/// first-order filter is defined by.
+struct ForceStep {
+    obs: Observation,
+    tau: Vec<f64>,
+    t_step: f64,
+    force: f64,
+}
+
+impl Plant for ForceStep {
+    fn name(&self) -> &'static str {
+        "force_step"
+    }
+    fn dof(&self) -> usize {
+        2
+    }
+    fn control_period(&self) -> f64 {
+        1e-3
+    }
+    fn observation(&self) -> &Observation {
+        &self.obs
+    }
+    fn applied_torque(&self) -> &[f64] {
+        &self.tau
+    }
+    fn step(&mut self, _tau: &[f64]) -> Result<(), adpsim::plant::PlantError> {
+        self.obs.t += 1e-3;
+        self.obs.force.x = if self.obs.t >= self.t_step - 1e-9 {
+            self.force
+        } else {
+            0.0
+        };
+        Ok(())
+    }
+}
+
 #[test]
-fn the_filter_lags_a_true_force_change_by_its_time_constant() {
-    // The arm starts on the surface face and sinks in: the true force rises.
-    // The filtered reading follows the true one, one time constant late.
-    let tau = 0.02;
-    let mut truth = analytic(true);
-    let mut filt = wrap(
-        analytic(true),
+fn the_force_filter_answers_a_step_as_a_first_order_lag() {
+    // The defining facts of y' = (u − y)/τ: after a step of u, y reaches
+    // 1 − e^(−1) = 63.2 % one τ later and 1 − e^(−3) = 95.0 % at 3τ. The
+    // discrete filter with α = 1 − e^(−dt/τ) meets them exactly at the
+    // sample times, (1 − α)^k = e^(−k dt/τ), counting the sample of the
+    // step itself as its first update (the reading includes the current
+    // sample): so 63.2 % at t_step + τ − dt. The only tolerance is round-off.
+    let (tau, t_step, f) = (0.02, 0.1, 0.5);
+    let inner = ForceStep {
+        obs: Observation::zeros(2),
+        tau: vec![0.0; 2],
+        t_step,
+        force: f,
+    };
+    let mut p = wrap(
+        Box::new(inner),
         ImperfectConfig {
             force_filter_time_constant: tau,
             ..ImperfectConfig::default()
         },
     )
     .unwrap();
-    let push = vec![3.0, 1.0];
-    let (mut ft, mut ff) = (Vec::new(), Vec::new());
-    for _ in 0..4000 {
-        ft.push(truth.observation().force.x);
-        ff.push(filt.observation().force.x);
-        truth.step(&push).unwrap();
-        filt.step(&push).unwrap();
-    }
-    assert!(ft.iter().any(|f| *f > 1e-3), "the arm reached the surface");
-    // Where the true force ramps, the filtered one is lower, and the filter
-    // output equals the discrete filter applied to the true force.
-    let alpha = 1.0 - (-1e-3f64 / tau).exp();
-    let mut y = ft[0];
-    for k in 1..ft.len() {
-        y += alpha * (ft[k] - y);
-        assert!((ff[k] - y).abs() < 1e-12, "step {k}: {} vs {y}", ff[k]);
-    }
+    let mut at = |t: f64| {
+        while p.observation().t < t - 1e-9 {
+            p.step(&[0.0, 0.0]).unwrap();
+        }
+        p.observation().force.x / f
+    };
+    assert_eq!(at(t_step - 1e-3), 0.0, "nothing before the step");
+    let one = at(t_step + tau - 1e-3);
+    assert!(
+        (one - (1.0 - (-1.0f64).exp())).abs() < 1e-12,
+        "{one} at t = τ"
+    );
+    let three = at(t_step + 3.0 * tau - 1e-3);
+    assert!(
+        (three - (1.0 - (-3.0f64).exp())).abs() < 1e-12,
+        "{three} at t = 3τ"
+    );
 }
 
 #[test]
