@@ -1,0 +1,253 @@
+//! The contact force acts on the arm, through `Jᵀ F`, with the right sign.
+//!
+//! The arm rests with its end effector 10 mm inside the surface, so the
+//! surface pushes it back along +x with `F = G_E · 0.01` (law 48 at rest).
+//! With `M q̈ + C q̇ + G = τ + Jᵀ F` (paper eq. 1 with the contact term):
+//!
+//! - the holding torque `τ = G(q) − Jᵀ F` makes the rest state an exact
+//!   equilibrium (`q̈ = 0`), so the arm stays put;
+//! - `τ = G(q)` alone leaves `q̈ = M⁻¹ Jᵀ F`, the acceleration the force
+//!   alone causes.
+//!
+//! `M`, `J`, `G` are computed here from `adpsim::model`; the plant only
+//! supplies the state and the sensed force.
+
+use adpsim::control::clik::inverse_kinematics;
+use adpsim::model::{self, Data, Model};
+use adpsim::plant::{Observation, Plant, PlantKind};
+use adpsim::scenario::Scenario;
+use nalgebra::{DMatrix, DVector};
+use std::sync::Arc;
+
+/// Depth of the end effector inside the surface, m.
+const DEPTH: f64 = 0.01;
+
+/// The default scenario (paper surface: x0 = 0.0367 m, G_E = 1 N/m,
+/// C_E = 0.1 N·s/m; 1 ms control period) and its model.
+fn scene() -> (Scenario, Arc<Model>) {
+    let s = Scenario::default();
+    let model = adpsim::setup::load_model(&s).unwrap();
+    (s, model)
+}
+
+/// The joint angles that put the end effector at `(x0 − DEPTH, 0.5)`.
+fn pose_inside(s: &Scenario, model: &Model, depth: f64) -> Vec<f64> {
+    inverse_kinematics(model, [s.surface.x0 - depth, 0.5], &s.robot.q0).unwrap()
+}
+
+/// What the model says at `q`: `G(q)`, the x row of the point Jacobian,
+/// and `M(q)`.
+struct AtPose {
+    g: DVector<f64>,
+    jx: DVector<f64>,
+    m: DMatrix<f64>,
+}
+
+fn at_pose(model: &Model, q: &[f64]) -> AtPose {
+    let mut d = Data::new(model);
+    let g = model::gravity_torques(model, &mut d, q).clone();
+    model::ee_jacobian(model, &mut d, q);
+    let jx = DVector::from_iterator(q.len(), (0..q.len()).map(|i| d.jacobian[(0, i)]));
+    let m = model::crba(model, &mut d, q).clone();
+    AtPose { g, jx, m }
+}
+
+impl AtPose {
+    /// `M⁻¹ Jᵀ F` for a force `fx` along x: the acceleration it alone causes.
+    fn accel_of(&self, fx: f64) -> DVector<f64> {
+        self.m.clone().cholesky().unwrap().solve(&(&self.jx * fx))
+    }
+    /// `Λ = J_x M⁻¹ J_xᵀ`, 1/kg: how fast the end effector's x speeds up per
+    /// newton along x.
+    fn lambda_x(&self) -> f64 {
+        self.jx
+            .dot(&self.m.clone().cholesky().unwrap().solve(&self.jx))
+    }
+}
+
+fn qd(o: &Observation) -> DVector<f64> {
+    DVector::from_column_slice(&o.qd)
+}
+
+/// The analytic plant at rest at `q0`, surface on.
+fn analytic_at(s: &Scenario, model: &Arc<Model>, q0: &[f64]) -> Box<dyn Plant + Send> {
+    let mut s = s.clone();
+    s.robot.q0 = q0.to_vec();
+    s.robot.qd0 = vec![0.0; q0.len()];
+    adpsim::setup::build_plant(&s, PlantKind::Analytic, model).unwrap()
+}
+
+#[test]
+fn analytic_plant_reads_the_spring_force_at_rest_inside_the_surface() {
+    let (s, model) = scene();
+    let q0 = pose_inside(&s, &model, DEPTH);
+    let plant = analytic_at(&s, &model, &q0);
+    let o = plant.observation();
+    assert!(o.contact);
+    // IK reaches the point to 1e−9 m, so F = G_E · depth to G_E · 1e−9 N.
+    let expect = s.surface.stiffness * DEPTH;
+    assert!((o.force.x - expect).abs() < s.surface.stiffness * 1e-9 + 1e-15);
+    assert_eq!((o.force.y, o.force.z), (0.0, 0.0));
+}
+
+#[test]
+fn holding_torque_g_minus_jt_f_keeps_the_arm_at_rest() {
+    let (s, model) = scene();
+    let q0 = pose_inside(&s, &model, DEPTH);
+    let mut plant = analytic_at(&s, &model, &q0);
+    let dt = s.timing.control_period;
+    let fx = plant.observation().force.x;
+    let p = at_pose(&model, &q0);
+    let tau = &p.g - &p.jx * fx;
+    plant.step(tau.as_slice()).unwrap();
+    let accel = qd(plant.observation()) / dt;
+    let force_alone = p.accel_of(fx).amax();
+    eprintln!(
+        "holding: |q̈| ≈ {:.3e} rad/s², force alone {force_alone:.3e} rad/s²",
+        accel.amax()
+    );
+    // At rest with τ + Jᵀ F − G = 0 the state is an equilibrium of the
+    // exact dynamics (q̇ = 0 keeps ẋ = 0, so F stays G_E · depth), and
+    // every stage of the integrator sees q̈ = 0 up to the round-off of
+    // forming `Jᵀ F + (G − Jᵀ F) − G` (a few ulps of |Jᵀ F|, i.e. ~1e−16 of
+    // the force-alone acceleration). 1e−9 of it leaves a margin of 1e6 and
+    // is still seven orders below what a missing or flipped `Jᵀ F` gives
+    // (1× or 2× the force-alone acceleration).
+    assert!(
+        accel.amax() < 1e-9 * force_alone,
+        "the arm moved under the holding torque: q̈ ≈ {accel}"
+    );
+    assert!((plant.observation().force.x - fx).abs() < 1e-15);
+}
+
+#[test]
+fn gravity_torque_alone_lets_the_force_accelerate_the_arm_by_m_inv_jt_f() {
+    let (s, model) = scene();
+    let q0 = pose_inside(&s, &model, DEPTH);
+    let mut plant = analytic_at(&s, &model, &q0);
+    let dt = s.timing.control_period;
+    let fx = plant.observation().force.x;
+    let p = at_pose(&model, &q0);
+    plant.step(p.g.as_slice()).unwrap();
+    let accel = qd(plant.observation()) / dt;
+    let expect = p.accel_of(fx);
+    // During the step the end effector speeds up at ẍ = Λ F, so the damping
+    // term of (48) lowers the force: F(t) ≈ F (1 − C_E Λ t), and the mean
+    // acceleration over the step is M⁻¹ Jᵀ F (1 − ½ C_E Λ dt). What that
+    // leaves out is second order in dt: the stiffness term (G_E Λ dt²/6
+    // relative), (C_E Λ dt)², the change of J and M over a displacement of
+    // ½ q̈ dt² (~1e−9 rad) and C q̇ ~ q̇² — all below 1e−7 relative here
+    // (ode3 integrates a q̈ linear in t exactly).
+    let damping = 0.5 * s.surface.damping * p.lambda_x() * dt;
+    eprintln!(
+        "force alone: q̈ ≈ {:?}, M⁻¹JᵀF = {:?}, ½ C_E Λ dt = {damping:.3e}",
+        accel.as_slice(),
+        expect.as_slice()
+    );
+    assert!(damping < 1e-4, "the damping correction is small: {damping}");
+    // To first order the arm accelerates by M⁻¹ Jᵀ F itself (well within
+    // the "few %" the brief asks: 2e−4 of it, twice the damping correction).
+    let rel = (&accel - &expect).amax() / expect.amax();
+    assert!(rel < 2.0 * damping.max(1e-9), "q̈ {accel} vs {expect}");
+    // And to second order with the damping correction.
+    let corrected = &expect * (1.0 - damping);
+    let rel2 = (&accel - &corrected).amax() / expect.amax();
+    assert!(rel2 < 1e-6, "q̈ {accel} vs {corrected}: {rel2:.3e}");
+    // The force pushes the end effector out of the surface (+x).
+    let mut d = Data::new(&model);
+    let v = model::ee_velocity(
+        &model,
+        &mut d,
+        &plant.observation().q,
+        &plant.observation().qd,
+    );
+    assert!(v.x > 0.0, "{v}");
+}
+
+/// Rapier: press in with a joint PD loop for 2 s to `DEPTH` inside, at rest;
+/// then hold `torque(obs)` for `window` control periods and return the mean
+/// joint acceleration `(q̇_end − q̇_start) / window` and the force-alone
+/// acceleration `M⁻¹ Jᵀ F` at the start (F the mean sensed force of the
+/// last 100 ms of the press).
+fn rapier_push(
+    torque: &dyn Fn(&AtPose, &Observation) -> DVector<f64>,
+    window: usize,
+) -> (DVector<f64>, DVector<f64>) {
+    let (mut s, model) = scene();
+    // Start 10 mm outside, at rest, and press in (as tests/rapier_plant.rs).
+    s.robot.q0 = pose_inside(&s, &model, -0.01);
+    s.robot.qd0 = vec![0.0; 2];
+    let q_ref = pose_inside(&s, &model, DEPTH);
+    let mut plant = adpsim::setup::build_plant(&s, PlantKind::Rapier, &model).unwrap();
+    let dt = s.timing.control_period;
+    let pd = |o: &Observation| -> Vec<f64> {
+        (0..2)
+            .map(|i| 400.0 * (q_ref[i] - o.q[i]) - 40.0 * o.qd[i])
+            .collect()
+    };
+    let mut fx = 0.0;
+    for k in 0..2000 {
+        let tau = pd(plant.observation());
+        plant.step(&tau).unwrap();
+        if k >= 1900 {
+            fx += plant.observation().force.x / 100.0;
+        }
+    }
+    let o0 = plant.observation().clone();
+    assert!(o0.contact, "pressed in");
+    let p = at_pose(&model, &o0.q);
+    for _ in 0..window {
+        let tau = torque(&p, plant.observation());
+        plant.step(tau.as_slice()).unwrap();
+    }
+    let accel = (qd(plant.observation()) - qd(&o0)) / (window as f64 * dt);
+    (accel, p.accel_of(fx))
+}
+
+/// Window of the Rapier measurements: 50 periods. Under the force alone the
+/// arm gains ~2.5e−4 rad/s and moves ~6e−6 rad (3 µm at the end
+/// effector) in it, so the force changes by G_E · 3 µm ≈ 0.03 % — the
+/// window is short enough for `M⁻¹ Jᵀ F` at its start to hold throughout.
+const WINDOW: usize = 50;
+
+/// Looser than the analytic plant, 1 % of the force-alone acceleration,
+/// for what Rapier adds and the window leaves: over the 50 ms window the
+/// damping and stiffness terms of (48) lower the mean force by
+/// ½ C_E Λ T + G_E Λ T²/6 ≈ 0.09 % (Λ ≈ 0.31 1/kg, see the analytic test);
+/// Rapier integrates the arm to first order in its 0.25 ms solver substep,
+/// ~0.5 % of a quantity that changes over the 50 ms window; the sensed force
+/// is the previous period's average impulse (constant at rest); and 2 s of
+/// PD settling at a decay rate of ≥ 20 1/s leaves no measurable motion. A
+/// missing or flipped contact term (or sensor sign) is off by 100 % or
+/// 200 % of the force-alone acceleration, a hundred times the bound.
+const RAPIER_BOUND: f64 = 0.01;
+
+#[test]
+fn rapier_holding_torque_keeps_the_arm_at_rest() {
+    // τ = G − Jᵀ F with F the force sensed over the previous period.
+    let (held, force_alone) = rapier_push(&|p, o| &p.g - &p.jx * o.force.x, WINDOW);
+    eprintln!(
+        "rapier holding: q̈ ≈ {:?}, M⁻¹JᵀF = {:?}",
+        held.as_slice(),
+        force_alone.as_slice()
+    );
+    assert!(
+        held.amax() < RAPIER_BOUND * force_alone.amax(),
+        "rapier holding: q̈ ≈ {held} vs force alone {force_alone}"
+    );
+}
+
+#[test]
+fn rapier_gravity_torque_alone_lets_the_force_accelerate_the_arm() {
+    let (free, force_alone) = rapier_push(&|p, _| p.g.clone(), WINDOW);
+    eprintln!(
+        "rapier gravity only: q̈ ≈ {:?}, M⁻¹JᵀF = {:?}",
+        free.as_slice(),
+        force_alone.as_slice()
+    );
+    let rel = (&free - &force_alone).amax() / force_alone.amax();
+    assert!(
+        rel < RAPIER_BOUND,
+        "rapier gravity only: q̈ ≈ {free} vs M⁻¹JᵀF = {force_alone}"
+    );
+}
