@@ -712,11 +712,12 @@ fn modifier_filter_is_exactly_first_order_with_alpha_one_minus_exp() {
         );
         assert!((rate - (mk - prev) / DT).abs() < bound);
         prev = mk;
-        if k as f64 * DT == tau {
+        if k == (tau / DT).round() as usize {
             // One time constant: 1 − e^(−1) = 63.2 % of the step.
             assert!((mk / target - (1.0 - (-1.0f64).exp())).abs() < 1e-12);
         }
     }
+    assert!((tau / DT).round() as usize <= 300, "t = τ_f was reached");
     // Without feed-forward the rate is ẋ_d alone.
     let mut m = OptimalModifier::new(K, settings(tau, false)).unwrap();
     let o = m.step(&input(0.0, x, f, true));
