@@ -89,18 +89,16 @@ fn probing_data_give_k_opt_where_the_surface_law_is_the_design_model() {
     assert!(clipped > 0);
 }
 
-/// `learn_gain` in contact coordinates on the analytic plant, as the brief
-/// asks: within 1e−3 of `K_e^opt`. It is not (max |Δ| = 4.4e−3, in K_e2):
-/// `interval_data` keeps intervals whose ends read contact but a force
-/// clipped to 0 by (48)'s `max(0, ·)` — 60 of 15 834 contact rows in this
-/// episode, at the first touches, where the probe pulls the arm out faster
-/// than the surface relaxes. There the linear law the fit assumes is off
-/// by `C_E |ẋ|` ≈ 1e−2 N, the size of the contact force itself, and those
-/// few intervals bias K_e2 by ~5e−3 (removing them, with the true x0, gives
-/// 1e−8: the test above). With them removed and `x̂0` kept, the rest is the
-/// first-contact offset `x0 − x̂0` (53 µm here), ~9e−4.
+/// `learn_gain` in contact coordinates on the analytic plant: within 1e−3 of
+/// `K_e^opt`. Regression test for a bug: `interval_data` once kept
+/// intervals whose ends read contact but whose force was clipped to 0 by
+/// (48)'s `max(0, ·)` (60 of 15 834 contact rows in this episode, at the
+/// first touches, where the probe pulls the arm out faster than the surface
+/// relaxes); there the linear law the fit assumes is off by the size of
+/// the contact force itself, and K_e2 was 4.4e−3 off. With them dropped,
+/// what is left is the first-contact offset `x0 − x̂0` (at most one
+/// period's travel, 53 µm here), worth ~9e−4.
 #[test]
-#[ignore = "fails at 4.4e-3: interval_data uses intervals whose ends read contact with a clipped force F = 0 (see the doc comment)"]
 fn probing_learns_k_opt_to_1e_3_in_contact_coordinates() {
     let s = Scenario::default();
     let model = adpsim::setup::load_model(&s).unwrap();
@@ -231,7 +229,8 @@ fn learning(fine: bool) -> LearningConfig {
 
 /// Contact from row 20; lost at rows 60–62 (so the interval [50, 60] ends
 /// and [60, 70] starts off contact); lost at rows 73–74 inside [70, 80],
-/// whose ends both read contact.
+/// whose ends both read contact (an interval the linear law does not hold
+/// over, so it is skipped too).
 fn contact_pattern(k: usize) -> bool {
     k >= 20 && !(60..63).contains(&k) && !(73..75).contains(&k)
 }
@@ -243,10 +242,10 @@ fn interval_data_counts_intervals_from_first_contact_and_skips_lost_ends() {
     // The first row that reads contact.
     assert_eq!(x0_hat, Some(x_of(20)));
     // Intervals of 10 rows from row 20: [20,30] [30,40] [40,50] used;
-    // [50,60] and [60,70] skipped (an end off contact); [70,80] used (its
-    // ends read contact; the rows between are not checked, as documented);
-    // [80,90] used; [90,100] does not fit in 100 rows. Five in all.
-    assert_eq!(data.intervals(), 5);
+    // [50,60] and [60,70] skipped (an end off contact); [70,80] skipped (off
+    // contact inside); [80,90] used; [90,100] does not fit in 100 rows.
+    // Four in all.
+    assert_eq!(data.intervals(), 4);
     assert_eq!((data.n, data.m), (2, 1));
     // The first interval by hand, in contact coordinates ξ = [x − x̂0, x_d]:
     // δ = ξ̄(t30) − ξ̄(t20), ξ̄ = [ξ1², ξ1ξ2, ξ2²]; the integrals by the
@@ -291,9 +290,9 @@ fn interval_data_counts_intervals_from_first_contact_and_skips_lost_ends() {
         "{:?} vs {ixu:?}",
         &data.i_xu[..2]
     );
-    // The fourth interval is [70, 80] (after the two skipped ones).
+    // The fourth interval is [80, 90] (after the three skipped ones).
     let xi4 = |k: usize| x_of(k) - x_of(20);
-    let d4 = xi4(80) * xi4(80) - xi4(70) * xi4(70);
+    let d4 = xi4(90) * xi4(90) - xi4(80) * xi4(80);
     assert!((data.delta_xx[9] - d4).abs() < 1e-13 * d4.abs().max(1e-12));
 }
 
@@ -302,7 +301,7 @@ fn interval_data_in_absolute_coordinates_and_with_end_samples_only() {
     let rec = record(100, contact_pattern);
     let (data, x0_hat) = interval_data(&rec, &learning(false), DT, Coordinates::Absolute).unwrap();
     assert_eq!(x0_hat, Some(x_of(20)));
-    assert_eq!(data.intervals(), 5);
+    assert_eq!(data.intervals(), 4);
     // Absolute: ξ1 = x. End samples only: the trapezoid over [t20, t30] is
     // ½ · 10 dt · (v(t20) + v(t30)).
     let v = |k: usize| [x_of(k), 0.3 * (-0.5 * k as f64 * DT).exp()];
@@ -336,4 +335,17 @@ fn interval_data_without_contact_is_empty() {
     };
     let err = interval_data(&bad, &learning(true), DT, Coordinates::Contact).unwrap_err();
     assert!(err.to_string().contains("x_d"), "{err}");
+}
+
+#[test]
+fn interval_data_skips_intervals_where_the_force_is_clipped() {
+    // In contact but not pushed (F = 0 where law (48)'s max(0, ·) clips):
+    // the linear law does not hold there, so [40, 50] is skipped.
+    let mut rec = record(100, |k| k >= 20);
+    let w = rec.names.len();
+    let fx = rec.require("fx").unwrap();
+    rec.values[45 * w + fx] = 0.0;
+    let (data, _) = interval_data(&rec, &learning(true), DT, Coordinates::Contact).unwrap();
+    // [20,30] … [80,90]: seven intervals, less the clipped one.
+    assert_eq!(data.intervals(), 6);
 }

@@ -33,8 +33,8 @@ pub struct LearnedGain {
 }
 
 /// Interval data of eq. (12) from a probing record (control period `dt`,
-/// s): intervals of `learning.sample_period` whose two ends both read
-/// contact, from the first contact on; and `x̂0`, the position at first
+/// s): intervals of `learning.sample_period` in which every sample reads
+/// contact with a force that pushes, from the first contact on; and `x̂0`, the position at first
 /// contact (`None`: no contact).
 pub fn interval_data(
     record: &Record,
@@ -61,7 +61,10 @@ pub fn interval_data(
     let rows = x.len();
     let mut k = first.unwrap_or(rows);
     while k + per < rows {
-        if contact[k] > 0.5 && contact[k + per] > 0.5 {
+        // Law (48) is linear only while the surface pushes: an interval with
+        // a sample out of contact, or with the force clipped to 0 by its
+        // `max(0, ·)`, does not satisfy the design model and would bias the fit.
+        if (k..=k + per).all(|i| contact[i] > 0.5 && f[i] > 0.0) {
             xs.clear();
             us.clear();
             let idx: Vec<usize> = if learning.fine_integration {
