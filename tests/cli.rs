@@ -292,13 +292,45 @@ fn reproduce_writes_its_report_with_every_claim() {
     {
         assert!(b.get("Ok").is_some(), "a baseline failed: {b}");
     }
-    // Every claim of the table, with the verdict the findings record: the
-    // Sec. 4.2 facts hold, Fig. 6's (a learnt gain beats K_e^opt) does not.
+    // Every claim of the table. The Sec. 4.2 facts hold; Fig. 6's (a learnt
+    // gain beats K_e^opt) fails in absolute coordinates by orders of
+    // magnitude. In contact coordinates the learnt gain is within 1e−3 of
+    // K_e^opt, so its verdict is a close comparison: there the test checks
+    // that the verdict is the comparison of the numbers in reproduce.json.
     let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
     let rows: Vec<&str> = md
         .lines()
         .filter(|l| l.starts_with("| Fig.") || l.starts_with("| law"))
         .collect();
+    let summary = |label: &str| {
+        rep["runs"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|r| r[0] == label)
+            .unwrap()[1]
+            .clone()
+    };
+    let rms_x_xd = |label: &str| {
+        let csv = std::fs::read_to_string(dir.join(label).join("timeseries.csv")).unwrap();
+        let mut lines = csv.lines();
+        let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+        let (ix, id) = (
+            head.iter().position(|h| *h == "x").unwrap(),
+            head.iter().position(|h| *h == "x_d").unwrap(),
+        );
+        let (mut sum, mut n) = (0.0, 0.0);
+        for l in lines {
+            let v: Vec<f64> = l.split(',').map(|x| x.parse().unwrap()).collect();
+            sum += (v[ix] - v[id]).powi(2);
+            n += 1.0;
+        }
+        (sum / n).sqrt()
+    };
+    let (opt, pc) = (summary("opt"), summary("pro-contact"));
+    let done = pc["completed"] == true;
+    let cost = |s: &serde_json::Value| s["cost_admittance"].as_f64().unwrap();
+    let verdict = |b: bool| if b { "yes" } else { "**no**" };
     let expect = [
         ("a large transient while the weights are untrained", "yes"),
         ("tracking error reduced to an acceptable range", "yes"),
@@ -312,10 +344,13 @@ fn reproduce_writes_its_report_with_every_claim() {
             "with K_e^pro the tracking error x − x_d is smaller",
             "**no**",
         ),
-        ("with K_e^pro-contact the cost (9) is smaller", "**no**"),
+        (
+            "with K_e^pro-contact the cost (9) is smaller",
+            verdict(done && cost(&pc) < cost(&opt)),
+        ),
         (
             "with K_e^pro-contact the tracking error x − x_d is smaller",
-            "**no**",
+            verdict(done && rms_x_xd("pro-contact") < rms_x_xd("opt")),
         ),
     ];
     assert_eq!(rows.len(), expect.len(), "{md}");
@@ -326,8 +361,7 @@ fn reproduce_writes_its_report_with_every_claim() {
             .unwrap_or_else(|| panic!("no row for `{claim}` in {md}"));
         assert!(row.trim_end().ends_with(&format!("| {verdict} |")), "{row}");
     }
-    let claims = rep["claims"].as_array().unwrap();
-    assert_eq!(claims.len(), expect.len());
+    assert_eq!(rep["claims"].as_array().unwrap().len(), expect.len());
     for f in ["fig4_tracking.png", "fig5_control.png", "fig6_gains.png"] {
         assert!(dir.join(f).is_file(), "{f}");
     }

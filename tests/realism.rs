@@ -834,7 +834,8 @@ fn a_second_ctrl_c_stops_a_sweeps_runs_in_progress_and_they_stay_to_do() {
     let pid = child.id() as libc::pid_t;
     let mut lines = Stderr::of(&mut child);
     lines.wait_for("Ctrl-C ");
-    // SAFETY: signalling our own child process.
+    // Runs are in progress once one says it started.
+    lines.wait_for("run ");
     assert_eq!(unsafe { libc::kill(pid, libc::SIGINT) }, 0);
     lines.wait_for("interrupted: finishing");
     assert_eq!(unsafe { libc::kill(pid, libc::SIGINT) }, 0);

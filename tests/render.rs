@@ -939,7 +939,13 @@ fn cli_run_writes_the_video() {
     names.sort();
     assert_eq!(
         names,
-        ["summary.json", "timeseries.csv", "video.mp4", "weights.csv"],
+        [
+            "scenario.toml",
+            "summary.json",
+            "timeseries.csv",
+            "video.mp4",
+            "weights.csv"
+        ],
         "output files"
     );
     let _ = std::fs::remove_dir_all(&dir);

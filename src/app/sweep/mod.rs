@@ -21,8 +21,12 @@
 //! K) and `merge` give the same table as one unsharded sweep; a run whose
 //! `runs/run_NNNNN/summary.json` exists is not run again.
 
+mod merge;
+mod plot;
+
+pub use merge::{merge, MergeOutcome};
+
 use super::output::{logged_record, write_json};
-use super::plot;
 use super::AppError;
 use crate::analysis::Summary;
 use crate::experiment::{self, TaskRun};
@@ -493,6 +497,9 @@ pub fn run_sweep(
                 if stop.load(Ordering::Relaxed) {
                     return None;
                 }
+                if bar.is_none() {
+                    eprintln!("run {:>5} started: {}", r.index, describe(&r.values));
+                }
                 let row = run_one(sweep, &base, r, &dir_of(r), cancel)?;
                 let i = finished.fetch_add(1, Ordering::Relaxed) + 1;
                 match &bar {
@@ -517,7 +524,7 @@ pub fn run_sweep(
     done.sort_by_key(|r| r.index);
     write_csv(&out.join("sweep.csv"), &sweep.keys(), &done)?;
     if !done.is_empty() {
-        let _ = plot_sweep(&out.join("sweep.png"), &sweep.keys(), &done);
+        let _ = plot::plot_sweep(&out.join("sweep.png"), &sweep.keys(), &done);
     }
     Ok(SweepOutcome {
         rows: done,
@@ -570,162 +577,4 @@ pub fn write_csv(path: &Path, keys: &[String], rows: &[RunRow]) -> std::io::Resu
         }
         Ok(())
     })
-}
-
-/// `adpsim merge`: join the `sweep.csv` of several shard folders into one,
-/// sorted by run index (a run present twice is kept once).
-/// What `merge` found: the runs it joined and those of the plan it did not find.
-#[derive(Debug, Clone, PartialEq)]
-pub struct MergeOutcome {
-    /// Rows written.
-    pub rows: usize,
-    /// Runs of the whole sweep in no shard, by index.
-    pub missing: Vec<usize>,
-}
-
-/// Join the `sweep.csv` of shard folders into `out/sweep.csv`. Every run of
-/// the plan (from each folder's `plan.json`) must be there, or it is an
-/// error naming the missing ones and nothing is written — unless `partial`.
-pub fn merge(dirs: &[PathBuf], out: &Path, partial: bool) -> Result<MergeOutcome, SweepError> {
-    let mut header: Option<String> = None;
-    let mut rows: BTreeMap<usize, String> = BTreeMap::new();
-    let mut total: Option<usize> = None;
-    for d in dirs {
-        let plan = d.join("plan.json");
-        let info: PlanInfo = std::fs::read_to_string(&plan)
-            .map_err(|e| SweepError::File(format!("{}: {e}", plan.display())))
-            .and_then(|t| {
-                serde_json::from_str(&t)
-                    .map_err(|e| SweepError::File(format!("{}: {e}", plan.display())))
-            })?;
-        match total {
-            Some(t) if t != info.total_runs => {
-                return Err(SweepError::File(format!(
-                    "{}: a sweep of {} runs, but the first folder's has {t}",
-                    plan.display(),
-                    info.total_runs
-                )))
-            }
-            _ => total = Some(info.total_runs),
-        }
-        let p = d.join("sweep.csv");
-        let text = std::fs::read_to_string(&p)
-            .map_err(|e| SweepError::File(format!("{}: {e}", p.display())))?;
-        let mut lines = text.lines();
-        let h = lines.next().unwrap_or_default().to_string();
-        match &header {
-            None => header = Some(h),
-            Some(existing) if *existing != h => {
-                return Err(SweepError::File(format!(
-                    "{}: its columns differ from the first shard's",
-                    p.display()
-                )))
-            }
-            Some(_) => {}
-        }
-        for line in lines.filter(|l| !l.is_empty()) {
-            let idx: usize = line
-                .split(',')
-                .next()
-                .and_then(|v| v.parse().ok())
-                .ok_or_else(|| {
-                    SweepError::File(format!("{}: a row without a run index", p.display()))
-                })?;
-            rows.insert(idx, line.to_string());
-        }
-    }
-    let missing: Vec<usize> = (0..total.unwrap_or(0))
-        .filter(|i| !rows.contains_key(i))
-        .collect();
-    if !missing.is_empty() && !partial {
-        let shown: Vec<String> = missing.iter().take(20).map(|i| i.to_string()).collect();
-        return Err(SweepError::File(format!(
-            "{} of {} runs are in none of the folders (runs {}{}): merge the missing shards too, or pass --partial",
-            missing.len(),
-            total.unwrap_or(0),
-            shown.join(", "),
-            if missing.len() > 20 { ", …" } else { "" }
-        )));
-    }
-    std::fs::create_dir_all(out)?;
-    let header = header.unwrap_or_default();
-    crate::sim::write_atomic(&out.join("sweep.csv"), |w| {
-        writeln!(w, "{header}")?;
-        for line in rows.values() {
-            writeln!(w, "{line}")?;
-        }
-        Ok(())
-    })?;
-    Ok(MergeOutcome {
-        rows: rows.len(),
-        missing,
-    })
-}
-
-/// `sweep.png`: headline numbers against the first swept key.
-fn plot_sweep(path: &Path, keys: &[String], rows: &[RunRow]) -> Result<(), plot::PlotError> {
-    use plot::{Panel, Series, COLORS};
-    let Some(key) = keys.first() else {
-        return Ok(());
-    };
-    let mut ok: Vec<&RunRow> = rows.iter().filter(|r| r.status == RunStatus::Ok).collect();
-    let x_of = |r: &RunRow| {
-        r.values
-            .first()
-            .and_then(|v| v.parse::<f64>().ok())
-            .unwrap_or(f64::NAN)
-    };
-    ok.sort_by(|a, b| x_of(a).total_cmp(&x_of(b)));
-    let xs: Vec<f64> = ok.iter().map(|r| x_of(r)).collect();
-    let col = |name: &str| {
-        let i = NUMBER_COLUMNS.iter().position(|c| *c == name).unwrap_or(0);
-        ok.iter().map(|r| r.numbers[i]).collect::<Vec<f64>>()
-    };
-    fn panel<'a>(key: &str, title: &str, y_label: &str, series: Vec<Series<'a>>) -> Panel<'a> {
-        Panel {
-            title: title.into(),
-            x_label: key.into(),
-            y_label: y_label.into(),
-            series,
-            legend: true,
-        }
-    }
-    let s = |label: &str, y: Vec<f64>, c: usize| Series {
-        label: label.into(),
-        x: &xs,
-        y,
-        color: COLORS[c],
-        dashed: false,
-    };
-    plot::figure(
-        path,
-        1000,
-        320,
-        &[
-            panel(
-                key,
-                "Steady penetration (last 5 s)",
-                "m",
-                vec![
-                    s("measured", col("steady_penetration_m"), 0),
-                    s("law (16) prediction", col("predicted_penetration_m"), 1),
-                ],
-            ),
-            panel(
-                key,
-                "Tracking RMS from contact",
-                "m",
-                vec![
-                    s("x − x_r", col("tracking_rms_x_m"), 0),
-                    s("y − y_r", col("tracking_rms_y_m"), 2),
-                ],
-            ),
-            panel(
-                key,
-                "Cost (9)",
-                "cost",
-                vec![s("cost (9)", col("cost_admittance"), 3)],
-            ),
-        ],
-    )
 }
