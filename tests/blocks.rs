@@ -462,7 +462,7 @@ fn spd(a: f64, b: f64, c: f64) -> Matrix2<f64> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(400))]
+    #![proptest_config(ProptestConfig { cases: 400, rng_seed: proptest::test_runner::RngSeed::Fixed(20261215), ..ProptestConfig::default() })]
 
     /// (39): `|τ_i| ≤ A` for any state, input matrix and weights, and
     /// `|τ_i| < A` strictly while `|B2_i| < 18`: `tanh` rounds to exactly 1

@@ -356,7 +356,7 @@ fn floor(i: usize) -> usize {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: CASES, failure_persistence: None, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: CASES, failure_persistence: None, rng_seed: proptest::test_runner::RngSeed::Fixed(20261215), ..ProptestConfig::default() })]
 
     #[test]
     fn random_bytes_never_panic_either_loader(bytes in prop::collection::vec(any::<u8>(), 0..512)) {
@@ -392,7 +392,7 @@ proptest! {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: DEEP_CASES, failure_persistence: None, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: DEEP_CASES, failure_persistence: None, rng_seed: proptest::test_runner::RngSeed::Fixed(20261215), ..ProptestConfig::default() })]
 
     #[test]
     fn accepted_scenarios_build_and_step_on_both_plants(text in scenario_text()) {
@@ -453,4 +453,31 @@ fn the_fuzzers_reach_the_interesting_cases() {
         ok > 20 && err > 20,
         "structural URDFs: {ok} valid, {err} refused"
     );
+}
+
+/// Regression: `sensor.noise_std = 1e308` passed validation, the sensed force
+/// became infinite, and a run "completed" with NaN in its record. The
+/// runner now stops it as diverged, naming the signal.
+#[test]
+fn an_infinite_sensed_force_stops_the_run_instead_of_recording_nan() {
+    let sets = vec!["sensor.noise_std=1e308".to_string()];
+    let r = exercise_scenario("", &sets);
+    assert!(r.is_ok(), "{}", r.unwrap_err());
+    let mut s = Scenario::from_toml_str("", &sets).unwrap();
+    s.timing.duration = 0.01;
+    let model = adpsim::setup::load_model(&s).unwrap();
+    let k = adpsim::setup::optimal_gain(&s).unwrap();
+    let run = adpsim::experiment::run_task(
+        &s,
+        adpsim::plant::PlantKind::Analytic,
+        &model,
+        k,
+        None,
+        &adpsim::sim::CancelToken::new(),
+        None,
+    )
+    .unwrap();
+    assert!(!run.summary.completed);
+    let reason = run.summary.stop_reason.unwrap();
+    assert!(reason.contains("sensed force fx is not finite"), "{reason}");
 }

@@ -191,6 +191,20 @@ pub fn run_with_sink(
 }
 
 fn check_state(obs: &crate::plant::Observation, max_speed: f64) -> Option<String> {
+    // A sensor reading that is not finite (an absurd noise level, a solver
+    // blow-up) would reach the controller and the record as NaN.
+    for (name, v) in [
+        ("fx", obs.force.x),
+        ("fy", obs.force.y),
+        ("fz", obs.force.z),
+    ] {
+        if !v.is_finite() {
+            return Some(format!(
+                "sensed force {name} is not finite at t = {:.4} s",
+                obs.t
+            ));
+        }
+    }
     for (i, (q, qd)) in obs.q.iter().zip(&obs.qd).enumerate() {
         if !q.is_finite() {
             return Some(format!(
