@@ -889,3 +889,44 @@ fn a_force_bias_shifts_the_contact_equilibrium_as_the_law_says() {
         "shift {shift} m, the law predicts {want} m"
     );
 }
+
+#[cfg(unix)]
+#[test]
+fn one_ctrl_c_lets_a_sweeps_run_in_progress_finish_and_starts_no_other() {
+    let dir = tmp("sweep-one-ctrl-c");
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("two.toml");
+    std::fs::write(
+        &file,
+        "name = \"two\"\nplant = \"rapier\"\nset = [\"timing.duration=60\"]\n[grid]\n\"surface.stiffness\" = [0.5, 1.0]\n",
+    )
+    .unwrap();
+    let out_dir = dir.join("out");
+    let mut child = adpsim()
+        .args(["sweep"])
+        .arg(&file)
+        .args(["--jobs", "1", "--out"])
+        .arg(&out_dir)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut lines = Stderr::of(&mut child);
+    lines.wait_for("Ctrl-C ");
+    lines.wait_for("run     0 started");
+    // SAFETY: signalling our own child process.
+    assert_eq!(
+        unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGINT) },
+        0
+    );
+    let out = child.wait_with_output().unwrap();
+    let stderr = lines.rest();
+    assert_eq!(out.status.code(), Some(130), "{stderr}");
+    assert!(stderr.contains("interrupted: finishing"), "{stderr}");
+    assert!(!stderr.contains("run     1 started"), "{stderr}");
+    // The run in progress finished and is recorded; the other never ran.
+    assert!(out_dir.join("runs/run_00000/summary.json").is_file());
+    assert!(!out_dir.join("runs/run_00001/summary.json").exists());
+    let csv = std::fs::read_to_string(out_dir.join("sweep.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 2, "header and run 0: {csv}");
+}

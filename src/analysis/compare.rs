@@ -23,3 +23,34 @@ pub fn joint_difference(a: &RunResult, b: &RunResult, n: usize) -> Option<(f64, 
     }
     Some((max, (sum / count as f64).sqrt()))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::Record;
+
+    fn run(rows: &[[f64; 3]]) -> RunResult {
+        RunResult {
+            record: Record {
+                names: vec!["t".into(), "q0".into(), "q1".into()],
+                values: rows.iter().flatten().copied().collect(),
+            },
+            steps: rows.len() as u64,
+            completed: true,
+            stop_reason: None,
+            wall_time_s: 0.0,
+        }
+    }
+
+    #[test]
+    fn a_comparison_over_no_rows_is_no_answer() {
+        assert_eq!(
+            joint_difference(&run(&[]), &run(&[[0.0, 1.0, 2.0]]), 2),
+            None
+        );
+        let (max, rms) =
+            joint_difference(&run(&[[0.0, 1.0, 2.0]]), &run(&[[0.0, 1.5, 2.0]]), 2).unwrap();
+        assert_eq!(max, 0.5);
+        assert!((rms - (0.25f64 / 2.0).sqrt()).abs() < 1e-15);
+    }
+}
