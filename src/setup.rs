@@ -376,6 +376,7 @@ impl Setup {
             ke: k,
             ke_opt,
             k1_steady: k1,
+            surface: s.surface.enabled,
         };
         Ok(Setup {
             model: model.clone(),

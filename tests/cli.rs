@@ -442,3 +442,71 @@ fn a_run_owns_its_folder() {
     assert_eq!(out.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&out.stderr).contains("a file is there"));
 }
+
+#[test]
+fn a_run_thrown_off_the_surface_says_so_and_strict_makes_it_fail() {
+    // A −1 N bias makes law (16) pull x_r out of the surface right after
+    // first contact: the run completes, the task does not.
+    let run = |name: &str, extra: &[&str]| {
+        let dir = tmp(name);
+        let out = adpsim()
+            .args([
+                "run",
+                "--plant",
+                "analytic",
+                "--set",
+                "sensor.bias=[-1.0, 0.0, 0.0]",
+                "--set",
+                "timing.duration=10",
+                "--out",
+            ])
+            .arg(&dir)
+            .args(extra)
+            .output()
+            .unwrap();
+        let summary: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(dir.join("summary.json")).unwrap()).unwrap();
+        (out, summary)
+    };
+    let (out, summary) = run("thrown", &[]);
+    assert_eq!(out.status.code(), Some(0));
+    assert_eq!(summary["completed"], true);
+    assert_eq!(summary["task"], "contact_lost");
+    // No steady contact: the metric is absent, not a number.
+    assert!(summary.get("steady_penetration_m").is_none(), "{summary}");
+    assert!(summary.get("steady_window_s").is_none());
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("contact LOST") && text.contains("steady penetration: none"),
+        "{text}"
+    );
+    let (out, _) = run("thrown-strict", &["--strict"]);
+    assert_eq!(out.status.code(), Some(2));
+    // A run that never reaches the surface has no tracking-in-contact metric.
+    let dir = tmp("short");
+    let out = adpsim()
+        .args([
+            "run",
+            "--plant",
+            "analytic",
+            "--set",
+            "timing.duration=2",
+            "--strict",
+            "--out",
+        ])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["task"], "never_touched");
+    for key in [
+        "tracking_rms_m",
+        "tracking_max_m",
+        "tracking_rms_before_contact_m",
+        "steady_penetration_m",
+    ] {
+        assert!(summary.get(key).is_none(), "{key} in {summary}");
+    }
+}

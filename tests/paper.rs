@@ -50,7 +50,7 @@ fn check_paper_facts(kind: PlantKind, sum: &Summary) {
         (onset - tc).abs() <= 0.010,
         "{kind:?}: first contact at {onset} s, the reference reaches the face at {tc:.4} s"
     );
-    let before = sum.tracking_rms_before_contact_m;
+    let before = sum.tracking_rms_before_contact_m.unwrap();
     assert!(
         before[0] < 2e-4 && before[1] < 2e-4,
         "{kind:?}: RMS before contact {before:?} m"
@@ -61,12 +61,13 @@ fn check_paper_facts(kind: PlantKind, sum: &Summary) {
     // Steady penetration within 0.5 % of the law over the averaging window.
     let pred = predicted_penetration(&s, k);
     assert!((pred - 0.010720).abs() < 1e-6, "{pred}");
-    let rel = (sum.steady_penetration_m - pred).abs() / pred;
+    let pen = sum.steady_penetration_m.expect("steady contact");
+    let rel = (pen - pred).abs() / pred;
     assert!(
         rel < 0.005,
-        "{kind:?}: steady penetration {} m, the law predicts {pred} m",
-        sum.steady_penetration_m
+        "{kind:?}: steady penetration {pen} m, the law predicts {pred} m"
     );
+    assert_eq!(sum.task, adpsim::analysis::TaskOutcome::ContactHeld);
     // Tracking in contact. Upper bound: the paper's "acceptable" tracking,
     // the 2.5 mm scale of its Fig. 4. Lower bound: at first contact law
     // (16) moves x_r by −(K_e2/K_e1 + 1) x0 ≈ 24 mm, low-passed over
@@ -74,7 +75,7 @@ fn check_paper_facts(kind: PlantKind, sum: &Summary) {
     // reference by millimetres for tens of milliseconds, which alone is a
     // few tenths of a millimetre RMS over the 16 s in contact. Less than
     // 0.25 mm means the modification never reached the arm.
-    let [ex, ey] = sum.tracking_rms_m;
+    let [ex, ey] = sum.tracking_rms_m.unwrap();
     assert!(
         (2.5e-4..2.5e-3).contains(&ex),
         "{kind:?}: tracking RMS x in contact {ex} m"
@@ -120,13 +121,11 @@ fn the_plants_agree_on_the_facts() {
     // The same law (48) on both: the steady penetration agrees to the 0.5 %
     // each has to the prediction, cost (9) (dominated by the approach, the
     // same reference on both) to 1 %.
-    let pen = (a.steady_penetration_m - r.steady_penetration_m).abs() / a.steady_penetration_m;
-    assert!(
-        pen < 0.01,
-        "{} vs {}",
-        a.steady_penetration_m,
-        r.steady_penetration_m
+    let (pa, pr) = (
+        a.steady_penetration_m.unwrap(),
+        r.steady_penetration_m.unwrap(),
     );
+    assert!((pa - pr).abs() / pa < 0.01, "{pa} vs {pr}");
     let cost = (a.cost_admittance - r.cost_admittance).abs() / a.cost_admittance;
     assert!(
         cost < 0.01,

@@ -364,14 +364,14 @@ fn baselines_complete_and_settle_where_their_laws_say() {
             }
             _ => x0 * (1.0 - 0.5f64.sqrt()),
         };
-        let pen = sm.steady_penetration_m;
+        let pen = sm.steady_penetration_m.expect("steady contact");
         assert!(
             ((pen - expect) / expect).abs() < 0.05,
             "{kind:?}: {pen} vs {expect}"
         );
         assert!(sm.max_abs_torque.iter().all(|t| *t <= s.robot.torque_limit));
         assert!(
-            sm.tracking_rms_m[0] < 2e-3,
+            sm.tracking_rms_m.unwrap()[0] < 2e-3,
             "{kind:?}: {:?}",
             sm.tracking_rms_m
         );
@@ -389,7 +389,7 @@ fn baselines_complete_and_settle_where_their_laws_say() {
         None,
     )
     .unwrap();
-    assert!(run.summary.cost_critic.is_nan());
+    assert!(run.summary.cost_critic.is_none());
     assert_eq!(run.nodes, 0);
 }
 
@@ -877,7 +877,11 @@ fn a_force_bias_shifts_the_contact_equilibrium_as_the_law_says() {
         )
         .unwrap();
         assert!(run.summary.completed);
-        (run.summary.steady_penetration_m, k, s.surface.stiffness)
+        (
+            run.summary.steady_penetration_m.unwrap(),
+            k,
+            s.surface.stiffness,
+        )
     };
     let b = 0.002;
     let (p0, k, g) = penetration(&[]);

@@ -12,7 +12,10 @@ mod summary;
 
 pub use compare::joint_difference;
 pub use learning::{interval_data, LearnedGain};
-pub use summary::{cost9, cost9_running, summarise, Summary, SummaryParams};
+pub use summary::{
+    cost9, cost9_running, summarise, Summary, SummaryParams, TaskOutcome, SATURATION_WARNING,
+    STEADY_WINDOW_S,
+};
 
 use crate::sim::MissingSignal;
 

@@ -40,6 +40,8 @@ pub struct SummaryParams {
     /// `K1 x = −G_E (x0 − x)`: `K_e1` for the modifier (16), `−K_a` for the
     /// fixed admittance.
     pub k1_steady: f64,
+    /// Whether the scenario has a surface.
+    pub surface: bool,
 }
 
 /// Cost (9), `∫ (Q_E1 (x − x_d)² + R_E F²) dt`, by the rectangle rule over
@@ -106,22 +108,36 @@ pub struct Summary {
     pub contact_transitions: u64,
     /// Largest sensed force along x, N.
     pub peak_force_n: f64,
-    /// Mean of `x0 − x` over the last 5 s, m.
-    pub steady_penetration_m: f64,
+    /// What happened to the task (contact held, lost, never made).
+    pub task: TaskOutcome,
+    /// Mean of `x0 − x` over the steady-contact window, m; absent when the
+    /// sensor did not read contact throughout the last
+    /// [`STEADY_WINDOW_S`] seconds of the run.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub steady_penetration_m: Option<f64>,
+    /// The window `steady_penetration_m` averages over, `[start, end]`, s.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub steady_window_s: Option<[f64; 2]>,
     /// `x0 (1 − 1/√2)`-style prediction of the law for the gain used:
     /// the `x` where `K_e1 x = G_E (x0 − x)`, as penetration, m.
     pub predicted_penetration_m: Option<f64>,
-    /// RMS of `x − x_r`, `y − y_r` from contact onset to the end, m.
-    pub tracking_rms_m: [f64; 2],
-    /// Max of `|x − x_r|`, `|y − y_r|` over the same span, m.
-    pub tracking_max_m: [f64; 2],
-    /// RMS of `x − x_r`, `y − y_r` over the 1 s before contact, m.
-    pub tracking_rms_before_contact_m: [f64; 2],
+    /// RMS of `x − x_r`, `y − y_r` from contact onset to the end, m;
+    /// absent without contact.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tracking_rms_m: Option<[f64; 2]>,
+    /// Max of `|x − x_r|`, `|y − y_r|` over the same span, m; absent without contact.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tracking_max_m: Option<[f64; 2]>,
+    /// RMS of `x − x_r`, `y − y_r` over the 1 s before contact, m; absent
+    /// without contact.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tracking_rms_before_contact_m: Option<[f64; 2]>,
     /// `∫ (Q_E1 (x − x_d)² + R_E F²) dt` over the run, eq. (9).
     pub cost_admittance: f64,
-    /// `∫ (ψ(s) + U(τ)) dt` over the run, eq. (19) (NaN, `null` in JSON,
-    /// for controllers without the critic).
-    pub cost_critic: f64,
+    /// `∫ (ψ(s) + U(τ)) dt` over the run, eq. (19); absent for controllers
+    /// without the critic.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cost_critic: Option<f64>,
     /// The gain used, `[K_e1, K_e2]`.
     pub ke: [f64; 2],
     /// `K_e^opt` for this scenario.
@@ -140,6 +156,49 @@ pub struct Summary {
     /// (or `{"error": …}` when no adapter could render).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub render: Option<serde_json::Value>,
+}
+
+/// Length of the window at the end of a run over which steady contact is
+/// judged and `steady_penetration_m` averaged, s.
+pub const STEADY_WINDOW_S: f64 = 5.0;
+
+/// Fraction of torque samples at the bound above which a run is said to
+/// have saturated (its verdict warns).
+pub const SATURATION_WARNING: f64 = 0.05;
+
+/// What happened to the contact task, from the sensor's contact flag.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TaskOutcome {
+    /// No surface in the scenario: there was no contact task.
+    NoSurface,
+    /// The end effector never touched the surface.
+    NeverTouched,
+    /// In contact throughout the last [`STEADY_WINDOW_S`] seconds.
+    ContactHeld,
+    /// Touched, but out of contact at the end: lost or thrown off.
+    ContactLost,
+    /// In contact at the end, but not throughout the steady window
+    /// (chattering, or the run too short to tell).
+    ContactUnsteady,
+}
+
+impl TaskOutcome {
+    /// Whether the contact task was done (or there was none).
+    pub fn succeeded(self) -> bool {
+        matches!(self, TaskOutcome::ContactHeld | TaskOutcome::NoSurface)
+    }
+
+    /// A short phrase for the printed summary.
+    pub fn describe(self) -> &'static str {
+        match self {
+            TaskOutcome::NoSurface => "no surface",
+            TaskOutcome::NeverTouched => "never touched the surface",
+            TaskOutcome::ContactHeld => "contact held",
+            TaskOutcome::ContactLost => "contact LOST: out of contact at the end",
+            TaskOutcome::ContactUnsteady => "contact unsteady over the final window",
+        }
+    }
 }
 
 /// Summarise a task run: `r` its result, `weights` the critic's weight log
@@ -197,17 +256,35 @@ pub fn summarise(
     } else {
         (x.clone(), y.clone(), x.clone())
     };
-    let last5 = t.last().map(|&te| te - 5.0).unwrap_or(0.0);
-    let pen: Vec<f64> = t
-        .iter()
-        .zip(&x)
-        .filter(|(tt, _)| **tt >= last5)
-        .map(|(_, x)| p.surface_x0 - x)
-        .collect();
-    let steady = if pen.is_empty() {
-        f64::NAN
-    } else {
+    // Steady contact: the run covers the whole window and the sensor reads
+    // contact at every sample in it.
+    let window = match (t.first(), t.last()) {
+        (Some(&t0), Some(&te)) if te - STEADY_WINDOW_S >= t0 => Some([te - STEADY_WINDOW_S, te]),
+        _ => None,
+    };
+    let in_window = |i: usize| window.is_some_and(|[a, _]| t[i] >= a);
+    let steady_contact = window.is_some()
+        && (0..rows)
+            .filter(|&i| in_window(i))
+            .all(|i| contact[i] > 0.5);
+    let steady_window = window.filter(|_| steady_contact);
+    let steady = steady_window.map(|_| {
+        let pen: Vec<f64> = (0..rows)
+            .filter(|&i| in_window(i))
+            .map(|i| p.surface_x0 - x[i])
+            .collect();
         pen.iter().sum::<f64>() / pen.len() as f64
+    });
+    let task = if !p.surface {
+        TaskOutcome::NoSurface
+    } else if onset_idx.is_none() {
+        TaskOutcome::NeverTouched
+    } else if contact.last().is_some_and(|&c| c <= 0.5) {
+        TaskOutcome::ContactLost
+    } else if steady_contact {
+        TaskOutcome::ContactHeld
+    } else {
+        TaskOutcome::ContactUnsteady
     };
     let stats = |from: usize, to: usize| {
         let mut sum = [0.0; 2];
@@ -222,22 +299,22 @@ pub fn summarise(
         }
         ([(sum[0] / cnt).sqrt(), (sum[1] / cnt).sqrt()], max)
     };
-    let (rms, max) = onset_idx
-        .map(|i| stats(i, rows))
-        .unwrap_or(([f64::NAN; 2], [f64::NAN; 2]));
+    let in_contact = onset_idx.map(|i| stats(i, rows));
+    let (rms, max) = (in_contact.map(|s| s.0), in_contact.map(|s| s.1));
     let before = onset_idx
-        .map(|i| stats(i.saturating_sub((1.0 / dt) as usize), i))
-        .map(|(r, _)| r)
-        .unwrap_or([f64::NAN; 2]);
+        .filter(|&i| i > 0)
+        .map(|i| stats(i.saturating_sub((1.0 / dt) as usize), i).0);
     let cost_adm = cost9(&x, &xd, &fx, p.q_e1, p.r_e, dt);
     let cost_critic = if has("psi") && nodes > 0 {
-        col("psi")?
-            .iter()
-            .zip(col("control_cost")?)
-            .map(|(p, u)| (p + u) * dt)
-            .sum()
+        Some(
+            col("psi")?
+                .iter()
+                .zip(col("control_cost")?)
+                .map(|(p, u)| (p + u) * dt)
+                .sum(),
+        )
     } else {
-        f64::NAN
+        None
     };
     let width = 1 + nodes;
     let (wn, wr) = if nodes > 0 && weights.len() >= width {
@@ -282,7 +359,9 @@ pub fn summarise(
         contact_onset_s: onset_idx.map(|i| t[i]),
         contact_transitions: transitions,
         peak_force_n: fx.iter().cloned().fold(0.0, f64::max),
+        task,
         steady_penetration_m: steady,
+        steady_window_s: steady_window,
         predicted_penetration_m: predicted,
         tracking_rms_m: rms,
         tracking_max_m: max,

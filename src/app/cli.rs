@@ -79,6 +79,10 @@ enum Command {
         /// Replace an earlier run's files in the output folder.
         #[arg(long)]
         force: bool,
+        /// Exit with 2 when the run completed but failed its task (contact not
+        /// held at the end, or torques saturated more than 5 % of the time).
+        #[arg(long)]
+        strict: bool,
     },
     /// Run the same scenario on both plants and compare them.
     Compare {
@@ -225,6 +229,7 @@ fn dispatch(cli: Cli) -> Result<ExitCode, AppError> {
             video,
             out,
             force,
+            strict,
         } => {
             if let Some(k) = ke {
                 set.push(format!("admittance.gain=\"{}\"", k.as_str()));
@@ -256,7 +261,11 @@ fn dispatch(cli: Cli) -> Result<ExitCode, AppError> {
             )?;
             print!("{}", run::describe(&summary));
             println!("  wrote {}", out.display());
-            Ok(if summary.completed {
+            let task_failed = !summary.task.succeeded()
+                || summary.saturated_fraction > crate::analysis::SATURATION_WARNING;
+            Ok(if summary.completed && strict && task_failed {
+                ExitCode::from(2)
+            } else if summary.completed {
                 ExitCode::SUCCESS
             } else if cancel.is_cancelled() {
                 ExitCode::from(130)

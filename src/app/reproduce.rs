@@ -53,6 +53,18 @@ pub struct Reproduction {
     pub wall_time_s: f64,
 }
 
+/// A metric scaled and formatted, or `—` where it does not apply.
+fn num(v: Option<f64>, scale: f64, prec: usize) -> String {
+    v.map(|v| format!("{:.prec$}", v * scale))
+        .unwrap_or_else(|| "—".into())
+}
+
+/// An `(x, y)` metric scaled and formatted as `x, y`, or `—`.
+fn pair(v: Option<[f64; 2]>, scale: f64, prec: usize) -> String {
+    v.map(|[a, b]| format!("{:.prec$}, {:.prec$}", a * scale, b * scale))
+        .unwrap_or_else(|| "—".into())
+}
+
 fn fmt_k(k: [f64; 2]) -> String {
     format!("[{:.5}, {:.5}]", k[0], k[1])
 }
@@ -184,7 +196,7 @@ fn claims(s: &Scenario, runs: &[(String, TaskRun)]) -> Result<Vec<Claim>, Missin
         .filter(|(t, _)| **t < 0.5)
         .map(|(_, e)| *e)
         .fold(0.0, f64::max);
-    let before = sum.tracking_rms_before_contact_m;
+    let before = sum.tracking_rms_before_contact_m.unwrap_or([f64::NAN; 2]);
     let before_norm = before[0].hypot(before[1]);
     let modified = col("modified")?;
     let mod_onset = modified.iter().position(|&m| m > 0.5).map(|i| t[i]);
@@ -221,11 +233,13 @@ fn claims(s: &Scenario, runs: &[(String, TaskRun)]) -> Result<Vec<Claim>, Missin
             claim: "the actual trajectory follows the modified one".into(),
             measured: format!(
                 "RMS x − x_r {:.3} mm, y − y_r {:.3} mm from contact to the end",
-                sum.tracking_rms_m[0] * 1e3,
-                sum.tracking_rms_m[1] * 1e3
+                sum.tracking_rms_m.map_or(f64::NAN, |v| v[0]) * 1e3,
+                sum.tracking_rms_m.map_or(f64::NAN, |v| v[1]) * 1e3
             ),
             criterion: "both < 2 mm".into(),
-            holds: sum.tracking_rms_m[0] < 2e-3 && sum.tracking_rms_m[1] < 2e-3,
+            holds: sum
+                .tracking_rms_m
+                .is_some_and(|v| v[0] < 2e-3 && v[1] < 2e-3),
         },
         Claim {
             source: "Fig. 5".into(),
@@ -259,11 +273,13 @@ fn claims(s: &Scenario, runs: &[(String, TaskRun)]) -> Result<Vec<Claim>, Missin
             claim: "in steady contact with K_e^opt the penetration is x0 (1 − 1/√2)".into(),
             measured: format!(
                 "{:.3} mm over the last 5 s (predicted {:.3} mm)",
-                sum.steady_penetration_m * 1e3,
+                sum.steady_penetration_m.map_or(f64::NAN, |v| v * 1e3),
                 pen_pred * 1e3
             ),
             criterion: "within 5 %".into(),
-            holds: ((sum.steady_penetration_m - pen_pred) / pen_pred).abs() < 0.05,
+            holds: sum
+                .steady_penetration_m
+                .is_some_and(|v| ((v - pen_pred) / pen_pred).abs() < 0.05),
         },
     ];
     for (label, run) in runs.iter().skip(1) {
@@ -401,16 +417,17 @@ fn report_markdown(s: &Scenario, r: &Reproduction) -> String {
     for (label, sm) in &r.runs {
         let _ = writeln!(
             o,
-            "| {} | {} | {} | {} | {:.3} | {:.3}, {:.3} | {:.6e} | {:.4e} | {:.4} |",
+            "| {} | {} | {} | {} | {} | {} | {:.6e} | {} | {:.4} |",
             label,
             fmt_k(sm.ke),
             completed_cell(sm),
             onset_cell(sm),
-            sm.steady_penetration_m * 1e3,
-            sm.tracking_rms_m[0] * 1e3,
-            sm.tracking_rms_m[1] * 1e3,
+            num(sm.steady_penetration_m, 1e3, 3),
+            pair(sm.tracking_rms_m, 1e3, 3),
             sm.cost_admittance,
-            sm.cost_critic,
+            sm.cost_critic
+                .map(|c| format!("{c:.4e}"))
+                .unwrap_or_else(|| "—".into()),
             sm.weights_norm_final
         );
     }
@@ -438,16 +455,13 @@ fn report_markdown(s: &Scenario, r: &Reproduction) -> String {
             Ok(sm) => {
                 let _ = writeln!(
                     o,
-                    "| {} | {} | {} | {:.3} | {} | {:.3}, {:.3} | {:.4} | {:.6e} | {} | {:.2} |",
+                    "| {} | {} | {} | {} | {} | {} | {:.4} | {:.6e} | {} | {:.2} |",
                     label,
                     completed_cell(&sm),
                     onset_cell(&sm),
-                    sm.steady_penetration_m * 1e3,
-                    sm.predicted_penetration_m
-                        .map(|p| format!("{:.3}", p * 1e3))
-                        .unwrap_or("—".into()),
-                    sm.tracking_rms_m[0] * 1e3,
-                    sm.tracking_rms_m[1] * 1e3,
+                    num(sm.steady_penetration_m, 1e3, 3),
+                    num(sm.predicted_penetration_m, 1e3, 3),
+                    pair(sm.tracking_rms_m, 1e3, 3),
                     sm.peak_force_n,
                     sm.cost_admittance,
                     sm.max_abs_torque

@@ -3,7 +3,7 @@
 use super::output::write_json;
 use super::output::write_run_files;
 use super::AppError;
-use crate::analysis::Summary;
+use crate::analysis::{Summary, SATURATION_WARNING, STEADY_WINDOW_S};
 use crate::experiment;
 use crate::plant::PlantKind;
 use crate::scenario::Scenario;
@@ -122,21 +122,49 @@ pub fn describe(s: &Summary) -> String {
         s.peak_force_n
     );
     o += &format!(
-        "  steady penetration {:.5} m (law predicts {:.5} m)\n",
-        s.steady_penetration_m,
-        s.predicted_penetration_m.unwrap_or(f64::NAN)
+        "  task: {}{}\n",
+        s.task.describe(),
+        if s.saturated_fraction > SATURATION_WARNING {
+            format!(
+                "; torques SATURATED {:.1} % of the time",
+                s.saturated_fraction * 100.0
+            )
+        } else {
+            String::new()
+        }
     );
-    o +=
-        &format!(
-        "  tracking RMS in contact x {:.2e} m, y {:.2e} m; max |tau| {:?} N·m; saturated {:.1} %\n",
-        s.tracking_rms_m[0],
-        s.tracking_rms_m[1],
-        s.max_abs_torque.iter().map(|v| (v * 1000.0).round() / 1000.0).collect::<Vec<_>>(),
-        s.saturated_fraction * 100.0
-    );
+    let law = s
+        .predicted_penetration_m
+        .map(|p| format!(" (law predicts {p:.5} m)"))
+        .unwrap_or_default();
+    o += &match (s.steady_penetration_m, s.steady_window_s) {
+        (Some(pen), Some([a, b])) => {
+            format!("  steady penetration {pen:.5} m over {a:.1}–{b:.1} s{law}\n")
+        }
+        _ => format!(
+            "  steady penetration: none (no contact throughout the last {STEADY_WINDOW_S} s){law}\n"
+        ),
+    };
+    let tracking = s
+        .tracking_rms_m
+        .map(|[x, y]| format!("tracking RMS in contact x {x:.2e} m, y {y:.2e} m"))
+        .unwrap_or_else(|| "no tracking in contact (no contact)".into());
     o += &format!(
-        "  cost (9) {:.5}, cost (19) {:.3}; |w(T)| {:.4}, |w(T) - w(T-1s)| {:.2e}; wall {:.3} s\n",
-        s.cost_admittance, s.cost_critic, s.weights_norm_final, s.weights_rate_final, s.wall_time_s
+        "  {tracking}; max |tau| {:?} N·m; saturated {:.1} %; x_r clamped to the workspace at {} steps\n",
+        s.max_abs_torque
+            .iter()
+            .map(|v| (v * 1000.0).round() / 1000.0)
+            .collect::<Vec<_>>(),
+        s.saturated_fraction * 100.0,
+        s.workspace_clamped_steps
+    );
+    let critic = s
+        .cost_critic
+        .map(|c| format!(", cost (19) {c:.3}"))
+        .unwrap_or_default();
+    o += &format!(
+        "  cost (9) {:.5}{critic}; |w(T)| {:.4}, |w(T) - w(T-1s)| {:.2e}; wall {:.3} s\n",
+        s.cost_admittance, s.weights_norm_final, s.weights_rate_final, s.wall_time_s
     );
     o
 }
