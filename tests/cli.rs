@@ -141,7 +141,7 @@ fn run_writes_its_files_and_a_bad_value_writes_nothing() {
         "contact_onset_s",
         "contact_transitions",
         "peak_force_n",
-        "steady_penetration_m",
+        "task",
         "tracking_rms_m",
         "tracking_max_m",
         "cost_admittance",
@@ -156,6 +156,10 @@ fn run_writes_its_files_and_a_bad_value_writes_nothing() {
     ] {
         assert!(summary.get(key).is_some(), "summary.json lacks {key}");
     }
+    // Contact at 4.2 s in a 5 s run: no steady contact over the last 5 s,
+    // so no steady penetration (absent, not a mean over the approach).
+    assert_ne!(summary["task"], "contact_held");
+    assert!(summary.get("steady_penetration_m").is_none());
     // No temporary files left behind.
     for e in std::fs::read_dir(&dir).unwrap() {
         let name = e.unwrap().file_name().to_string_lossy().to_string();
