@@ -407,6 +407,14 @@ fn a_run_owns_its_folder() {
     let saved = std::fs::read_to_string(dir.join("scenario.toml")).unwrap();
     let s = adpsim::scenario::Scenario::from_toml_str(&saved, &[]).unwrap();
     assert_eq!(s.timing.duration, 0.5);
+    // And what built it: the program, its version and commit, the plant.
+    let p: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("provenance.json")).unwrap()).unwrap();
+    assert_eq!(p["program"], "adpsim");
+    assert_eq!(p["version"], env!("CARGO_PKG_VERSION"));
+    assert!(!p["git_commit"].as_str().unwrap().is_empty());
+    assert_eq!(p["plant"], "analytic");
+    assert_eq!(p["plant_settings"]["integrator"], "ode3");
     // A second run into it is refused, names the folder, and changes nothing.
     let before = std::fs::read(dir.join("timeseries.csv")).unwrap();
     let again = run(&["--set", "timing.duration=0.2"]);

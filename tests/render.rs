@@ -940,6 +940,7 @@ fn cli_run_writes_the_video() {
     assert_eq!(
         names,
         [
+            "provenance.json",
             "scenario.toml",
             "summary.json",
             "timeseries.csv",

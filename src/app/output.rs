@@ -61,6 +61,7 @@ pub fn write_task_outputs(s: &Scenario, run: &TaskRun, out: &Path) -> Result<(),
 /// Figs. 4–5) into `out`.
 pub fn write_run_files(s: &Scenario, run: &TaskRun, out: &Path) -> Result<(), AppError> {
     std::fs::create_dir_all(out)?;
+    write_provenance(out, s, run.summary.plant)?;
     // The exact scenario that produced the folder: `adpsim run scenario.toml`
     // runs it again.
     sim::write_atomic(&out.join("scenario.toml"), |w| {
@@ -87,6 +88,45 @@ pub fn write_run_files(s: &Scenario, run: &TaskRun, out: &Path) -> Result<(), Ap
     Ok(())
 }
 
+/// `provenance.json`: what made a folder — the program, its version and git
+/// commit, the plant and its settings (the scenario itself is `scenario.toml`).
+#[derive(Debug, Clone, Serialize)]
+pub struct Provenance {
+    /// `adpsim`.
+    pub program: &'static str,
+    /// The crate version.
+    pub version: &'static str,
+    /// The git commit built from (`-modified` when the tree had changes).
+    pub git_commit: &'static str,
+    /// The plant that ran.
+    pub plant: crate::plant::PlantKind,
+    /// Its settings: `[analytic]` or `[rapier]` of the scenario.
+    pub plant_settings: serde_json::Value,
+}
+
+/// Write `out/provenance.json` for a run of `s` on `plant`.
+pub fn write_provenance(
+    out: &Path,
+    s: &Scenario,
+    plant: crate::plant::PlantKind,
+) -> Result<(), AppError> {
+    let plant_settings = match plant {
+        crate::plant::PlantKind::Analytic => serde_json::to_value(s.analytic)?,
+        crate::plant::PlantKind::Rapier => serde_json::to_value(s.rapier)?,
+    };
+    write_json(
+        &out.join("provenance.json"),
+        &Provenance {
+            program: env!("CARGO_PKG_NAME"),
+            version: env!("CARGO_PKG_VERSION"),
+            git_commit: env!("ADPSIM_GIT_COMMIT"),
+            plant,
+            plant_settings,
+        },
+    )?;
+    Ok(())
+}
+
 /// The names a command of adpsim writes into its output folder.
 const OUTPUT_NAMES: &[&str] = &[
     "timeseries.csv",
@@ -94,6 +134,7 @@ const OUTPUT_NAMES: &[&str] = &[
     "weights.csv",
     "summary.json",
     "scenario.toml",
+    "provenance.json",
     "fig4_tracking.png",
     "fig5_control.png",
     "fig6_gains.png",
