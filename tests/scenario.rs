@@ -188,3 +188,33 @@ fn malformed_toml_is_an_error() {
         Err(ScenarioError::Toml { .. })
     ));
 }
+
+#[test]
+fn a_urdf_path_in_a_scenario_file_resolves_beside_the_file() {
+    let dir = std::env::temp_dir().join(format!("adpsim-scenario-rel-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(dir.join("arms")).unwrap();
+    std::fs::copy(
+        concat!(env!("CARGO_MANIFEST_DIR"), "/urdf/two_link_planar.urdf"),
+        dir.join("arms/mine.urdf"),
+    )
+    .unwrap();
+    let file = dir.join("s.toml");
+    std::fs::write(&file, "[robot]\nurdf = \"arms/mine.urdf\"\n").unwrap();
+    let s = Scenario::load(Some(&file), &[]).unwrap();
+    assert_eq!(
+        std::path::Path::new(&s.robot.urdf),
+        dir.join("arms/mine.urdf")
+    );
+    assert!(adpsim::setup::load_model(&s).is_ok());
+    // A built-in name is left alone.
+    std::fs::write(
+        &file,
+        "[robot]\nurdf = \"three_link_planar\"\nq0 = [0.1, 0.2, 0.3]\nqd0 = [0.0, 0.0, 0.0]\n",
+    )
+    .unwrap();
+    assert_eq!(
+        Scenario::load(Some(&file), &[]).unwrap().robot.urdf,
+        "three_link_planar"
+    );
+}

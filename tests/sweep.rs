@@ -250,3 +250,16 @@ fn a_resumed_sweep_reruns_the_runs_whose_scenario_changed() {
     let some = run_sweep(&grid, &dir, opts(2, (0, 1)), &stop, &cancel).unwrap();
     assert_eq!((some.executed, some.skipped, some.stale), (2, 6, 2));
 }
+
+#[test]
+fn the_commented_example_is_a_valid_sweep() {
+    let f: SweepFile = toml::from_str(adpsim::app::sweep::EXAMPLE).unwrap();
+    assert_eq!(f.plan().unwrap().len(), 6);
+    assert!(
+        adpsim::app::sweep::EXAMPLE
+            .lines()
+            .filter(|l| l.starts_with('#'))
+            .count()
+            > 10
+    );
+}

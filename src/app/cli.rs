@@ -120,8 +120,12 @@ enum Command {
     },
     /// Run a parameter sweep in parallel; writes sweep.csv, sweep.png and one summary per run.
     Sweep {
-        /// Sweep file (see sweeps/surface_stiffness.toml).
-        sweep: PathBuf,
+        /// Sweep file (`--example` prints a commented one).
+        #[arg(required_unless_present = "example")]
+        sweep: Option<PathBuf>,
+        /// Print a commented example sweep file and exit.
+        #[arg(long)]
+        example: bool,
         /// Parallel runs (default: all cores).
         #[arg(long)]
         jobs: Option<usize>,
@@ -331,10 +335,18 @@ fn dispatch(cli: Cli) -> Result<ExitCode, AppError> {
         }
         Command::Sweep {
             sweep,
+            example,
             jobs,
             shard,
             out,
         } => {
+            if example {
+                print!("{}", sweep::EXAMPLE);
+                return Ok(ExitCode::SUCCESS);
+            }
+            let Some(sweep) = sweep else {
+                return Err(AppError::Usage("give a sweep file, or --example".into()));
+            };
             use std::io::IsTerminal;
             use sweep::{run_sweep, SweepFile, SweepOptions};
             let file = SweepFile::load(&sweep)?;

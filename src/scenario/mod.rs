@@ -122,7 +122,10 @@ impl Scenario {
         Ok(scenario)
     }
 
-    /// Load a scenario file (or the defaults when `path` is `None`).
+    /// Load a scenario file (or the defaults when `path` is `None`). A
+    /// relative `robot.urdf` path resolves against the scenario file's
+    /// folder when the file is there (as a sweep's `base` does), else
+    /// against the working directory.
     pub fn load(path: Option<&Path>, overrides: &[String]) -> Result<Scenario, ScenarioError> {
         let text = match path {
             Some(p) => std::fs::read_to_string(p).map_err(|e| ScenarioError::Io {
@@ -131,7 +134,15 @@ impl Scenario {
             })?,
             None => String::new(),
         };
-        Scenario::from_toml_str(&text, overrides)
+        let mut s = Scenario::from_toml_str(&text, overrides)?;
+        if let Some(dir) = path.and_then(Path::parent) {
+            let urdf = Path::new(&s.robot.urdf);
+            let beside = dir.join(urdf);
+            if urdf.is_relative() && beside.is_file() {
+                s.robot.urdf = beside.display().to_string();
+            }
+        }
+        Ok(s)
     }
 
     /// `Ok` when `key` (`section.key`) names a setting of the scenario; else

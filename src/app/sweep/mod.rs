@@ -24,6 +24,10 @@
 mod merge;
 mod plot;
 
+/// A commented example sweep file (`adpsim sweep --example`); a test keeps
+/// it valid.
+pub const EXAMPLE: &str = include_str!("example.toml");
+
 pub use merge::{merge, MergeOutcome};
 
 use super::output::{logged_record, write_json};
