@@ -302,5 +302,21 @@ mod tests {
         let mut stage = vec![0.0; 3];
         let mut y = vec![0.0, 0.0, 20.0];
         assert!(!t.step(1e-3, &mut y, &mut k, &mut stage, f));
+        // One failed stage among good ones is a failed step, whichever it is
+        // (a mutant `ok |= …` reported only a failure of every stage).
+        for method in [Integrator::Ode3, Integrator::Rk4] {
+            let t = method.tableau();
+            for bad in 0..t.stages {
+                let mut calls = 0;
+                let mut y = vec![0.1, 0.2, 0.3];
+                let ok = t.step(1e-3, &mut y, &mut k, &mut stage, |y, dy| {
+                    let good = f(y, dy) && calls != bad;
+                    calls += 1;
+                    good
+                });
+                assert!(!ok, "{method:?}: stage {bad} failed unreported");
+                assert_eq!(calls, t.stages, "every stage is still evaluated");
+            }
+        }
     }
 }
