@@ -846,7 +846,7 @@ fn a_second_ctrl_c_stops_a_sweeps_runs_in_progress_and_they_stay_to_do() {
     // No run finished, so none is marked complete: a resume reruns them all.
     let done = std::fs::read_dir(out_dir.join("runs"))
         .map(|d| {
-            d.filter(|e| e.as_ref().unwrap().path().join("summary.json").exists())
+            d.filter(|e| e.as_ref().unwrap().path().join("row.json").exists())
                 .count()
         })
         .unwrap_or(0);
@@ -929,8 +929,8 @@ fn one_ctrl_c_lets_a_sweeps_run_in_progress_finish_and_starts_no_other() {
     assert!(stderr.contains("interrupted: finishing"), "{stderr}");
     assert!(!stderr.contains("run     1 started"), "{stderr}");
     // The run in progress finished and is recorded; the other never ran.
-    assert!(out_dir.join("runs/run_00000/summary.json").is_file());
-    assert!(!out_dir.join("runs/run_00001/summary.json").exists());
+    assert!(out_dir.join("runs/run_00000/row.json").is_file());
+    assert!(!out_dir.join("runs/run_00001/row.json").exists());
     let csv = std::fs::read_to_string(out_dir.join("sweep.csv")).unwrap();
     assert_eq!(csv.lines().count(), 2, "header and run 0: {csv}");
 }

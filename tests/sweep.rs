@@ -128,7 +128,7 @@ fn parallel_sweep_equals_serial_and_shards_merge_to_the_whole() {
     assert_eq!((again.executed, again.skipped), (0, 8));
     assert_eq!(format!("{:?}", again.rows), format!("{:?}", par.rows));
     // Remove one run's summary: only that one runs.
-    std::fs::remove_file(a.join("runs/run_00003/summary.json")).unwrap();
+    std::fs::remove_file(a.join("runs/run_00003/row.json")).unwrap();
     let again = run_sweep(
         &f,
         &a,
@@ -225,6 +225,25 @@ fn a_resumed_sweep_reruns_the_runs_whose_scenario_changed() {
     let cancel = adpsim::sim::CancelToken::new();
     let first = run_sweep(&sweep_file(), &dir, opts(2, (0, 1)), &stop, &cancel).unwrap();
     assert_eq!((first.executed, first.skipped, first.stale), (8, 0, 0));
+    // Each run folder holds what `adpsim run` writes: its summary in the
+    // same format, the scenario that made it and the provenance.
+    let run0 = dir.join("runs/run_00000");
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(run0.join("summary.json")).unwrap()).unwrap();
+    for key in [
+        "plant",
+        "task",
+        "steps",
+        "completed",
+        "contact_transitions",
+        "cost_admittance",
+    ] {
+        assert!(summary.get(key).is_some(), "{key} missing from {summary}");
+    }
+    let saved = std::fs::read_to_string(run0.join("scenario.toml")).unwrap();
+    let s = adpsim::scenario::Scenario::from_toml_str(&saved, &[]).unwrap();
+    assert_eq!(s.timing.duration, 1.5);
+    assert!(run0.join("provenance.json").is_file() && run0.join("row.json").is_file());
     // The same file again: nothing to do.
     let same = run_sweep(&sweep_file(), &dir, opts(2, (0, 1)), &stop, &cancel).unwrap();
     assert_eq!((same.executed, same.skipped, same.stale), (0, 8, 0));

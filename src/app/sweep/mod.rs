@@ -19,7 +19,8 @@
 //!
 //! Runs are numbered in a fixed order, so `--shard K/N` (every N-th run from
 //! K) and `merge` give the same table as one unsharded sweep; a run whose
-//! `runs/run_NNNNN/summary.json` exists is not run again.
+//! `runs/run_NNNNN/row.json` records the same resolved scenario is not run
+//! again.
 
 mod merge;
 mod plot;
@@ -346,7 +347,7 @@ fn run_one(
         numbers,
         scenario: scenario.clone(),
     };
-    let result = (|| -> Result<TaskRun, AppError> {
+    let result = (|| -> Result<(Scenario, TaskRun), AppError> {
         let s = Scenario::from_toml_str(base, &sets)?;
         let model = setup::load_model(&s)?;
         let (k, learned) = experiment::resolve_gain(&s, sweep.plant, &model, cancel)?;
@@ -355,11 +356,11 @@ fn run_one(
             std::fs::create_dir_all(dir)?;
             logged_record(&s, &r).write_csv(&dir.join("timeseries.csv"))?;
         }
-        Ok(r)
+        Ok((s, r))
     })();
     match result {
-        Ok(r) if !r.summary.completed && cancel.is_cancelled() => None,
-        Ok(r) => {
+        Ok((_, r)) if !r.summary.completed && cancel.is_cancelled() => None,
+        Ok((s, r)) => {
             let status = if r.summary.completed {
                 RunStatus::Ok
             } else {
@@ -370,8 +371,18 @@ fn run_one(
                 r.summary.stop_reason.clone().unwrap_or_default(),
                 numbers(&r.summary),
             );
+            // The run's own files, as `adpsim run` writes them; `row.json`
+            // last, as the mark that the run is complete.
             let _ = std::fs::create_dir_all(dir)
-                .and_then(|_| write_json(&dir.join("summary.json"), &out));
+                .map_err(AppError::from)
+                .and_then(|_| Ok(write_json(&dir.join("summary.json"), &r.summary)?))
+                .and_then(|_| {
+                    Ok(crate::sim::write_atomic(&dir.join("scenario.toml"), |w| {
+                        w.write_all(s.to_toml().as_bytes())
+                    })?)
+                })
+                .and_then(|_| super::output::write_provenance(dir, &s, sweep.plant))
+                .and_then(|_| Ok(write_json(&dir.join(ROW_FILE), &out)?));
             Some(out)
         }
         Err(e) => {
@@ -380,12 +391,15 @@ fn run_one(
                 e.to_string(),
                 vec![f64::NAN; NUMBER_COLUMNS.len()],
             );
-            let _ = std::fs::create_dir_all(dir)
-                .and_then(|_| write_json(&dir.join("summary.json"), &out));
+            let _ =
+                std::fs::create_dir_all(dir).and_then(|_| write_json(&dir.join(ROW_FILE), &out));
             Some(out)
         }
     }
 }
+
+/// A run folder's record of its `sweep.csv` row (what a resume reads).
+pub const ROW_FILE: &str = "row.json";
 
 /// `plan.json` of a sweep folder: how many runs the whole sweep has, so
 /// that `merge` can tell a complete set of shards from a partial one.
@@ -426,7 +440,9 @@ pub struct SweepOptions {
     pub progress_bar: bool,
 }
 
-/// Run the sweep into `out`: `out/runs/run_NNNNN/summary.json` per run,
+/// Run the sweep into `out`: `out/runs/run_NNNNN/` per run (its
+/// `summary.json`, `scenario.toml` and `provenance.json` as `adpsim run`
+/// writes them, and `row.json`, its `sweep.csv` row),
 /// `out/sweep.csv` for this shard, and `out/sweep.png`. `stop` set: start
 /// no new run; `cancel` cancelled: stop the runs in progress too.
 pub fn run_sweep(
@@ -460,7 +476,7 @@ pub fn run_sweep(
     let mut todo = Vec::new();
     let mut stale = 0;
     for r in &plan {
-        let f = dir_of(r).join("summary.json");
+        let f = dir_of(r).join(ROW_FILE);
         match std::fs::read_to_string(&f)
             .ok()
             .and_then(|t| serde_json::from_str::<RunRow>(&t).ok())
