@@ -99,3 +99,44 @@ impl InnerLoop for ComputedTorque {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn gains_and_bound_out_of_range_are_refused_by_name() {
+        let model = Arc::new(
+            Model::from_urdf_str(include_str!("../../../urdf/two_link_planar.urdf"), None).unwrap(),
+        );
+        let ok = ComputedTorqueConfig::default();
+        assert!(ComputedTorque::new(model.clone(), ok, 6.0).is_ok());
+        for (cfg, a, key) in [
+            (
+                ComputedTorqueConfig {
+                    natural_frequency: 0.0,
+                    ..ok
+                },
+                6.0,
+                "natural_frequency",
+            ),
+            (
+                ComputedTorqueConfig {
+                    damping_ratio: f64::NAN,
+                    ..ok
+                },
+                6.0,
+                "damping_ratio",
+            ),
+            (ok, -1.0, "torque_bound"),
+        ] {
+            let e = ComputedTorque::new(model.clone(), cfg, a)
+                .err()
+                .expect("refused");
+            assert!(
+                matches!(&e, ControlError::Setting(s) if s.key == key),
+                "{e}"
+            );
+        }
+    }
+}
