@@ -128,7 +128,16 @@ mod tests {
                 6.0,
                 "damping_ratio",
             ),
+            (
+                ComputedTorqueConfig {
+                    damping_ratio: 0.0,
+                    ..ok
+                },
+                6.0,
+                "damping_ratio",
+            ),
             (ok, -1.0, "torque_bound"),
+            (ok, 0.0, "torque_bound"),
         ] {
             let e = ComputedTorque::new(model.clone(), cfg, a)
                 .err()
