@@ -62,11 +62,6 @@ pub fn write_task_outputs(s: &Scenario, run: &TaskRun, out: &Path) -> Result<(),
 pub fn write_run_files(s: &Scenario, run: &TaskRun, out: &Path) -> Result<(), AppError> {
     std::fs::create_dir_all(out)?;
     write_provenance(out, s, run.summary.plant)?;
-    // The exact scenario that produced the folder: `adpsim run scenario.toml`
-    // runs it again.
-    sim::write_atomic(&out.join("scenario.toml"), |w| {
-        w.write_all(s.to_toml().as_bytes())
-    })?;
     write_weights(&out.join("weights.csv"), &run.weights, run.nodes)?;
     write_json(&out.join("summary.json"), &run.summary)?;
     if s.output.plots && s.controller.kind != ControllerKind::OpenLoop {
@@ -104,12 +99,16 @@ pub struct Provenance {
     pub plant_settings: serde_json::Value,
 }
 
-/// Write `out/provenance.json` for a run of `s` on `plant`.
+/// Write what made a run folder: `out/scenario.toml`, the exact scenario
+/// (`adpsim run scenario.toml` runs it again), and `out/provenance.json`.
 pub fn write_provenance(
     out: &Path,
     s: &Scenario,
     plant: crate::plant::PlantKind,
 ) -> Result<(), AppError> {
+    sim::write_atomic(&out.join("scenario.toml"), |w| {
+        w.write_all(s.to_toml().as_bytes())
+    })?;
     let plant_settings = match plant {
         crate::plant::PlantKind::Analytic => serde_json::to_value(s.analytic)?,
         crate::plant::PlantKind::Rapier => serde_json::to_value(s.rapier)?,

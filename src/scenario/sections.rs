@@ -117,21 +117,20 @@ impl Default for SurfaceSection {
 impl SurfaceSection {
     /// The law (48) of this section, or `None` when there is no surface.
     pub fn surface(&self) -> Option<Surface> {
-        self.enabled.then_some(Surface {
-            x0: self.x0,
-            stiffness: self.stiffness,
-            damping: self.damping,
-        })
+        self.enabled.then_some(self.law())
     }
 
     /// Range checks (the law's own).
     pub fn validate(&self) -> Result<(), InvalidSetting> {
+        self.law().validate()
+    }
+
+    fn law(&self) -> Surface {
         Surface {
             x0: self.x0,
             stiffness: self.stiffness,
             damping: self.damping,
         }
-        .validate()
     }
 }
 

@@ -320,7 +320,12 @@ fn run_sets(sweep: &SweepFile, run: &PlannedRun) -> Vec<String> {
 /// when it does not resolve, the base and overrides and why not). A resumed
 /// sweep keeps a recorded run only if this is the same.
 fn planned_scenario(base: &str, sets: &[String]) -> String {
-    match Scenario::from_toml_str(base, sets) {
+    identity(&Scenario::from_toml_str(base, sets), base, sets)
+}
+
+/// [`planned_scenario`] of an already resolved scenario.
+fn identity(resolved: &Result<Scenario, ScenarioError>, base: &str, sets: &[String]) -> String {
+    match resolved {
         Ok(s) => s.to_toml(),
         Err(e) => format!("# invalid: {e}\n{base}\n# set: {sets:?}\n"),
     }
@@ -338,7 +343,8 @@ fn run_one(
 ) -> Option<RunRow> {
     let values: Vec<String> = run.values.iter().map(|(_, v)| v.clone()).collect();
     let sets = run_sets(sweep, run);
-    let scenario = planned_scenario(base, &sets);
+    let resolved = Scenario::from_toml_str(base, &sets);
+    let scenario = identity(&resolved, base, &sets);
     let row = |status: RunStatus, message: String, numbers: Vec<f64>| RunRow {
         index: run.index,
         values: values.clone(),
@@ -348,7 +354,7 @@ fn run_one(
         scenario: scenario.clone(),
     };
     let result = (|| -> Result<(Scenario, TaskRun), AppError> {
-        let s = Scenario::from_toml_str(base, &sets)?;
+        let s = resolved?;
         let model = setup::load_model(&s)?;
         let (k, learned) = experiment::resolve_gain(&s, sweep.plant, &model, cancel)?;
         let r = experiment::run_task(&s, sweep.plant, &model, k, learned, cancel, None)?;
@@ -376,11 +382,6 @@ fn run_one(
             let _ = std::fs::create_dir_all(dir)
                 .map_err(AppError::from)
                 .and_then(|_| Ok(write_json(&dir.join("summary.json"), &r.summary)?))
-                .and_then(|_| {
-                    Ok(crate::sim::write_atomic(&dir.join("scenario.toml"), |w| {
-                        w.write_all(s.to_toml().as_bytes())
-                    })?)
-                })
                 .and_then(|_| super::output::write_provenance(dir, &s, sweep.plant))
                 .and_then(|_| Ok(write_json(&dir.join(ROW_FILE), &out)?));
             Some(out)
