@@ -116,12 +116,11 @@ pub fn resolve_gain(
 
 /// Everything a task run produced.
 pub struct TaskRun {
-    /// The recorded run.
+    /// The run: its record and the critic's weight log (`[t, ŵ…]` rows) when
+    /// kept ([`run_task`]), no rows when streamed ([`run_task_streamed`]).
     pub result: RunResult,
-    /// Its summary.
+    /// Its summary, computed online as the rows went.
     pub summary: Summary,
-    /// Weight log rows `[t, ŵ…]` (empty for controllers without a critic).
-    pub weights: Vec<f64>,
     /// Number of critic nodes `l` (0 for controllers without a critic).
     pub nodes: usize,
     /// Columns that are constant for this arm and left out of the written
@@ -137,8 +136,9 @@ impl TaskRun {
     }
 }
 
-/// Run the scenario's task on one plant with gain `k`, handing the recorded
-/// rows to `sink` as the run goes (e.g. a [`CsvStream`](crate::sim::CsvStream)).
+/// Run the scenario's task on one plant with gain `k`, keeping every row
+/// in the result and handing them to `sink` as the run goes too (e.g. a
+/// [`CsvStream`](crate::sim::CsvStream)).
 pub fn run_task(
     s: &Scenario,
     kind: PlantKind,
@@ -148,20 +148,51 @@ pub fn run_task(
     cancel: &CancelToken,
     sink: Option<&mut dyn RowSink>,
 ) -> Result<TaskRun, ExperimentError> {
+    run(s, kind, model, (k, learned), cancel, sink, true)
+}
+
+/// [`run_task`] without keeping the rows: they only reach `sink` (the
+/// files, the plots' [`Envelope`](crate::sim::Envelope)), and memory does
+/// not grow with the run's length.
+pub fn run_task_streamed(
+    s: &Scenario,
+    kind: PlantKind,
+    model: &Arc<Model>,
+    k: [f64; 2],
+    learned: Option<LearnedGain>,
+    cancel: &CancelToken,
+    sink: &mut dyn RowSink,
+) -> Result<TaskRun, ExperimentError> {
+    run(s, kind, model, (k, learned), cancel, Some(sink), false)
+}
+
+fn run(
+    s: &Scenario,
+    kind: PlantKind,
+    model: &Arc<Model>,
+    (k, learned): ([f64; 2], Option<LearnedGain>),
+    cancel: &CancelToken,
+    sink: Option<&mut dyn RowSink>,
+    keep_record: bool,
+) -> Result<TaskRun, ExperimentError> {
     let mut setup = Setup::task(s, kind, model, k, cancel)?;
+    setup.options.keep_record = keep_record;
+    let mut summariser = analysis::Summariser::new(&setup.summary);
+    let mut sinks: Vec<&mut dyn RowSink> = vec![&mut summariser];
+    if let Some(k) = sink {
+        sinks.push(k);
+    }
     let result = sim::run_with_sink(
         setup.plant.as_mut(),
         setup.controller.as_controller(),
         &setup.options,
-        sink,
+        Some(&mut sim::Fanout(sinks)),
     );
-    let (weights, nodes) = setup.controller.weights();
     let clamped = setup.controller.clamped_steps();
-    let summary = analysis::summarise(&setup.summary, &result, weights, nodes, clamped, learned)?;
+    let summary = summariser.finish(&result, clamped, learned)?;
     Ok(TaskRun {
         constant_columns: setup::constant_columns(model),
-        weights: weights.to_vec(),
-        nodes,
+        nodes: setup.controller.nodes(),
         result,
         summary,
     })

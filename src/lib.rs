@@ -31,10 +31,10 @@
 //! let k = setup::optimal_gain(&s)?; // K_e^opt from the ARE (11)
 //! let mut run = setup::Setup::task(&s, PlantKind::Analytic, &model, k, &CancelToken::new())?;
 //! let result = sim::run(run.plant.as_mut(), run.controller.as_controller(), &run.options);
-//! let (weights, nodes) = run.controller.weights();
-//! let summary = analysis::summarise(&run.summary, &result, weights, nodes, 0, None)?;
+//! let summary = analysis::summarise(&run.summary, &result, 0, None)?;
 //! assert!(summary.completed && summary.steps == 1000);
-//! assert_eq!(nodes, 49); // the critic's 7 × 7 grid
+//! assert_eq!(run.controller.nodes(), 49); // the critic's 7 × 7 grid
+//! assert_eq!(result.log.names.len(), 1 + 49); // its weight log: t, w0 … w48
 //! assert!(summary.contact_onset_s.is_none()); // the surface is reached at 4.2 s
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```

@@ -240,15 +240,11 @@ impl TaskController {
         }
     }
 
-    /// The critic's weight log (`[t, ŵ…]` rows) and its node count `l`;
-    /// empty and 0 without a critic.
-    pub fn weights(&self) -> (&[f64], usize) {
+    /// The critic's node count `l`; 0 without a critic.
+    pub fn nodes(&self) -> usize {
         match self {
-            TaskController::Stack(c) => match c.inner().critic() {
-                Some(critic) => (c.inner().weight_log(), critic.nodes()),
-                None => (&[], 0),
-            },
-            TaskController::OpenLoop(_) => (&[], 0),
+            TaskController::Stack(c) => c.inner().critic().map_or(0, |k| k.nodes()),
+            TaskController::OpenLoop(_) => 0,
         }
     }
 
@@ -292,17 +288,13 @@ pub fn build_controller(
             s.computed_torque,
             s.robot.torque_limit,
         )?),
-        _ => {
-            let mut adp = AdpCritic::new(
-                model.clone(),
-                s.critic_config(),
-                s.controller.lambda,
-                dt,
-                s.output.weight_log_every,
-            )?;
-            adp.reserve_weight_log((s.timing.duration / dt) as u64);
-            Box::new(adp)
-        }
+        _ => Box::new(AdpCritic::new(
+            model.clone(),
+            s.critic_config(),
+            s.controller.lambda,
+            dt,
+            s.output.weight_log_every,
+        )?),
     };
     // q_r(0) from inverse kinematics of x_r(0) = x_d(0), from the plant's start.
     let (xd0, _) = s.reference.at(0.0);
@@ -328,6 +320,7 @@ pub fn run_options(s: &Scenario, duration: f64, cancel: &CancelToken) -> RunOpti
         log_every: 1,
         max_joint_speed: s.timing.max_joint_speed,
         cancel: cancel.clone(),
+        keep_record: true,
     }
 }
 

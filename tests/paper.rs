@@ -143,5 +143,5 @@ fn the_same_scenario_gives_the_same_numbers() {
     let a = paper_run(PlantKind::Rapier);
     let b = paper_run(PlantKind::Rapier);
     assert_eq!(a.result.record, b.result.record);
-    assert_eq!(a.weights, b.weights);
+    assert_eq!(a.result.log, b.result.log);
 }

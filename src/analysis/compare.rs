@@ -2,26 +2,56 @@
 
 use crate::sim::RunResult;
 
-/// Joint-angle difference between two runs' records: `(max, RMS)` over
-/// every common row and joint, rad; `None` when the runs share no row (a
-/// comparison over nothing is not a zero difference).
-pub fn joint_difference(a: &RunResult, b: &RunResult, n: usize) -> Option<(f64, f64)> {
-    let rows = a.record.rows().min(b.record.rows());
-    if rows == 0 || n == 0 {
-        return None;
-    }
-    let (mut max, mut sum, mut count) = (0.0f64, 0.0, 0usize);
-    for i in 0..n {
-        let name = format!("q{i}");
-        let (ca, cb) = (a.record.column(&name).ok()?, b.record.column(&name).ok()?);
-        for r in 0..rows {
-            let d = ca[r] - cb[r];
-            max = max.max(d.abs());
-            sum += d * d;
-            count += 1;
+/// The joint-angle difference of two runs, accumulated row by row (so two
+/// runs going side by side need not be kept): the largest `|q_a − q_b|`
+/// and the RMS over every row and joint added.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct JointDifference {
+    max: f64,
+    sum: f64,
+    count: usize,
+}
+
+impl JointDifference {
+    /// Add one row's joint angles of each run.
+    pub fn add(&mut self, qa: &[f64], qb: &[f64]) {
+        for (a, b) in qa.iter().zip(qb) {
+            let d = a - b;
+            self.max = self.max.max(d.abs());
+            self.sum += d * d;
+            self.count += 1;
         }
     }
-    Some((max, (sum / count as f64).sqrt()))
+
+    /// `(max, RMS)`, rad; `None` when nothing was added (a comparison over
+    /// nothing is not a zero difference).
+    pub fn result(&self) -> Option<(f64, f64)> {
+        (self.count > 0).then(|| (self.max, (self.sum / self.count as f64).sqrt()))
+    }
+}
+
+/// Joint-angle difference between two runs' kept records: `(max, RMS)` over
+/// every common row and joint, rad; `None` when the runs share no row.
+pub fn joint_difference(a: &RunResult, b: &RunResult, n: usize) -> Option<(f64, f64)> {
+    let rows = a.record.rows().min(b.record.rows());
+    let (ia, ib): (Vec<usize>, Vec<usize>) = (0..n)
+        .map(|i| {
+            let name = format!("q{i}");
+            Some((a.record.column_index(&name)?, b.record.column_index(&name)?))
+        })
+        .collect::<Option<Vec<_>>>()?
+        .into_iter()
+        .unzip();
+    let mut d = JointDifference::default();
+    let (mut qa, mut qb) = (vec![0.0; n], vec![0.0; n]);
+    for r in 0..rows {
+        let (ra, rb) = (a.record.row(r), b.record.row(r));
+        for j in 0..n {
+            (qa[j], qb[j]) = (ra[ia[j]], rb[ib[j]]);
+        }
+        d.add(&qa, &qb);
+    }
+    d.result()
 }
 
 #[cfg(test)]
@@ -35,6 +65,11 @@ mod tests {
                 names: vec!["t".into(), "q0".into(), "q1".into()],
                 values: rows.iter().flatten().copied().collect(),
             },
+            log: Record {
+                names: Vec::new(),
+                values: Vec::new(),
+            },
+            rows: rows.len() as u64,
             columns: Vec::new(),
             steps: rows.len() as u64,
             completed: true,

@@ -7,14 +7,16 @@
 //! given to it; none consults a scenario.
 
 pub mod compare;
+mod envelope;
 pub mod learning;
 mod summary;
 
-pub use compare::joint_difference;
+pub use compare::{joint_difference, JointDifference};
+pub use envelope::{plot_envelope, COST9, FORCE_NORM};
 pub use learning::{interval_data, LearnedGain};
 pub use summary::{
-    cost9, cost9_running, summarise, Summary, SummaryParams, TaskOutcome, SATURATION_WARNING,
-    STEADY_WINDOW_S,
+    cost9, cost9_running, summarise, Summariser, Summary, SummaryParams, TaskOutcome,
+    SATURATION_WARNING, STEADY_WINDOW_S,
 };
 
 use crate::sim::MissingSignal;

@@ -2,7 +2,7 @@
 
 use super::{AnalysisError, LearnedGain};
 use crate::plant::PlantKind;
-use crate::sim::RunResult;
+use crate::sim::{MissingSignal, RunResult};
 use serde::Serialize;
 
 /// What [`summarise`] needs to know about the task besides the record.
@@ -201,181 +201,381 @@ impl TaskOutcome {
     }
 }
 
-/// Summarise a task run: `r` its result, `weights` the critic's weight log
-/// (`[t, ŵ…]` rows of `1 + nodes` values; empty and 0 without a critic),
+/// Summarise a task run from its kept record: `r` its result (its `record`
+/// and `log`, [`RunOptions::keep_record`](crate::sim::RunOptions::keep_record)),
 /// `clamped` the outer loop's workspace-clamp count, `learned` what taught
-/// the gain.
+/// the gain. The rows go through a [`Summariser`], as a run without a kept
+/// record does online, so both give the same numbers to the last bit.
 pub fn summarise(
     p: &SummaryParams,
     r: &RunResult,
-    weights: &[f64],
-    nodes: usize,
     clamped: u64,
     learned: Option<LearnedGain>,
 ) -> Result<Summary, AnalysisError> {
-    let rec = &r.record;
-    let n = p.joints;
-    let dt = p.control_period_s;
-    let col = |name: &str| rec.column(name);
-    let t = col("t")?;
-    let rows = t.len();
-    let a = p.torque_limit;
-    let mut max_abs_torque = vec![0.0f64; n];
-    let mut max_abs_torque_command = vec![0.0f64; n];
-    for (i, m) in max_abs_torque_command.iter_mut().enumerate() {
-        for v in col(&format!("tau_cmd{i}"))? {
+    use crate::sim::RowSink;
+    let mut s = Summariser::new(p);
+    s.header_names(&r.record.names);
+    s.log_header(&r.log.names);
+    s.rows(&r.record.values);
+    s.log_rows(&r.log.values);
+    s.finish(r, clamped, learned)
+}
+
+/// Column positions the summary reads, found in the header.
+#[derive(Debug, Clone)]
+struct Columns {
+    t: usize,
+    tau_cmd: Vec<usize>,
+    tau: Vec<usize>,
+    contact: usize,
+    fx: usize,
+    x: usize,
+    y: usize,
+    /// `x_r`, `y_r`, `x_d`: absent for a controller without a task-space
+    /// reference (open loop), which tracks nothing.
+    reference: Option<[usize; 3]>,
+    /// `psi`, `control_cost`: the critic's costs (19).
+    critic: Option<[usize; 2]>,
+}
+
+/// The summary computed online as the rows arrive (a [`RowSink`]): running
+/// sums and extrema, the steady window and the second before contact in
+/// ring buffers, the critic's weights of the last second. It stores no run
+/// of rows, so its memory does not grow with the run's length;
+/// [`Summariser::finish`] gives the [`Summary`].
+///
+/// [`RowSink`]: crate::sim::RowSink
+#[derive(Debug, Clone)]
+pub struct Summariser {
+    p: SummaryParams,
+    cols: Result<Columns, MissingSignal>,
+    width: usize,
+    rows: usize,
+    t_first: Option<f64>,
+    t_last: f64,
+    max_abs_torque: Vec<f64>,
+    max_abs_torque_command: Vec<f64>,
+    saturated: usize,
+    /// Row index and time of the first contact.
+    onset: Option<(usize, f64)>,
+    last_contact: Option<bool>,
+    transitions: u64,
+    peak_force: f64,
+    cost9: f64,
+    cost_critic: f64,
+    /// From onset on: Σ e², max |e| of `x − x_r`, `y − y_r`.
+    in_contact: ([f64; 2], [f64; 2]),
+    /// The errors of the last `before_rows` rows before contact.
+    before: std::collections::VecDeque<[f64; 2]>,
+    before_rows: usize,
+    before_stats: Option<[f64; 2]>,
+    /// `(t, contact, x0 − x)` of the rows that may fall in the final
+    /// [`STEADY_WINDOW_S`] window.
+    window: std::collections::VecDeque<(f64, bool, f64)>,
+    log_width: usize,
+    /// Weight rows `[t, ŵ…]` of the last second, the front being the latest
+    /// row at least 1 s before the newest (or the first row).
+    log_recent: std::collections::VecDeque<Vec<f64>>,
+}
+
+impl Summariser {
+    /// A summary of a run of the task `p` describes, before any row.
+    pub fn new(p: &SummaryParams) -> Self {
+        let n = p.joints;
+        Summariser {
+            p: p.clone(),
+            cols: Err(MissingSignal {
+                name: "t".into(),
+                available: String::new(),
+            }),
+            width: 0,
+            rows: 0,
+            t_first: None,
+            t_last: f64::NAN,
+            max_abs_torque: vec![0.0; n],
+            max_abs_torque_command: vec![0.0; n],
+            saturated: 0,
+            onset: None,
+            last_contact: None,
+            transitions: 0,
+            peak_force: 0.0,
+            cost9: 0.0,
+            cost_critic: -0.0,
+            in_contact: ([0.0; 2], [0.0; 2]),
+            before: std::collections::VecDeque::new(),
+            before_rows: (1.0 / p.control_period_s) as usize,
+            before_stats: None,
+            window: std::collections::VecDeque::new(),
+            log_width: 0,
+            log_recent: std::collections::VecDeque::new(),
+        }
+    }
+
+    fn header_names(&mut self, names: &[String]) {
+        self.width = names.len();
+        let find = |name: &str| {
+            names
+                .iter()
+                .position(|c| c == name)
+                .ok_or_else(|| MissingSignal {
+                    name: name.to_string(),
+                    available: names.join(", "),
+                })
+        };
+        let has = |name: &str| names.iter().any(|c| c == name);
+        let n = self.p.joints;
+        self.cols = (|| {
+            Ok(Columns {
+                t: find("t")?,
+                tau_cmd: (0..n)
+                    .map(|i| find(&format!("tau_cmd{i}")))
+                    .collect::<Result<_, _>>()?,
+                tau: (0..n)
+                    .map(|i| find(&format!("tau{i}")))
+                    .collect::<Result<_, _>>()?,
+                contact: find("contact")?,
+                fx: find("fx")?,
+                x: find("x")?,
+                y: find("y")?,
+                reference: if has("x_r") {
+                    Some([find("x_r")?, find("y_r")?, find("x_d")?])
+                } else {
+                    None
+                },
+                critic: if has("psi") {
+                    Some([find("psi")?, find("control_cost")?])
+                } else {
+                    None
+                },
+            })
+        })();
+    }
+
+    fn row(&mut self, c: &Columns, row: &[f64]) {
+        let p = &self.p;
+        let a = p.torque_limit;
+        let dt = p.control_period_s;
+        let i = self.rows;
+        let t = row[c.t];
+        self.t_first.get_or_insert(t);
+        self.t_last = t;
+        for (m, &k) in self.max_abs_torque_command.iter_mut().zip(&c.tau_cmd) {
+            let v = row[k];
             if v.is_finite() {
                 *m = m.max(v.abs());
             }
         }
-    }
-    let mut saturated = 0usize;
-    for (i, m) in max_abs_torque.iter_mut().enumerate() {
-        for v in col(&format!("tau{i}"))? {
+        for (m, &k) in self.max_abs_torque.iter_mut().zip(&c.tau) {
+            let v = row[k];
             if v.is_finite() {
                 *m = m.max(v.abs());
                 if v.abs() >= 0.99 * a {
-                    saturated += 1;
+                    self.saturated += 1;
                 }
             }
         }
-    }
-    let contact = col("contact")?;
-    let onset_idx = contact.iter().position(|&c| c > 0.5);
-    let transitions = contact
-        .windows(2)
-        .filter(|w| (w[0] > 0.5) != (w[1] > 0.5))
-        .count() as u64;
-    let fx = col("fx")?;
-    let x = col("x")?;
-    let y = col("y")?;
-    let has = |c: &str| rec.has(c);
-    // A controller without a task-space reference (open loop) tracks nothing.
-    let (xr, yr, xd) = if has("x_r") {
-        (col("x_r")?, col("y_r")?, col("x_d")?)
-    } else {
-        (x.clone(), y.clone(), x.clone())
-    };
-    // Steady contact: the run covers the whole window and the sensor reads
-    // contact at every sample in it.
-    let window = match (t.first(), t.last()) {
-        (Some(&t0), Some(&te)) if te - STEADY_WINDOW_S >= t0 => Some([te - STEADY_WINDOW_S, te]),
-        _ => None,
-    };
-    let in_window = |i: usize| window.is_some_and(|[a, _]| t[i] >= a);
-    let steady_contact = window.is_some()
-        && (0..rows)
-            .filter(|&i| in_window(i))
-            .all(|i| contact[i] > 0.5);
-    let steady_window = window.filter(|_| steady_contact);
-    let steady = steady_window.map(|_| {
-        let pen: Vec<f64> = (0..rows)
-            .filter(|&i| in_window(i))
-            .map(|i| p.surface_x0 - x[i])
-            .collect();
-        pen.iter().sum::<f64>() / pen.len() as f64
-    });
-    let task = if !p.surface {
-        TaskOutcome::NoSurface
-    } else if onset_idx.is_none() {
-        TaskOutcome::NeverTouched
-    } else if contact.last().is_some_and(|&c| c <= 0.5) {
-        TaskOutcome::ContactLost
-    } else if steady_contact {
-        TaskOutcome::ContactHeld
-    } else {
-        TaskOutcome::ContactUnsteady
-    };
-    let stats = |from: usize, to: usize| {
-        let mut sum = [0.0; 2];
-        let mut max = [0.0f64; 2];
-        let cnt = to.saturating_sub(from).max(1) as f64;
-        for i in from..to {
-            let e = [x[i] - xr[i], y[i] - yr[i]];
+        let contact = row[c.contact] > 0.5;
+        if let Some(last) = self.last_contact {
+            if last != contact {
+                self.transitions += 1;
+            }
+        }
+        self.last_contact = Some(contact);
+        let (x, y, fx) = (row[c.x], row[c.y], row[c.fx]);
+        self.peak_force = self.peak_force.max(fx);
+        let (xr, yr, xd) = match c.reference {
+            Some([xr, yr, xd]) => (row[xr], row[yr], row[xd]),
+            None => (x, y, x),
+        };
+        let ex = x - xd;
+        self.cost9 += (p.q_e1 * ex * ex + p.r_e * fx * fx) * dt;
+        if let Some([psi, u]) = c.critic {
+            self.cost_critic += (row[psi] + row[u]) * dt;
+        }
+        let e = [x - xr, y - yr];
+        if self.onset.is_none() && contact {
+            self.onset = Some((i, t));
+            if i > 0 {
+                self.before_stats = Some(rms(self.before.iter(), self.before.len()));
+            }
+            self.before = std::collections::VecDeque::new();
+        }
+        if self.onset.is_some() {
+            let (sum, max) = &mut self.in_contact;
             for j in 0..2 {
                 sum[j] += e[j] * e[j];
                 max[j] = max[j].max(e[j].abs());
             }
+        } else if self.before_rows > 0 {
+            if self.before.len() == self.before_rows {
+                self.before.pop_front();
+            }
+            self.before.push_back(e);
         }
-        ([(sum[0] / cnt).sqrt(), (sum[1] / cnt).sqrt()], max)
-    };
-    let in_contact = onset_idx.map(|i| stats(i, rows));
-    let (rms, max) = (in_contact.map(|s| s.0), in_contact.map(|s| s.1));
-    let before = onset_idx
-        .filter(|&i| i > 0)
-        .map(|i| stats(i.saturating_sub((1.0 / dt) as usize), i).0);
-    let cost_adm = cost9(&x, &xd, &fx, p.q_e1, p.r_e, dt);
-    let cost_critic = if has("psi") && nodes > 0 {
-        Some(
-            col("psi")?
-                .iter()
-                .zip(col("control_cost")?)
-                .map(|(p, u)| (p + u) * dt)
-                .sum(),
-        )
-    } else {
-        None
-    };
-    let width = 1 + nodes;
-    let (wn, wr) = if nodes > 0 && weights.len() >= width {
-        let last = &weights[weights.len() - width..];
-        let t_end = last[0];
-        let earlier = weights
-            .chunks_exact(width)
-            .rev()
-            .find(|row| row[0] <= t_end - 1.0 + 1e-9)
-            .unwrap_or(&weights[..width]);
-        let norm = last[1..].iter().map(|v| v * v).sum::<f64>().sqrt();
-        let rate = last[1..]
-            .iter()
-            .zip(&earlier[1..])
-            .map(|(a, b)| (a - b) * (a - b))
-            .sum::<f64>()
-            .sqrt();
-        (norm, rate)
-    } else {
-        (0.0, 0.0)
-    };
-    let k1 = p.k1_steady;
-    // No surface, no penetration to predict.
-    let predicted = if p.surface && p.surface_stiffness - k1 != 0.0 {
-        let xs = p.surface_stiffness * p.surface_x0 / (p.surface_stiffness - k1);
-        Some(p.surface_x0 - xs)
-    } else {
-        None
-    };
-    Ok(Summary {
-        plant: p.plant,
-        scenario: p.scenario.clone(),
-        controller: p.controller.clone(),
-        controller_blocks: p.controller_blocks.clone(),
-        duration_s: p.duration_s,
-        control_period_s: dt,
-        steps: r.steps,
-        completed: r.completed,
-        stop_reason: r.stop_reason.clone(),
-        max_abs_torque,
-        max_abs_torque_command,
-        saturated_fraction: saturated as f64 / (rows * n).max(1) as f64,
-        contact_onset_s: onset_idx.map(|i| t[i]),
-        contact_transitions: transitions,
-        peak_force_n: fx.iter().cloned().fold(0.0, f64::max),
-        task,
-        steady_penetration_m: steady,
-        steady_window_s: steady_window,
-        predicted_penetration_m: predicted,
-        tracking_rms_m: rms,
-        tracking_max_m: max,
-        tracking_rms_before_contact_m: before,
-        cost_admittance: cost_adm,
-        cost_critic,
-        ke: p.ke,
-        ke_opt: p.ke_opt,
-        ke_learned: learned,
-        weights_norm_final: wn,
-        weights_rate_final: wr,
-        workspace_clamped_steps: clamped,
-        wall_time_s: r.wall_time_s,
-        render: None,
-    })
+        // A row older than the newest by more than the window is older than
+        // the final row by more still: it cannot be in the final window.
+        while self
+            .window
+            .front()
+            .is_some_and(|w| w.0 < t - STEADY_WINDOW_S)
+        {
+            self.window.pop_front();
+        }
+        self.window.push_back((t, contact, p.surface_x0 - x));
+        self.rows += 1;
+    }
+
+    /// The summary of the rows seen, `r` the run they came from (its steps,
+    /// stop and wall time), `clamped` the outer loop's workspace-clamp
+    /// count, `learned` what taught the gain; the error names a signal the
+    /// summary needs that the record lacks.
+    pub fn finish(
+        self,
+        r: &RunResult,
+        clamped: u64,
+        learned: Option<LearnedGain>,
+    ) -> Result<Summary, AnalysisError> {
+        let c = self.cols?;
+        let p = &self.p;
+        let n = p.joints;
+        let dt = p.control_period_s;
+        let rows = self.rows;
+        // Steady contact: the run covers the whole window and the sensor
+        // reads contact at every sample in it.
+        let window = match self.t_first {
+            Some(t0) if self.t_last - STEADY_WINDOW_S >= t0 => {
+                Some([self.t_last - STEADY_WINDOW_S, self.t_last])
+            }
+            _ => None,
+        };
+        let in_window: Vec<&(f64, bool, f64)> = match window {
+            Some([a, _]) => self.window.iter().filter(|w| w.0 >= a).collect(),
+            None => Vec::new(),
+        };
+        let steady_contact = window.is_some() && in_window.iter().all(|w| w.1);
+        let steady_window = window.filter(|_| steady_contact);
+        let steady = steady_window
+            .map(|_| in_window.iter().map(|w| w.2).sum::<f64>() / in_window.len() as f64);
+        let task = if !p.surface {
+            TaskOutcome::NoSurface
+        } else if self.onset.is_none() {
+            TaskOutcome::NeverTouched
+        } else if self.last_contact == Some(false) {
+            TaskOutcome::ContactLost
+        } else if steady_contact {
+            TaskOutcome::ContactHeld
+        } else {
+            TaskOutcome::ContactUnsteady
+        };
+        let in_contact = self.onset.map(|(i, _)| {
+            let cnt = (rows - i).max(1) as f64;
+            let (sum, max) = self.in_contact;
+            ([(sum[0] / cnt).sqrt(), (sum[1] / cnt).sqrt()], max)
+        });
+        let cost_critic = match c.critic {
+            Some(_) if self.log_width > 1 => Some(self.cost_critic),
+            _ => None,
+        };
+        let (wn, wr) = match (self.log_recent.front(), self.log_recent.back()) {
+            (Some(earlier), Some(last)) if self.log_width > 1 => {
+                let norm = last[1..].iter().map(|v| v * v).sum::<f64>().sqrt();
+                let rate = last[1..]
+                    .iter()
+                    .zip(&earlier[1..])
+                    .map(|(a, b)| (a - b) * (a - b))
+                    .sum::<f64>()
+                    .sqrt();
+                (norm, rate)
+            }
+            _ => (0.0, 0.0),
+        };
+        let k1 = p.k1_steady;
+        // No surface, no penetration to predict.
+        let predicted = if p.surface && p.surface_stiffness - k1 != 0.0 {
+            let xs = p.surface_stiffness * p.surface_x0 / (p.surface_stiffness - k1);
+            Some(p.surface_x0 - xs)
+        } else {
+            None
+        };
+        Ok(Summary {
+            plant: p.plant,
+            scenario: p.scenario.clone(),
+            controller: p.controller.clone(),
+            controller_blocks: p.controller_blocks.clone(),
+            duration_s: p.duration_s,
+            control_period_s: dt,
+            steps: r.steps,
+            completed: r.completed,
+            stop_reason: r.stop_reason.clone(),
+            max_abs_torque: self.max_abs_torque,
+            max_abs_torque_command: self.max_abs_torque_command,
+            saturated_fraction: self.saturated as f64 / (rows * n).max(1) as f64,
+            contact_onset_s: self.onset.map(|(_, t)| t),
+            contact_transitions: self.transitions,
+            peak_force_n: self.peak_force,
+            task,
+            steady_penetration_m: steady,
+            steady_window_s: steady_window,
+            predicted_penetration_m: predicted,
+            tracking_rms_m: in_contact.map(|s| s.0),
+            tracking_max_m: in_contact.map(|s| s.1),
+            tracking_rms_before_contact_m: self.before_stats,
+            cost_admittance: self.cost9,
+            cost_critic,
+            ke: p.ke,
+            ke_opt: p.ke_opt,
+            ke_learned: learned,
+            weights_norm_final: wn,
+            weights_rate_final: wr,
+            workspace_clamped_steps: clamped,
+            wall_time_s: r.wall_time_s,
+            render: None,
+        })
+    }
+}
+
+/// RMS of each component of `count` error pairs.
+fn rms<'a>(e: impl Iterator<Item = &'a [f64; 2]>, count: usize) -> [f64; 2] {
+    let mut sum = [0.0; 2];
+    for e in e {
+        for j in 0..2 {
+            sum[j] += e[j] * e[j];
+        }
+    }
+    let cnt = count.max(1) as f64;
+    [(sum[0] / cnt).sqrt(), (sum[1] / cnt).sqrt()]
+}
+
+impl crate::sim::RowSink for Summariser {
+    fn header(&mut self, columns: &[crate::control::Signal]) {
+        let names: Vec<String> = columns.iter().map(|s| s.name.clone()).collect();
+        self.header_names(&names);
+    }
+
+    fn rows(&mut self, rows: &[f64]) {
+        let Ok(c) = self.cols.clone() else { return };
+        for row in rows.chunks_exact(self.width.max(1)) {
+            self.row(&c, row);
+        }
+    }
+
+    fn log_header(&mut self, names: &[String]) {
+        self.log_width = names.len();
+    }
+
+    fn log_rows(&mut self, rows: &[f64]) {
+        if self.log_width == 0 {
+            return;
+        }
+        for row in rows.chunks_exact(self.log_width) {
+            // The weight rate compares the last row with the latest one at
+            // least 1 s before it (the first row if none is): a row with a
+            // later such row behind it can no longer be that one.
+            let threshold = row[0] - 1.0 + 1e-9;
+            while self.log_recent.len() >= 2 && self.log_recent[1][0] <= threshold {
+                self.log_recent.pop_front();
+            }
+            self.log_recent.push_back(row.to_vec());
+        }
+    }
 }

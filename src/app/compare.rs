@@ -1,11 +1,11 @@
 //! `adpsim compare` and `adpsim demo`: one scenario on both plants.
 
-use super::output::{write_json, write_task_outputs};
+use super::output::{run_into_folder, write_json, FolderRun};
 use super::plot;
 use super::AppError;
-use crate::analysis::{joint_difference, Summary};
+use crate::analysis::{JointDifference, Summary};
 use crate::control::SinusoidTorque;
-use crate::experiment::{self, TaskRun};
+use crate::experiment;
 use crate::plant::PlantKind;
 use crate::scenario::Scenario;
 use crate::setup;
@@ -47,25 +47,155 @@ pub struct DemoComparison {
     pub plants: Vec<PlantSummary>,
 }
 
-fn summarise(plant: PlantKind, r: &RunResult, duration: f64, n: usize) -> PlantSummary {
-    let last = r.record.rows().saturating_sub(1);
+fn summarise(plant: PlantKind, r: &RunResult, q_final: Vec<f64>, duration: f64) -> PlantSummary {
     PlantSummary {
         plant: plant.as_str().into(),
         steps: r.steps,
         completed: r.completed,
         stop_reason: r.stop_reason.clone(),
-        q_final: if r.record.rows() > 0 {
-            r.record.row(last)[1..1 + n].to_vec()
-        } else {
-            vec![]
-        },
+        q_final,
         wall_time_s: r.wall_time_s,
         real_time_factor: duration / r.wall_time_s.max(1e-12),
     }
 }
 
+/// Hands chosen columns of every row to the thread that compares two runs
+/// going side by side, a chunk at a time through a bounded channel.
+struct ChannelSink {
+    want: Vec<String>,
+    idx: Vec<usize>,
+    width: usize,
+    tx: std::sync::mpsc::SyncSender<Vec<f64>>,
+}
+
+impl sim::RowSink for ChannelSink {
+    fn header(&mut self, columns: &[crate::control::Signal]) {
+        self.width = columns.len();
+        // Both plants record the runner's columns; a missing one reads NaN.
+        self.idx = self
+            .want
+            .iter()
+            .map(|w| {
+                columns
+                    .iter()
+                    .position(|c| c.name == *w)
+                    .unwrap_or(usize::MAX)
+            })
+            .collect();
+    }
+
+    fn rows(&mut self, rows: &[f64]) {
+        let mut chunk = Vec::with_capacity(rows.len() / self.width.max(1) * self.idx.len());
+        for row in rows.chunks_exact(self.width.max(1)) {
+            chunk.extend(
+                self.idx
+                    .iter()
+                    .map(|&i| row.get(i).copied().unwrap_or(f64::NAN)),
+            );
+        }
+        // The comparer hung up only if it failed; the run goes on.
+        let _ = self.tx.send(chunk);
+    }
+}
+
+/// What the comparison of two runs side by side found.
+struct Paired {
+    joints: JointDifference,
+    /// `b − a` of every compared signal, bounded for the plot (`t` is a's).
+    diff: sim::Envelope,
+    /// Each run's last row of the compared columns.
+    last: [Vec<f64>; 2],
+}
+
+/// Pair the rows of two runs as they arrive (`[t, x, fx, q0 …]` each, see
+/// [`plot::comparison_signals`]): the joint difference and the difference
+/// envelope over every common row; the rows of the longer run past the
+/// shorter's end are read and only their last kept.
+fn pair_rows(rx: [std::sync::mpsc::Receiver<Vec<f64>>; 2], n: usize) -> Paired {
+    let m = 3 + n;
+    let mut names = vec!["t".to_string()];
+    names.extend(plot::comparison_signals(n));
+    let columns: Vec<crate::control::Signal> = names
+        .iter()
+        .map(|c| crate::control::Signal::new(c.clone(), "", ""))
+        .collect();
+    let mut diff = sim::Envelope::new(sim::ENVELOPE_BUCKETS, vec![]);
+    sim::RowSink::header(&mut diff, &columns);
+    let mut joints = JointDifference::default();
+    let mut buf: [std::collections::VecDeque<f64>; 2] = Default::default();
+    let mut open = [true, true];
+    let mut last = [Vec::new(), Vec::new()];
+    let mut row = [vec![0.0; m], vec![0.0; m]];
+    let mut d = vec![0.0; m];
+    loop {
+        for j in 0..2 {
+            if open[j] && buf[j].is_empty() {
+                match rx[j].recv() {
+                    Ok(chunk) => buf[j].extend(chunk),
+                    Err(_) => open[j] = false,
+                }
+            }
+        }
+        if buf[0].is_empty() && buf[1].is_empty() && !open[0] && !open[1] {
+            break;
+        }
+        while buf[0].len() >= m && buf[1].len() >= m {
+            for j in 0..2 {
+                for v in row[j].iter_mut() {
+                    *v = buf[j].pop_front().unwrap_or(f64::NAN);
+                }
+            }
+            joints.add(&row[0][3..], &row[1][3..]);
+            d[0] = row[0][0];
+            for c in 1..m {
+                d[c] = row[1][c] - row[0][c];
+            }
+            sim::RowSink::rows(&mut diff, &d);
+            for j in 0..2 {
+                last[j].clone_from(&row[j]);
+            }
+        }
+        // One run has ended: the other's rows have no partner.
+        for j in 0..2 {
+            if !open[1 - j] && buf[1 - j].len() < m {
+                while buf[j].len() >= m {
+                    last[j] = buf[j].drain(..m).collect();
+                }
+                if !open[j] {
+                    buf[j].clear();
+                }
+            }
+        }
+    }
+    Paired { joints, diff, last }
+}
+
+/// The columns a side-by-side comparison reads from each run.
+fn compared_columns(n: usize) -> Vec<String> {
+    let mut v = vec!["t".to_string()];
+    v.extend(plot::comparison_signals(n));
+    v
+}
+
+fn channel(n: usize) -> (ChannelSink, std::sync::mpsc::Receiver<Vec<f64>>) {
+    let (tx, rx) = std::sync::mpsc::sync_channel(4);
+    let sink = ChannelSink {
+        want: compared_columns(n),
+        idx: Vec::new(),
+        width: 0,
+        tx,
+    };
+    (sink, rx)
+}
+
+/// A thread's panic as an error.
+fn joined<T>(r: std::thread::Result<Result<T, AppError>>) -> Result<T, AppError> {
+    r.unwrap_or_else(|_| Err(AppError::Usage("a plant's run panicked".into())))
+}
+
 /// The open-loop demo: the scenario's torque profile, no contact, on both
-/// plants; writes `timeseries_<plant>.csv` and `comparison.json` into `out`.
+/// plants side by side; streams `timeseries_<plant>.csv` and writes
+/// `comparison.json` into `out`.
 pub fn demo(
     scenario: &Scenario,
     out: &Path,
@@ -75,34 +205,64 @@ pub fn demo(
     let n = model.dof();
     let mut s = scenario.clone();
     s.surface.enabled = false;
-    let opts = setup::run_options(&s, s.timing.duration, cancel);
-    let mut results = Vec::new();
-    for kind in [PlantKind::Analytic, PlantKind::Rapier] {
-        let mut plant = setup::build_plant(&s, kind, &model)?;
-        let mut ctrl = SinusoidTorque {
-            terms: s.open_loop.terms.clone(),
-        };
-        results.push((kind, sim::run(plant.as_mut(), &mut ctrl, &opts)));
-    }
+    let mut opts = setup::run_options(&s, s.timing.duration, cancel);
+    opts.keep_record = false;
     std::fs::create_dir_all(out)?;
-    for (kind, r) in &results {
-        let layout = sim::TableLayout::new(&r.columns, &setup::constant_columns(&model));
-        r.record.write_table(
-            &out.join(format!("timeseries_{}.csv", kind.as_str())),
-            &layout,
-        )?;
-    }
-    let (max, rms) = joint_difference(&results[0].1, &results[1].1, n).ok_or_else(|| {
+    let kinds = [PlantKind::Analytic, PlantKind::Rapier];
+    let (sinks, rxs): (Vec<_>, Vec<_>) = (0..2).map(|_| channel(n)).unzip();
+    let rx: [_; 2] = rxs
+        .try_into()
+        .map_err(|_| AppError::Usage("channels".into()))?;
+    let (results, paired) = std::thread::scope(|sc| {
+        let handles: Vec<_> = kinds
+            .into_iter()
+            .zip(sinks)
+            .map(|(kind, mut link)| {
+                let (s, model, opts) = (&s, &model, &opts);
+                sc.spawn(move || -> Result<RunResult, AppError> {
+                    let mut plant = setup::build_plant(s, kind, model)?;
+                    let mut ctrl = SinusoidTorque {
+                        terms: s.open_loop.terms.clone(),
+                    };
+                    let path = out.join(format!("timeseries_{}.csv", kind.as_str()));
+                    let mut csv =
+                        sim::CsvStream::create(&path, 1, &setup::constant_columns(model))?;
+                    let r = sim::run_with_sink(
+                        plant.as_mut(),
+                        &mut ctrl,
+                        opts,
+                        Some(&mut sim::Fanout(vec![&mut csv, &mut link])),
+                    );
+                    drop(link);
+                    csv.finish()?;
+                    Ok(r)
+                })
+            })
+            .collect();
+        let paired = pair_rows(rx, n);
+        let results: Vec<_> = handles.into_iter().map(|h| joined(h.join())).collect();
+        (results, paired)
+    });
+    let results = results.into_iter().collect::<Result<Vec<_>, _>>()?;
+    let (max, rms) = paired.joints.result().ok_or_else(|| {
         AppError::Usage("the two plants recorded no common rows to compare".into())
     })?;
+    let q_final = |j: usize| {
+        paired.last[j]
+            .get(3..)
+            .map(<[f64]>::to_vec)
+            .unwrap_or_default()
+    };
     let cmp = DemoComparison {
         duration_s: opts.duration,
         control_period_s: s.timing.control_period,
         max_joint_angle_difference_rad: max,
         rms_joint_angle_difference_rad: rms,
-        plants: results
+        plants: kinds
             .iter()
-            .map(|(k, r)| summarise(*k, r, opts.duration, n))
+            .zip(&results)
+            .enumerate()
+            .map(|(j, (k, r))| summarise(*k, r, q_final(j), opts.duration))
             .collect(),
     };
     write_json(&out.join("comparison.json"), &cmp)?;
@@ -122,39 +282,65 @@ pub struct Comparison {
     pub plants: Vec<Summary>,
 }
 
-/// `adpsim compare`: the same scenario (and gain) on both plants.
+/// `adpsim compare`: the same scenario (and gain) on both plants, side by
+/// side on two threads, each streaming into its folder (`out/analytic`,
+/// `out/rapier`) while a third pairs their rows, so that memory does not
+/// grow with the run's length.
 pub fn compare(s: &Scenario, out: &Path, cancel: &CancelToken) -> Result<Comparison, AppError> {
     let model = setup::load_model(s)?;
+    let n = model.dof();
     // A learnt gain is learnt once, on the physics engine, and used on both.
     let (k, learned) = experiment::resolve_gain(s, PlantKind::Rapier, &model, cancel)?;
-    let runs: Vec<(PlantKind, TaskRun)> = [PlantKind::Analytic, PlantKind::Rapier]
-        .into_iter()
-        .map(|kind| {
-            experiment::run_task(s, kind, &model, k, learned.clone(), cancel, None)
-                .map(|r| (kind, r))
-        })
-        .collect::<Result<_, _>>()?;
     std::fs::create_dir_all(out)?;
-    for (kind, run) in &runs {
-        write_task_outputs(s, run, &out.join(kind.as_str()))?;
-    }
-    let (max, rms) = joint_difference(&runs[0].1.result, &runs[1].1.result, model.dof())
-        .ok_or_else(|| {
-            AppError::Usage("the two plants recorded no common rows to compare".into())
-        })?;
+    let kinds = [PlantKind::Analytic, PlantKind::Rapier];
+    let (sinks, rxs): (Vec<_>, Vec<_>) = (0..2).map(|_| channel(n)).unzip();
+    let rx: [_; 2] = rxs
+        .try_into()
+        .map_err(|_| AppError::Usage("channels".into()))?;
+    let (runs, paired) = std::thread::scope(|sc| {
+        let handles: Vec<_> = kinds
+            .into_iter()
+            .zip(sinks)
+            .map(|(kind, mut link)| {
+                let (model, learned) = (&model, learned.clone());
+                sc.spawn(move || {
+                    let r = run_into_folder(
+                        s,
+                        kind,
+                        model,
+                        (k, learned),
+                        cancel,
+                        &out.join(kind.as_str()),
+                        None,
+                        Some(&mut link),
+                    );
+                    drop(link);
+                    r
+                })
+            })
+            .collect();
+        let paired = pair_rows(rx, n);
+        let runs: Vec<_> = handles.into_iter().map(|h| joined(h.join())).collect();
+        (runs, paired)
+    });
+    let runs = runs.into_iter().collect::<Result<Vec<FolderRun>, _>>()?;
+    let (max, rms) = paired.joints.result().ok_or_else(|| {
+        AppError::Usage("the two plants recorded no common rows to compare".into())
+    })?;
     let cmp = Comparison {
         ke: k,
         max_joint_angle_difference_rad: max,
         rms_joint_angle_difference_rad: rms,
-        plants: runs.iter().map(|(_, r)| r.summary.clone()).collect(),
+        plants: runs.iter().map(|r| r.run.summary.clone()).collect(),
     };
     write_json(&out.join("comparison.json"), &cmp)?;
     if s.output.plots {
         plot::comparison(
             &out.join("comparison.png"),
-            ("analytic", &runs[0].1.result.record),
-            ("rapier", &runs[1].1.result.record),
-            model.dof(),
+            ("analytic", &runs[0].plot),
+            ("rapier", &runs[1].plot),
+            &paired.diff.record(),
+            n,
         )?;
     }
     Ok(cmp)

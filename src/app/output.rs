@@ -2,27 +2,16 @@
 
 use super::plot;
 use super::AppError;
-use crate::experiment::TaskRun;
+use crate::analysis::{self, LearnedGain};
+use crate::experiment::{self, TaskRun};
+use crate::model::Model;
+use crate::plant::PlantKind;
 use crate::scenario::{ControllerKind, Scenario, TimeseriesFormat};
-use crate::sim::{self, Record};
+use crate::setup;
+use crate::sim::{self, CancelToken, Record};
 use serde::Serialize;
 use std::path::Path;
-
-/// Write a weight log (`[t, ŵ_1 … ŵ_l]` rows) as `weights.csv`.
-pub fn write_weights(path: &Path, weights: &[f64], nodes: usize) -> std::io::Result<()> {
-    sim::write_atomic(path, |w| {
-        let mut header = vec!["t".to_string()];
-        header.extend((0..nodes).map(|j| format!("w{j}")));
-        writeln!(w, "{}", header.join(","))?;
-        if nodes > 0 {
-            for row in weights.chunks_exact(nodes + 1) {
-                let line: Vec<String> = row.iter().map(|v| v.to_string()).collect();
-                writeln!(w, "{}", line.join(","))?;
-            }
-        }
-        Ok(())
-    })
-}
+use std::sync::Arc;
 
 /// Write any serialisable value as pretty JSON, atomically.
 pub fn write_json<T: Serialize>(path: &Path, value: &T) -> std::io::Result<()> {
@@ -48,31 +37,6 @@ pub fn logged_record(s: &Scenario, run: &TaskRun) -> Record {
             .collect();
     }
     record
-}
-
-/// Write a task run's files (timeseries, weights, summary, Figs. 4–5) into `out`.
-pub fn write_task_outputs(s: &Scenario, run: &TaskRun, out: &Path) -> Result<(), AppError> {
-    std::fs::create_dir_all(out)?;
-    write_timeseries(s, run, out)?;
-    write_run_files(s, run, out)
-}
-
-/// Write a finished run's timeseries into `dir` in `output.format`.
-pub fn write_timeseries(s: &Scenario, run: &TaskRun, dir: &Path) -> std::io::Result<()> {
-    match s.output.format {
-        TimeseriesFormat::Csv => logged_record(s, run)
-            .write_table(&dir.join(s.output.format.file_name()), &run.table_layout()),
-        TimeseriesFormat::Arrow => {
-            let mut stream = TimeseriesStream::create(s, dir, &run.constant_columns)?;
-            let sink = stream.sink();
-            sink.header(&run.result.columns);
-            let w = run.result.columns.len().max(1);
-            for chunk in run.result.record.values.chunks(w * sim::SINK_CHUNK_ROWS) {
-                sink.rows(chunk);
-            }
-            stream.finish()
-        }
-    }
 }
 
 /// The timeseries file a run streams into while it goes, in the
@@ -115,30 +79,120 @@ impl TimeseriesStream {
     }
 }
 
-/// Write a task run's files other than `timeseries.csv` (weights, summary,
-/// Figs. 4–5) into `out`.
-pub fn write_run_files(s: &Scenario, run: &TaskRun, out: &Path) -> Result<(), AppError> {
+/// What a task run streamed into its folder and kept for pictures.
+pub struct FolderRun {
+    /// The run (no rows kept: they went to the files) and its summary.
+    pub run: TaskRun,
+    /// The bounded record plots are drawn from
+    /// ([`plot_envelope`](crate::analysis::plot_envelope)).
+    pub plot: Record,
+    /// The rows at the video's frame times, when frames were asked for.
+    pub frames: Option<Record>,
+}
+
+/// Run the scenario's task on `kind` with gain `k` into the folder `out`,
+/// streaming as it goes: the timeseries (`output.format`) and `weights.csv`
+/// are written row by row, the summary computed online, the plots drawn
+/// from a bounded envelope, so that memory does not grow with the run's
+/// length. `frames` (`(from, …)`) keeps the rows at the video's frame times
+/// from `from` s; `extra` receives the rows too. Then `summary.json`,
+/// `scenario.toml`, `provenance.json` and Figs. 4–5 (`output.plots`). On an
+/// error the partial files are removed (and `out`, if this made it).
+#[allow(clippy::too_many_arguments)]
+pub fn run_into_folder(
+    s: &Scenario,
+    kind: PlantKind,
+    model: &Arc<Model>,
+    (k, learned): ([f64; 2], Option<LearnedGain>),
+    cancel: &CancelToken,
+    out: &Path,
+    frames: Option<f64>,
+    extra: Option<&mut dyn sim::RowSink>,
+) -> Result<FolderRun, AppError> {
+    let fresh = !out.exists();
     std::fs::create_dir_all(out)?;
+    let weights_path = out.join("weights.csv");
+    let partials = [
+        sim::partial_path(&out.join(s.output.format.file_name())),
+        sim::partial_path(&weights_path),
+    ];
+    let cleanup = || {
+        for p in &partials {
+            let _ = std::fs::remove_file(p);
+        }
+        if fresh {
+            let _ = std::fs::remove_dir(out);
+        }
+    };
+    let streams = (|| {
+        Ok::<_, std::io::Error>((
+            TimeseriesStream::create(s, out, &setup::constant_columns(model))?,
+            sim::CsvStream::log(&weights_path)?,
+        ))
+    })();
+    let (mut series, mut weights) = match streams {
+        Ok(v) => v,
+        Err(e) => {
+            cleanup();
+            return Err(e.into());
+        }
+    };
+    let dt = s.timing.control_period;
+    let mut envelope = analysis::plot_envelope(s.admittance.q_e1, s.admittance.r_e, dt);
+    let mut weight_envelope = sim::LogRows(sim::Envelope::new(sim::ENVELOPE_BUCKETS, vec![]));
+    let mut sampler = frames.map(|from| sim::Sampler::new(s.render.fps, dt, from));
+    let mut sinks: Vec<&mut dyn sim::RowSink> = vec![
+        series.sink(),
+        &mut weights,
+        &mut envelope,
+        &mut weight_envelope,
+    ];
+    if let Some(sm) = sampler.as_mut() {
+        sinks.push(sm);
+    }
+    if let Some(e) = extra {
+        sinks.push(e);
+    }
+    let run = match experiment::run_task_streamed(
+        s,
+        kind,
+        model,
+        k,
+        learned,
+        cancel,
+        &mut sim::Fanout(sinks),
+    ) {
+        Ok(r) => r,
+        Err(e) => {
+            drop((series, weights));
+            cleanup();
+            return Err(e.into());
+        }
+    };
+    series.finish()?;
+    weights.finish()?;
+    let plot = envelope.record();
     write_provenance(out, s, run.summary.plant)?;
-    write_weights(&out.join("weights.csv"), &run.weights, run.nodes)?;
     write_json(&out.join("summary.json"), &run.summary)?;
     if s.output.plots && s.controller.kind != ControllerKind::OpenLoop {
-        let rec = &run.result.record;
         plot::fig4_tracking(
             &out.join("fig4_tracking.png"),
-            rec,
+            &plot,
             run.summary.plant.as_str(),
         )?;
         plot::fig5_control(
             &out.join("fig5_control.png"),
-            rec,
-            &run.weights,
-            run.nodes,
+            &plot,
+            &weight_envelope.0.record(),
             s.robot.torque_limit,
-            s.robot.q0.len(),
+            model.dof(),
         )?;
     }
-    Ok(())
+    Ok(FolderRun {
+        run,
+        plot,
+        frames: sampler.map(|sm| sm.record()),
+    })
 }
 
 /// `provenance.json`: what made a folder — the program, its version and git

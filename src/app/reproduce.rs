@@ -1,12 +1,12 @@
 //! `adpsim reproduce`: the paper's Sec. 4.2 on the physics engine, with a
 //! report of each claim beside what was measured.
 
-use super::output::{write_json, write_task_outputs};
+use super::output::{run_into_folder, write_json, FolderRun};
 use super::run::{render_run, RenderRequest};
 use super::{plot, AppError};
 use crate::analysis::{LearnedGain, Summary};
 use crate::control::admittance::Coordinates;
-use crate::experiment::{self, TaskRun};
+use crate::experiment;
 use crate::plant::PlantKind;
 use crate::scenario::{ControllerKind, Scenario};
 use crate::setup;
@@ -83,7 +83,7 @@ pub fn reproduce(
     std::fs::create_dir_all(out)?;
     // 1. Learn K_e^pro in both coordinate choices.
     let mut learned = Vec::new();
-    let mut runs: Vec<(String, TaskRun)> = Vec::new();
+    let mut runs: Vec<(String, FolderRun)> = Vec::new();
     let mut labels = vec![("opt".to_string(), k_opt, None)];
     for (coords, label) in [
         (Coordinates::Absolute, "pro"),
@@ -97,32 +97,32 @@ pub fn reproduce(
             Err(e) => learned.push(Err(e.to_string())),
         }
     }
-    // 2. The task with each gain.
-    for (label, k, g) in labels {
-        let run = experiment::run_task(s, kind, &model, k, g, cancel, None)?;
-        write_task_outputs(s, &run, &out.join(&label))?;
+    // 2. The task with each gain, the numbers the claims need taken as it goes.
+    let mut stats = Vec::new();
+    for (i, (label, k, g)) in labels.into_iter().enumerate() {
+        let mut st = ClaimStats::default();
+        // The video shows the K_e^opt run.
+        let frames = (video && i == 0).then_some(0.0);
+        let run = run_into_folder(
+            s,
+            kind,
+            &model,
+            (k, g),
+            cancel,
+            &out.join(&label),
+            frames,
+            Some(&mut st),
+        )?;
         runs.push((label, run));
+        stats.push(st.finish()?);
     }
     // 3. The paper's figures: Figs. 4–5 of the K_e^opt run at the top level, Fig. 6 across gains.
-    let opt = &runs[0].1;
     if s.output.plots {
-        plot::fig4_tracking(
-            &out.join("fig4_tracking.png"),
-            &opt.result.record,
-            kind.as_str(),
-        )?;
-        plot::fig5_control(
-            &out.join("fig5_control.png"),
-            &opt.result.record,
-            &opt.weights,
-            opt.nodes,
-            s.robot.torque_limit,
-            model.dof(),
-        )?;
-        let recs: Vec<(&str, &crate::sim::Record)> = runs
-            .iter()
-            .map(|(l, r)| (l.as_str(), &r.result.record))
-            .collect();
+        for name in ["fig4_tracking.png", "fig5_control.png"] {
+            std::fs::copy(out.join(&runs[0].0).join(name), out.join(name))?;
+        }
+        let recs: Vec<(&str, &crate::sim::Record)> =
+            runs.iter().map(|(l, r)| (l.as_str(), &r.plot)).collect();
         plot::fig6_gains(
             &out.join("fig6_gains.png"),
             &recs,
@@ -131,7 +131,7 @@ pub fn reproduce(
             s.timing.control_period,
         )?;
     }
-    let claims = claims(s, &runs)?;
+    let claims = claims(s, &runs, &stats);
     // 4. The baselines a reviewer asks for, on the same plant and task.
     let mut baselines = Vec::new();
     for kind_b in [
@@ -141,20 +141,18 @@ pub fn reproduce(
         let mut sb = s.clone();
         sb.controller.kind = kind_b;
         let label = kind_b.as_str().to_string();
-        let r = experiment::run_task(&sb, kind, &model, k_opt, None, cancel, None)
-            .map_err(|e| e.to_string())
-            .and_then(|run| {
-                write_task_outputs(&sb, &run, &out.join("baselines").join(&label))
-                    .map_err(|e| e.to_string())?;
-                Ok(run.summary)
-            });
+        let dir = out.join("baselines").join(&label);
+        let r = run_into_folder(&sb, kind, &model, (k_opt, None), cancel, &dir, None, None)
+            .map(|run| run.run.summary)
+            .map_err(|e| e.to_string());
         baselines.push((label, r));
     }
-    let render = video.then(|| {
+    let render = runs[0].1.frames.as_ref().map(|frames| {
         render_run(
             s,
             &model,
-            &runs[0].1.result.record,
+            frames,
+            &runs[0].1.plot,
             out,
             RenderRequest {
                 frames: false,
@@ -169,7 +167,7 @@ pub fn reproduce(
         learned,
         runs: runs
             .iter()
-            .map(|(l, r)| (l.clone(), r.summary.clone()))
+            .map(|(l, r)| (l.clone(), r.run.summary.clone()))
             .collect(),
         claims,
         baselines,
@@ -182,25 +180,98 @@ pub fn reproduce(
     Ok(rep)
 }
 
-fn claims(s: &Scenario, runs: &[(String, TaskRun)]) -> Result<Vec<Claim>, MissingSignal> {
-    let opt = &runs[0].1;
-    let sum = &opt.summary;
-    let rec = &opt.result.record;
-    let col = |n: &str| rec.column(n);
-    let (t, x, xr, y, yr) = (col("t")?, col("x")?, col("x_r")?, col("y")?, col("y_r")?);
-    let err: Vec<f64> = (0..t.len())
-        .map(|i| (x[i] - xr[i]).hypot(y[i] - yr[i]))
-        .collect();
-    let early = t
-        .iter()
-        .zip(&err)
-        .filter(|(t, _)| **t < 0.5)
-        .map(|(_, e)| *e)
-        .fold(0.0, f64::max);
+/// The numbers of a task run the claims need besides its summary, taken
+/// row by row as the run goes.
+#[derive(Debug, Clone, Default)]
+struct ClaimStats {
+    /// `t, x, y, x_r, y_r, x_d, modified` in the record.
+    idx: Option<Result<[usize; 7], MissingSignal>>,
+    width: usize,
+    /// Peak `|(x − x_r, y − y_r)|` over `t < 0.5` s.
+    early: f64,
+    /// First time the modifier was on.
+    mod_onset: Option<f64>,
+    /// `Σ (x − x_d)²` and the rows.
+    sum_xd: f64,
+    rows: usize,
+}
+
+/// [`ClaimStats`] at the end of a run.
+#[derive(Debug, Clone, Copy)]
+struct Stats {
+    early: f64,
+    mod_onset: Option<f64>,
+    /// RMS `x − x_d` over the run.
+    rms_xd: f64,
+}
+
+impl ClaimStats {
+    fn finish(self) -> Result<Stats, MissingSignal> {
+        if let Some(Err(e)) = self.idx {
+            return Err(e);
+        }
+        Ok(Stats {
+            early: self.early,
+            mod_onset: self.mod_onset,
+            rms_xd: (self.sum_xd / self.rows.max(1) as f64).sqrt(),
+        })
+    }
+}
+
+impl crate::sim::RowSink for ClaimStats {
+    fn header(&mut self, columns: &[crate::control::Signal]) {
+        self.width = columns.len();
+        let find = |n: &str| {
+            columns
+                .iter()
+                .position(|c| c.name == n)
+                .ok_or_else(|| MissingSignal {
+                    name: n.into(),
+                    available: columns
+                        .iter()
+                        .map(|c| c.name.as_str())
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                })
+        };
+        self.idx = Some((|| {
+            Ok([
+                find("t")?,
+                find("x")?,
+                find("y")?,
+                find("x_r")?,
+                find("y_r")?,
+                find("x_d")?,
+                find("modified")?,
+            ])
+        })());
+        self.sum_xd = -0.0;
+    }
+
+    fn rows(&mut self, rows: &[f64]) {
+        let Some(Ok([t, x, y, xr, yr, xd, m])) = self.idx else {
+            return;
+        };
+        for r in rows.chunks_exact(self.width.max(1)) {
+            if r[t] < 0.5 {
+                self.early = self.early.max((r[x] - r[xr]).hypot(r[y] - r[yr]));
+            }
+            if self.mod_onset.is_none() && r[m] > 0.5 {
+                self.mod_onset = Some(r[t]);
+            }
+            let e = r[x] - r[xd];
+            self.sum_xd += e * e;
+            self.rows += 1;
+        }
+    }
+}
+
+fn claims(s: &Scenario, runs: &[(String, FolderRun)], stats: &[Stats]) -> Vec<Claim> {
+    let sum = &runs[0].1.run.summary;
+    let early = stats[0].early;
     let before = sum.tracking_rms_before_contact_m.unwrap_or([f64::NAN; 2]);
     let before_norm = before[0].hypot(before[1]);
-    let modified = col("modified")?;
-    let mod_onset = modified.iter().position(|&m| m > 0.5).map(|i| t[i]);
+    let mod_onset = stats[0].mod_onset;
     let pen_pred = s.surface.x0 * (1.0 - 1.0 / 2f64.sqrt());
     let mut c = vec![
         Claim {
@@ -283,8 +354,8 @@ fn claims(s: &Scenario, runs: &[(String, TaskRun)]) -> Result<Vec<Claim>, Missin
                 .is_some_and(|v| ((v - pen_pred) / pen_pred).abs() < 0.05),
         },
     ];
-    for (label, run) in runs.iter().skip(1) {
-        let p = &run.summary;
+    for ((label, run), st) in runs.iter().zip(stats).skip(1) {
+        let p = &run.run.summary;
         c.push(Claim {
             source: "Fig. 6".into(),
             claim: format!("with K_e^{label} the cost (9) is smaller than with K_e^opt"),
@@ -302,18 +373,7 @@ fn claims(s: &Scenario, runs: &[(String, TaskRun)]) -> Result<Vec<Claim>, Missin
             criterion: "cost(pro) < cost(opt), run completed".into(),
             holds: p.completed && p.cost_admittance < sum.cost_admittance,
         });
-        let rms = |r: &TaskRun| -> Result<f64, MissingSignal> {
-            let c = |n: &str| r.result.record.column(n);
-            let (x, xd) = (c("x")?, c("x_d")?);
-            Ok((x
-                .iter()
-                .zip(&xd)
-                .map(|(a, b)| (a - b) * (a - b))
-                .sum::<f64>()
-                / x.len().max(1) as f64)
-                .sqrt())
-        };
-        let (ep, eo) = (rms(run)?, rms(opt)?);
+        let (ep, eo) = (st.rms_xd, stats[0].rms_xd);
         c.push(Claim {
             source: "Fig. 6".into(),
             claim: format!(
@@ -328,7 +388,7 @@ fn claims(s: &Scenario, runs: &[(String, TaskRun)]) -> Result<Vec<Claim>, Missin
             holds: p.completed && ep < eo,
         });
     }
-    Ok(c)
+    c
 }
 
 /// The report's "completed" cell: `yes`, or `no: <stop reason>`.

@@ -1,7 +1,6 @@
 //! `adpsim run`: one scenario on one plant, and its files.
 
-use super::output::write_json;
-use super::output::{write_run_files, TimeseriesStream};
+use super::output::{run_into_folder, write_json};
 use super::AppError;
 use crate::analysis::{Summary, SATURATION_WARNING, STEADY_WINDOW_S};
 use crate::experiment;
@@ -11,7 +10,9 @@ use crate::setup;
 use crate::sim::{CancelToken, Record};
 use std::path::Path;
 
-/// `adpsim run`: the scenario on one plant, outputs into `out`.
+/// `adpsim run`: the scenario on one plant, outputs into `out`, streamed
+/// as the run goes ([`run_into_folder`]): a crash keeps the rows up to the
+/// last second in `.timeseries.csv.partial`.
 pub fn run(
     s: &Scenario,
     kind: PlantKind,
@@ -20,32 +21,27 @@ pub fn run(
     cancel: &CancelToken,
 ) -> Result<Summary, AppError> {
     let model = setup::load_model(s)?;
-    let (k, learned) = experiment::resolve_gain(s, kind, &model, cancel)?;
-    // The timeseries is written as the run goes (a crash keeps the rows up
-    // to the last second in `.timeseries.csv.partial`).
-    let fresh = !out.exists();
-    std::fs::create_dir_all(out)?;
-    let partial = crate::sim::partial_path(&out.join(s.output.format.file_name()));
-    let mut stream = TimeseriesStream::create(s, out, &setup::constant_columns(&model))?;
-    let mut run =
-        match experiment::run_task(s, kind, &model, k, learned, cancel, Some(stream.sink())) {
-            Ok(r) => r,
-            Err(e) => {
-                drop(stream);
-                let _ = std::fs::remove_file(&partial);
-                if fresh {
-                    let _ = std::fs::remove_dir(out);
-                }
-                return Err(e.into());
-            }
-        };
-    stream.finish()?;
-    write_run_files(s, &run, out)?;
-    if render.frames || render.video {
-        run.summary.render = Some(render_run(s, &model, &run.result.record, out, render));
-        write_json(&out.join("summary.json"), &run.summary)?;
+    let gain = experiment::resolve_gain(s, kind, &model, cancel)?;
+    let frames = (render.frames || render.video).then_some(render.from);
+    let mut run = run_into_folder(s, kind, &model, gain, cancel, out, frames, None)?;
+    if let Some(rows) = &run.frames {
+        run.run.summary.render = Some(render_run(s, &model, rows, &run.plot, out, render));
+        write_json(&out.join("summary.json"), &run.run.summary)?;
     }
-    Ok(run.summary)
+    Ok(run.run.summary)
+}
+
+/// The size of the timeseries a run of `s` writes, bytes: an estimate
+/// from the number of rows and the columns (about 20 characters a value in
+/// CSV, 8 bytes in Arrow), for the warning before a long run.
+pub fn timeseries_size_estimate(s: &Scenario, columns: usize) -> f64 {
+    let rows =
+        (s.timing.duration / s.timing.control_period / s.output.log_every.max(1) as f64).ceil();
+    let per_value = match s.output.format {
+        crate::scenario::TimeseriesFormat::Csv => 20.0,
+        crate::scenario::TimeseriesFormat::Arrow => 8.0,
+    };
+    rows * columns as f64 * per_value
 }
 
 /// What to render after a run.
@@ -59,12 +55,15 @@ pub struct RenderRequest {
     pub from: f64,
 }
 
-/// Render a run's record; a renderer failure (no adapter, …) is reported in
-/// the returned value and on stderr, and the run's data stay as written.
+/// Render a run from `frames` (its rows at the frame times, or every row)
+/// with the live strip drawn from `timeline` (its envelope, or every row);
+/// a renderer failure (no adapter, …) is reported in the returned value
+/// and on stderr, and the run's data stay as written.
 pub fn render_run(
     s: &Scenario,
     model: &crate::model::Model,
-    record: &Record,
+    frames: &Record,
+    timeline: &Record,
     out: &Path,
     render: RenderRequest,
 ) -> serde_json::Value {
@@ -73,7 +72,7 @@ pub fn render_run(
         match super::video::render_record(
             s,
             model,
-            record,
+            (frames, timeline),
             out,
             render.frames,
             render.video,
@@ -94,7 +93,7 @@ pub fn render_run(
     }
     #[cfg(not(feature = "render"))]
     {
-        let _ = (s, model, record, out, render);
+        let _ = (s, model, frames, timeline, out, render);
         let msg =
             "this adpsim was built without the `render` feature: rebuild with `--features render`";
         eprintln!("warning: no frames or video: {msg}");

@@ -32,22 +32,31 @@ pub struct RenderReport {
 
 /// The run over `[from, end]` for the renderer's live plots and force
 /// scale: `F_x`, `|F|`, `x − x_r` and the contact flag by time.
+///
+/// `record` is every row, or the run's envelope
+/// ([`plot_envelope`](crate::analysis::plot_envelope)), whose derived
+/// `|F|` and `x − x_r` columns are read where present (the envelope of a
+/// norm is not the norm of the envelopes).
 pub fn timeline(record: &Record, from: f64) -> Result<Timeline, AppError> {
     let col = |n: &str| record.column(n);
     let t = col("t")?;
     let zeros = || vec![0.0; t.len()];
-    let (fx, fy, fz) = (
-        col("fx").unwrap_or_else(|_| zeros()),
-        col("fy").unwrap_or_else(|_| zeros()),
-        col("fz").unwrap_or_else(|_| zeros()),
-    );
-    let force_norm = (0..t.len())
-        .map(|i| (fx[i] * fx[i] + fy[i] * fy[i] + fz[i] * fz[i]).sqrt())
-        .collect();
-    let error_x = col("x")
-        .ok()
-        .zip(col("x_r").ok())
-        .map(|(x, xr)| x.iter().zip(&xr).map(|(a, b)| a - b).collect());
+    let fx = col("fx").unwrap_or_else(|_| zeros());
+    let force_norm = col(crate::analysis::FORCE_NORM).unwrap_or_else(|_| {
+        let (fy, fz) = (
+            col("fy").unwrap_or_else(|_| zeros()),
+            col("fz").unwrap_or_else(|_| zeros()),
+        );
+        (0..t.len())
+            .map(|i| (fx[i] * fx[i] + fy[i] * fy[i] + fz[i] * fz[i]).sqrt())
+            .collect()
+    });
+    let error_x = col("x-x_r").ok().or_else(|| {
+        col("x")
+            .ok()
+            .zip(col("x_r").ok())
+            .map(|(x, xr)| x.iter().zip(&xr).map(|(a, b)| a - b).collect())
+    });
     let contact = col("contact")
         .ok()
         .map(|c| c.iter().map(|v| *v > 0.5).collect());
@@ -67,12 +76,16 @@ pub fn timeline(record: &Record, from: f64) -> Result<Timeline, AppError> {
     })
 }
 
-/// Render `record` from time `from` (s) into `out/frames/` (if `frames`)
-/// and `out/video.mp4` (if `video`), with a progress bar on a terminal.
+/// Render a run from time `from` (s) into `out/frames/` (if `frames`)
+/// and `out/video.mp4` (if `video`), with a progress bar on a terminal:
+/// each frame shows the row of `record` nearest its time (`record` holds
+/// every row, or those a [`Sampler`](crate::sim::Sampler) kept at the
+/// frame times); the live strip is drawn from `timeline_record` (see
+/// [`timeline`]).
 pub fn render_record(
     s: &Scenario,
     model: &Model,
-    record: &Record,
+    (record, timeline_record): (&Record, &Record),
     out: &Path,
     frames: bool,
     video: bool,
@@ -81,7 +94,7 @@ pub fn render_record(
     let cfg = &s.render;
     let start = std::time::Instant::now();
     let mut renderer = Renderer::new(model, cfg)?;
-    renderer.set_timeline(&timeline(record, from)?);
+    renderer.set_timeline(&timeline(timeline_record, from)?);
     for w in renderer.warnings() {
         eprintln!("adpsim render: warning: {w}");
     }
@@ -115,12 +128,12 @@ pub fn render_record(
     let xd = col("x_d").ok().zip(col("y_d").ok());
     let xr = col("x_r").ok().zip(col("y_r").ok());
     let rows = t.len();
-    let dt = if rows > 1 {
-        t[1] - t[0]
-    } else {
-        s.timing.control_period
-    };
-    let end = t.last().copied().unwrap_or(0.0);
+    let end = timeline_record
+        .column("t")
+        .ok()
+        .and_then(|t| t.last().copied())
+        .or(t.last().copied())
+        .unwrap_or(0.0);
     // Frames at k / fps from the first one at or after `from`.
     let first = (from * cfg.fps - 1e-9).ceil().max(0.0) as u64;
     let last = (end * cfg.fps + 1e-9).floor() as u64;
@@ -143,10 +156,16 @@ pub fn render_record(
     };
     for k in 0..count {
         let tf = (first + k) as f64 / cfg.fps;
-        let i = ((tf / dt).round() as usize).min(rows.saturating_sub(1));
         if rows == 0 {
             break;
         }
+        // The row nearest the frame's time.
+        let after = t.partition_point(|&v| v < tf).min(rows - 1);
+        let i = if after > 0 && tf - t[after - 1] < t[after] - tf {
+            after - 1
+        } else {
+            after
+        };
         frame.t = t[i];
         for j in 0..n {
             frame.q[j] = qs[j][i];

@@ -62,4 +62,14 @@ pub trait Controller: Send {
     }
     /// The current values of [`Controller::signals`], same order.
     fn write_signals(&self, _out: &mut [f64]) {}
+    /// The columns of the controller's log of slow internal state, recorded
+    /// every few steps (the critic's weights: `t`, `w0`, …); empty when it
+    /// keeps none.
+    fn log_columns(&self) -> Vec<String> {
+        Vec::new()
+    }
+    /// Move the log rows recorded since the last call onto the end of `out`
+    /// (row-major, `log_columns().len()` values each); the runner calls it
+    /// with every chunk of rows, so the log held here stays short.
+    fn drain_log(&mut self, _out: &mut Vec<f64>) {}
 }

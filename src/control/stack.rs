@@ -109,6 +109,14 @@ impl Controller for Stack {
         self.inner.torque(obs, &target, tau);
     }
 
+    fn log_columns(&self) -> Vec<String> {
+        self.inner.log_columns()
+    }
+
+    fn drain_log(&mut self, out: &mut Vec<f64>) {
+        self.inner.drain_log(out);
+    }
+
     fn signals(&self) -> Vec<Signal> {
         let mut v = vec![
             Signal::new("x_d", "m", "desired x, eq. (6)"),

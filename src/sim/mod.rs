@@ -3,12 +3,17 @@
 //!
 //! One row per control step (or every k-th): the observation at the start of
 //! the period, the command computed from it, the torque the actuator applied,
-//! and the controller's own signals. The loop allocates nothing: the record
-//! is a preallocated row-major `Vec<f64>`.
+//! and the controller's own signals. Rows go to [`RowSink`]s in chunks of
+//! [`SINK_CHUNK_ROWS`] as the run goes (a file stream, the online
+//! [`Summariser`](crate::analysis::Summariser), a bounded [`Envelope`] for
+//! plots); the run keeps them all in [`RunResult::record`] only when
+//! [`RunOptions::keep_record`] asks, so a run without it holds one chunk,
+//! whatever its length.
 
 #[cfg(feature = "arrow")]
 mod arrow;
 mod cancel;
+pub mod envelope;
 mod io;
 mod record;
 mod splitmix;
@@ -18,10 +23,11 @@ mod table;
 #[cfg(feature = "arrow")]
 pub use arrow::ArrowStream;
 pub use cancel::CancelToken;
+pub use envelope::{Envelope, Sampler, ENVELOPE_BUCKETS, ENVELOPE_MAX_VALUES};
 pub use io::{partial_path, write_atomic};
 pub use record::{MissingSignal, Record};
 pub use splitmix::SplitMix64;
-pub use stream::{CsvStream, RowSink, SINK_CHUNK_ROWS};
+pub use stream::{CsvStream, Fanout, LogRows, RowSink, SINK_CHUNK_ROWS};
 pub use table::{column_label, TableLayout};
 
 use crate::control::{Controller, Signal};
@@ -38,6 +44,10 @@ pub struct RunOptions {
     pub max_joint_speed: f64,
     /// Stops the run from outside (default: a token nobody cancels).
     pub cancel: CancelToken,
+    /// Keep every recorded row (and the controller's log) in
+    /// [`RunResult`] (default `true`). Without it the rows only reach the
+    /// sinks, and memory does not grow with the run's length.
+    pub keep_record: bool,
 }
 
 impl Default for RunOptions {
@@ -47,6 +57,7 @@ impl Default for RunOptions {
             log_every: 1,
             max_joint_speed: 100.0,
             cancel: CancelToken::new(),
+            keep_record: true,
         }
     }
 }
@@ -54,8 +65,15 @@ impl Default for RunOptions {
 /// How a run ended.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RunResult {
-    /// Every recorded signal.
+    /// Every recorded signal; no rows when [`RunOptions::keep_record`] was
+    /// off (the sinks had them).
     pub record: Record,
+    /// The controller's log of slow internal state (the critic's weights,
+    /// [`Controller::log_columns`]); no rows when [`RunOptions::keep_record`]
+    /// was off, no columns for controllers without one.
+    pub log: Record,
+    /// Rows recorded (handed to the sinks), whether kept or not.
+    pub rows: u64,
     /// The record's columns with their units and meanings, in order.
     pub columns: Vec<Signal>,
     /// Control steps taken.
@@ -131,7 +149,8 @@ pub fn run(plant: &mut dyn Plant, controller: &mut dyn Controller, opts: &RunOpt
 }
 
 /// [`run`], handing the recorded rows to `sink` as they accumulate (every
-/// [`SINK_CHUNK_ROWS`] rows, and the rest at the end).
+/// [`SINK_CHUNK_ROWS`] rows, and the rest at the end), and the
+/// controller's log rows drained at the same moments.
 pub fn run_with_sink(
     plant: &mut dyn Plant,
     controller: &mut dyn Controller,
@@ -146,14 +165,25 @@ pub fn run_with_sink(
     let base = columns.len();
     columns.extend(controller.signals());
     let names: Vec<String> = columns.iter().map(|s| s.name.clone()).collect();
+    let log_names = controller.log_columns();
     let width = names.len();
-    let mut values = Vec::with_capacity(width * (steps / log_every + 1) as usize);
+    let kept_rows = if opts.keep_record {
+        (steps / log_every + 1) as usize
+    } else {
+        SINK_CHUNK_ROWS
+    };
+    // `values`: rows not yet handed to the sink from `sent` on (all rows
+    // when kept); `log`: the controller's log likewise from `log_sent`.
+    let mut values = Vec::with_capacity(width * kept_rows);
+    let mut log = Vec::new();
+    let (mut sent, mut log_sent) = (0usize, 0usize);
+    let mut rows = 0u64;
     let mut row = vec![0.0; width];
     let mut tau = vec![0.0; n];
     if let Some(k) = sink.as_deref_mut() {
         k.header(&columns);
+        k.log_header(&log_names);
     }
-    let mut sent = 0usize;
     let start = std::time::Instant::now();
     let mut stop_reason = None;
     let mut taken = 0;
@@ -197,6 +227,7 @@ pub fn run_with_sink(
             if logging {
                 row[1 + 3 * n..1 + 4 * n].fill(f64::NAN);
                 values.extend_from_slice(&row);
+                rows += 1;
             }
             break;
         }
@@ -204,26 +235,73 @@ pub fn run_with_sink(
         if logging {
             row[1 + 3 * n..1 + 4 * n].copy_from_slice(plant.applied_torque());
             values.extend_from_slice(&row);
-            if let Some(k) = sink.as_deref_mut() {
-                if values.len() - sent >= SINK_CHUNK_ROWS * width {
-                    k.rows(&values[sent..]);
-                    sent = values.len();
-                }
+            rows += 1;
+            if values.len() - sent >= SINK_CHUNK_ROWS * width {
+                let chunk = Chunk {
+                    values: &mut values,
+                    log: &mut log,
+                    sent: &mut sent,
+                    log_sent: &mut log_sent,
+                };
+                chunk.flush(controller, sink.as_deref_mut(), opts.keep_record);
             }
         }
     }
-    if let Some(k) = sink {
-        if values.len() > sent {
-            k.rows(&values[sent..]);
-        }
-    }
+    let chunk = Chunk {
+        values: &mut values,
+        log: &mut log,
+        sent: &mut sent,
+        log_sent: &mut log_sent,
+    };
+    chunk.flush(controller, sink, opts.keep_record);
     RunResult {
         record: Record { names, values },
+        log: Record {
+            names: log_names,
+            values: log,
+        },
+        rows,
         columns,
         steps: taken,
         completed: stop_reason.is_none(),
         stop_reason,
         wall_time_s: start.elapsed().as_secs_f64(),
+    }
+}
+
+/// The rows and log rows of a run not yet handed to the sink (from `sent`
+/// and `log_sent` on).
+struct Chunk<'a> {
+    values: &'a mut Vec<f64>,
+    log: &'a mut Vec<f64>,
+    sent: &'a mut usize,
+    log_sent: &'a mut usize,
+}
+
+impl Chunk<'_> {
+    /// Drain the controller's log, hand the new rows to `sink`, and forget
+    /// them unless `keep`.
+    fn flush(
+        self,
+        controller: &mut dyn Controller,
+        sink: Option<&mut (dyn RowSink + '_)>,
+        keep: bool,
+    ) {
+        controller.drain_log(self.log);
+        if let Some(k) = sink {
+            if self.values.len() > *self.sent {
+                k.rows(&self.values[*self.sent..]);
+            }
+            if self.log.len() > *self.log_sent {
+                k.log_rows(&self.log[*self.log_sent..]);
+            }
+        }
+        if keep {
+            (*self.sent, *self.log_sent) = (self.values.len(), self.log.len());
+        } else {
+            self.values.clear();
+            self.log.clear();
+        }
     }
 }
 

@@ -12,6 +12,49 @@ pub trait RowSink {
     /// Newly recorded rows, row-major, `names.len()` values each: called
     /// every [`SINK_CHUNK_ROWS`] rows and once at the end with the rest.
     fn rows(&mut self, rows: &[f64]);
+    /// The columns of the controller's log
+    /// ([`Controller::log_columns`](crate::control::Controller::log_columns)),
+    /// once, before any log rows (empty when it keeps none).
+    fn log_header(&mut self, _names: &[String]) {}
+    /// Newly recorded log rows, handed over with each chunk of rows.
+    fn log_rows(&mut self, _rows: &[f64]) {}
+}
+
+/// A sink fed the controller's log rows as if they were the rows (so that
+/// an [`Envelope`](super::Envelope) of the critic's weights can be kept).
+pub struct LogRows<S>(pub S);
+
+impl<S: RowSink> RowSink for LogRows<S> {
+    fn header(&mut self, _columns: &[Signal]) {}
+    fn rows(&mut self, _rows: &[f64]) {}
+    fn log_header(&mut self, names: &[String]) {
+        let columns: Vec<Signal> = names
+            .iter()
+            .map(|n| Signal::new(n.clone(), "1", ""))
+            .collect();
+        self.0.header(&columns);
+    }
+    fn log_rows(&mut self, rows: &[f64]) {
+        self.0.rows(rows);
+    }
+}
+
+/// Several sinks fed the same rows, in order.
+pub struct Fanout<'a>(pub Vec<&'a mut dyn RowSink>);
+
+impl RowSink for Fanout<'_> {
+    fn header(&mut self, columns: &[Signal]) {
+        self.0.iter_mut().for_each(|s| s.header(columns));
+    }
+    fn rows(&mut self, rows: &[f64]) {
+        self.0.iter_mut().for_each(|s| s.rows(rows));
+    }
+    fn log_header(&mut self, names: &[String]) {
+        self.0.iter_mut().for_each(|s| s.log_header(names));
+    }
+    fn log_rows(&mut self, rows: &[f64]) {
+        self.0.iter_mut().for_each(|s| s.log_rows(rows));
+    }
 }
 
 /// Rows per [`RowSink::rows`] call (about 1 s of a 1 kHz run).
@@ -25,8 +68,16 @@ pub const SINK_CHUNK_ROWS: usize = 1024;
 /// bytes equal those of [`Record::write_table`](super::Record::write_table) for the same rows
 /// and columns. Keeps every `every`-th row (row 0, `every`, `2·every`, …),
 /// and leaves out the columns named in `omit`.
+///
+/// [`CsvStream::log`] writes the controller's log instead (`weights.csv`):
+/// its own column names as they are, every value in shortest round-trip
+/// form, as [`Record::write_csv`](super::Record::write_csv) does.
 pub struct CsvStream {
     omit: Vec<String>,
+    /// Write the log rows, not the rows.
+    log: bool,
+    /// A log stream whose controller keeps no log writes no file.
+    no_log: bool,
     tx: Option<std::sync::mpsc::SyncSender<StreamMsg>>,
     handle: Option<std::thread::JoinHandle<std::io::Result<()>>>,
     partial: std::path::PathBuf,
@@ -34,8 +85,9 @@ pub struct CsvStream {
 }
 
 enum StreamMsg {
-    /// The layout and the full row width.
-    Header((TableLayout, usize)),
+    /// The layout (`None`: the names as they are, values unchanged) and the
+    /// full row width.
+    Header((Option<TableLayout>, Vec<String>)),
     Rows(Vec<f64>),
 }
 
@@ -43,6 +95,16 @@ impl CsvStream {
     /// Start a stream to `path` keeping every `every`-th row (≥ 1) and
     /// every column not named in `omit`.
     pub fn create(path: &Path, every: usize, omit: &[String]) -> std::io::Result<CsvStream> {
+        Self::start(path, every, omit, false)
+    }
+
+    /// Start a stream of the controller's log rows to `path`; no file is
+    /// left when the controller keeps no log.
+    pub fn log(path: &Path) -> std::io::Result<CsvStream> {
+        Self::start(path, 1, &[], true)
+    }
+
+    fn start(path: &Path, every: usize, omit: &[String], log: bool) -> std::io::Result<CsvStream> {
         let omit = omit.to_vec();
         let partial = super::io::partial_path(path);
         let file = std::fs::File::create(&partial)?;
@@ -52,18 +114,24 @@ impl CsvStream {
             let mut w = std::io::BufWriter::new(file);
             let mut width = 0usize;
             let mut index = 0usize;
-            let mut layout = TableLayout::new(&[], &[]);
+            let mut layout = None;
             for msg in rx {
                 match msg {
-                    StreamMsg::Header((l, n)) => {
-                        width = n;
+                    StreamMsg::Header((l, names)) => {
+                        width = names.len();
+                        match &l {
+                            Some(l) => l.write_header(&mut w)?,
+                            None => writeln!(w, "{}", names.join(","))?,
+                        }
                         layout = l;
-                        layout.write_header(&mut w)?;
                     }
                     StreamMsg::Rows(values) => {
                         for row in values.chunks_exact(width.max(1)) {
                             if index % every == 0 {
-                                layout.write_row(&mut w, row)?;
+                                match &layout {
+                                    Some(l) => l.write_row(&mut w, row)?,
+                                    None => super::record::write_csv_row(&mut w, row)?,
+                                }
                             }
                             index += 1;
                         }
@@ -75,6 +143,8 @@ impl CsvStream {
         });
         Ok(CsvStream {
             omit,
+            log,
+            no_log: log,
             tx: Some(tx),
             handle: Some(handle),
             partial,
@@ -93,6 +163,9 @@ impl CsvStream {
             None => Ok(()),
         };
         r?;
+        if self.no_log {
+            return std::fs::remove_file(&self.partial);
+        }
         std::fs::rename(&self.partial, &self.path)
     }
 
@@ -108,11 +181,27 @@ impl CsvStream {
 
 impl RowSink for CsvStream {
     fn header(&mut self, columns: &[Signal]) {
-        let layout = TableLayout::new(columns, &self.omit);
-        self.send(StreamMsg::Header((layout, columns.len())));
+        if !self.log {
+            let layout = TableLayout::new(columns, &self.omit);
+            let names = columns.iter().map(|s| s.name.clone()).collect();
+            self.send(StreamMsg::Header((Some(layout), names)));
+        }
     }
     fn rows(&mut self, rows: &[f64]) {
-        self.send(StreamMsg::Rows(rows.to_vec()));
+        if !self.log {
+            self.send(StreamMsg::Rows(rows.to_vec()));
+        }
+    }
+    fn log_header(&mut self, names: &[String]) {
+        if self.log && !names.is_empty() {
+            self.no_log = false;
+            self.send(StreamMsg::Header((None, names.to_vec())));
+        }
+    }
+    fn log_rows(&mut self, rows: &[f64]) {
+        if self.log {
+            self.send(StreamMsg::Rows(rows.to_vec()));
+        }
     }
 }
 

@@ -21,16 +21,16 @@ pub fn fig4_panels<'a>(
     plant: &str,
 ) -> Result<Vec<Panel<'a>>, PlotError> {
     let p = "fig4_tracking.png";
-    let (x, y, xd, xr, yr, fx) = (
+    let (x, xd, xr, fx) = (
         column(rec, "x", p)?,
-        column(rec, "y", p)?,
         column(rec, "x_d", p)?,
         column(rec, "x_r", p)?,
-        column(rec, "y_r", p)?,
         column(rec, "fx", p)?,
     );
-    let ex: Vec<f64> = x.iter().zip(&xr).map(|(a, b)| a - b).collect();
-    let ey: Vec<f64> = y.iter().zip(&yr).map(|(a, b)| a - b).collect();
+    let (ex, ey) = (
+        difference(rec, "x", "x_r", p)?,
+        difference(rec, "y", "y_r", p)?,
+    );
     let mut xs = vec![
         Series::line("desired x_d", t, xd, COLORS[7]).dashed(),
         Series::line("modified x_r", t, xr, COLORS[1]),
@@ -68,12 +68,23 @@ pub fn fig4_panels<'a>(
     ])
 }
 
-/// Fig. 5: joint torques with the ±A bounds; the critic weights (when `nodes > 0`).
+/// `a − b` of a record: its derived column `a-b` where it has one (an
+/// [`Envelope`](crate::sim::Envelope) computes it row by row before
+/// decimating), else computed from the two columns.
+fn difference(rec: &Record, a: &str, b: &str, plot: &str) -> Result<Vec<f64>, PlotError> {
+    if let Ok(d) = rec.column(&format!("{a}-{b}")) {
+        return Ok(d);
+    }
+    let (va, vb) = (column(rec, a, plot)?, column(rec, b, plot)?);
+    Ok(va.iter().zip(&vb).map(|(a, b)| a - b).collect())
+}
+
+/// Fig. 5: joint torques with the ±A bounds; the critic weights (when
+/// `weights`, rows `[t, ŵ…]`, has any).
 pub fn fig5_control(
     path: &Path,
     rec: &Record,
-    weights: &[f64],
-    nodes: usize,
+    weights: &Record,
     a: f64,
     n: usize,
 ) -> Result<(), PlotError> {
@@ -90,14 +101,18 @@ pub fn fig5_control(
     }
     torque.push(Series::line(format!("±A = ±{a} N·m"), &t, vec![a; t.len()], BLACK).dashed());
     torque.push(Series::line("", &t, vec![-a; t.len()], BLACK).dashed());
-    let width = nodes + 1;
-    let wt: Vec<f64> = weights.chunks_exact(width.max(1)).map(|r| r[0]).collect();
+    let nodes = weights.names.len().saturating_sub(1);
+    let wt: Vec<f64> = if nodes > 0 {
+        weights.column_at(0)
+    } else {
+        Vec::new()
+    };
     let mut wseries = Vec::new();
     for j in 0..nodes {
         wseries.push(Series::line(
             "",
             &wt,
-            weights.chunks_exact(width).map(|r| r[1 + j]).collect(),
+            weights.column_at(1 + j),
             COLORS[j % 10],
         ));
     }
@@ -122,8 +137,12 @@ pub fn fig5_control(
     figure(path, 1200, 420, &panels)
 }
 
-/// Running integral of cost (9) of a record.
+/// Running integral of cost (9) of a record: its derived column
+/// [`COST9`](crate::analysis::COST9) where it has one, else computed.
 fn cumulative_cost9(rec: &Record, q_e1: f64, r_e: f64, dt: f64) -> Result<Vec<f64>, MissingSignal> {
+    if let Ok(c) = rec.column(crate::analysis::COST9) {
+        return Ok(c);
+    }
     let (x, xd, f) = (rec.column("x")?, rec.column("x_d")?, rec.column("fx")?);
     Ok(crate::analysis::cost9_running(&x, &xd, &f, q_e1, r_e, dt))
 }
@@ -179,7 +198,7 @@ pub fn fig6_panels<'a>(
             line = line.dashed();
         }
         cost.push(line);
-        let (x, xd) = (column(rec, "x", p)?, column(rec, "x_d", p)?);
+        let e = difference(rec, "x", "x_d", p)?;
         errors.push(Panel::new(
             format!(
                 "Fig. 6{} — tracking error x − x_d with K_e^{label}",
@@ -187,12 +206,7 @@ pub fn fig6_panels<'a>(
             ),
             "time t (s)",
             "x − x_d (m)",
-            vec![Series::line(
-                format!("K_e^{label}"),
-                t,
-                x.iter().zip(&xd).map(|(a, b)| a - b).collect(),
-                COLORS[i % 10],
-            )],
+            vec![Series::line(format!("K_e^{label}"), t, e, COLORS[i % 10])],
         ));
     }
     let mut panels = vec![Panel::new(
@@ -227,14 +241,46 @@ pub const PLANT_B_COLOR: RGBColor = RGBColor(230, 97, 1);
 /// Colour of the difference `b − a`.
 pub const DIFFERENCE_COLOR: RGBColor = RGBColor(120, 40, 140);
 
-/// The panels of the plant comparison, two per signal (the end-effector
-/// `x`, the force `F_x` in mN, each joint angle): the signal on both plants
-/// (`a` solid blue, `b` dashed orange) and beside it the difference `b − a`.
-/// For a grid of two columns.
+/// The signals of the plant comparison: the end-effector `x`, the force
+/// `F_x`, each joint angle `q0 …` of `n`.
+pub fn comparison_signals(n: usize) -> Vec<String> {
+    let mut v = vec!["x".to_string(), "fx".to_string()];
+    v.extend((0..n).map(|i| format!("q{i}")));
+    v
+}
+
+/// Each plant's times and the difference's, for [`comparison_panels`].
+pub struct ComparisonTimes {
+    /// Times of `a`'s record.
+    pub a: Vec<f64>,
+    /// Times of `b`'s record.
+    pub b: Vec<f64>,
+    /// Times of the difference record.
+    pub diff: Vec<f64>,
+}
+
+impl ComparisonTimes {
+    /// The `t` columns of the three records.
+    pub fn of(a: &Record, b: &Record, diff: &Record) -> Result<Self, PlotError> {
+        let p = "comparison.png";
+        Ok(ComparisonTimes {
+            a: column(a, "t", p)?,
+            b: column(b, "t", p)?,
+            diff: column(diff, "t", p)?,
+        })
+    }
+}
+
+/// The panels of the plant comparison, two per signal
+/// ([`comparison_signals`]): the signal on both plants (`a` solid blue,
+/// `b` dashed orange) and beside it the difference `b − a`, from `diff`
+/// (its columns named as the signals, the difference taken row by row as
+/// the runs went). For a grid of two columns.
 pub fn comparison_panels<'a>(
-    t: &'a [f64],
+    t: &'a ComparisonTimes,
     a: (&str, &Record),
     b: (&str, &Record),
+    diff: &Record,
     n: usize,
 ) -> Result<Vec<Panel<'a>>, PlotError> {
     let p = "comparison.png";
@@ -259,14 +305,14 @@ pub fn comparison_panels<'a>(
     for (col, what, unit, scale) in signals {
         let va: Vec<f64> = column(a.1, &col, p)?.iter().map(|v| v * scale).collect();
         let vb: Vec<f64> = column(b.1, &col, p)?.iter().map(|v| v * scale).collect();
-        let diff: Vec<f64> = vb.iter().zip(&va).map(|(b, a)| b - a).collect();
+        let d: Vec<f64> = column(diff, &col, p)?.iter().map(|v| v * scale).collect();
         panels.push(Panel::new(
             format!("{what}: {} and {}", a.0, b.0),
             "time t (s)",
             unit,
             vec![
-                Series::line(a.0, t, va, PLANT_A_COLOR),
-                Series::line(b.0, t, vb, PLANT_B_COLOR).dashed(),
+                Series::line(a.0, &t.a, va, PLANT_A_COLOR),
+                Series::line(b.0, &t.b, vb, PLANT_B_COLOR).dashed(),
             ],
         ));
         panels.push(Panel::new(
@@ -275,8 +321,8 @@ pub fn comparison_panels<'a>(
             unit,
             vec![Series::line(
                 format!("{} − {}", b.0, a.0),
-                t,
-                diff,
+                &t.diff,
+                d,
                 DIFFERENCE_COLOR,
             )],
         ));
@@ -290,10 +336,11 @@ pub fn comparison(
     path: &Path,
     a: (&str, &Record),
     b: (&str, &Record),
+    diff: &Record,
     n: usize,
 ) -> Result<(), PlotError> {
-    let t = column(a.1, "t", "comparison.png")?;
-    let panels = comparison_panels(&t, a, b, n)?;
+    let t = ComparisonTimes::of(a.1, b.1, diff)?;
+    let panels = comparison_panels(&t, a, b, diff, n)?;
     figure_grid(path, 1600, 300, 2, &panels)
 }
 
@@ -353,8 +400,13 @@ mod tests {
             &names,
             &[&[0.0, 0.3, 0.0, 0.1, 1.9], &[1.0, 0.25, 0.003, 0.2, 2.1]],
         );
-        let t = a.column("t").unwrap();
-        let panels = comparison_panels(&t, ("analytic", &a), ("rapier", &b), 2).unwrap();
+        // The difference as the comparison takes it, row by row.
+        let diff = record(
+            &names,
+            &[&[0.0, 0.0, 0.0, 0.0, 0.0], &[1.0, 0.05, 0.002, 0.0, 0.1]],
+        );
+        let t = ComparisonTimes::of(&a, &b, &diff).unwrap();
+        let panels = comparison_panels(&t, ("analytic", &a), ("rapier", &b), &diff, 2).unwrap();
         // x, F_x, q1, q2: the signal on both plants, then the difference.
         assert_eq!(panels.len(), 8);
         for pair in panels.chunks(2) {

@@ -357,10 +357,32 @@ fn run_one(
         let s = resolved?;
         let model = setup::load_model(&s)?;
         let (k, learned) = experiment::resolve_gain(&s, sweep.plant, &model, cancel)?;
-        let r = experiment::run_task(&s, sweep.plant, &model, k, learned, cancel, None)?;
-        if sweep.timeseries {
+        // Streamed: a sweep's memory does not grow with its runs' length.
+        let mut series = if sweep.timeseries {
             std::fs::create_dir_all(dir)?;
-            super::output::write_timeseries(&s, &r, dir)?;
+            Some(super::output::TimeseriesStream::create(
+                &s,
+                dir,
+                &setup::constant_columns(&model),
+            )?)
+        } else {
+            None
+        };
+        let mut sinks: Vec<&mut dyn crate::sim::RowSink> = Vec::new();
+        if let Some(t) = series.as_mut() {
+            sinks.push(t.sink());
+        }
+        let r = experiment::run_task_streamed(
+            &s,
+            sweep.plant,
+            &model,
+            k,
+            learned,
+            cancel,
+            &mut crate::sim::Fanout(sinks),
+        )?;
+        if let Some(t) = series {
+            t.finish()?;
         }
         Ok((s, r))
     })();

@@ -66,14 +66,6 @@ impl AdpCritic {
         })
     }
 
-    /// Reserve room for the weight log of a run of `steps` steps.
-    pub fn reserve_weight_log(&mut self, steps: u64) {
-        if let Some(rows) = (steps as usize).checked_div(self.weight_log_every) {
-            self.weight_log
-                .reserve((rows + 2) * (1 + self.critic.nodes()));
-        }
-    }
-
     /// The critic (weights, centres); mutable to set trained weights.
     pub fn critic_mut(&mut self) -> &mut Critic {
         &mut self.critic
@@ -162,7 +154,17 @@ impl InnerLoop for AdpCritic {
         Some(&self.critic)
     }
 
-    fn weight_log(&self) -> &[f64] {
-        &self.weight_log
+    fn log_columns(&self) -> Vec<String> {
+        if self.weight_log_every == 0 {
+            return Vec::new();
+        }
+        let mut v = vec!["t".to_string()];
+        v.extend((0..self.critic.nodes()).map(|j| format!("w{j}")));
+        v
+    }
+
+    fn drain_log(&mut self, out: &mut Vec<f64>) {
+        out.extend_from_slice(&self.weight_log);
+        self.weight_log.clear();
     }
 }

@@ -47,9 +47,12 @@ pub trait InnerLoop: Send {
     fn critic(&self) -> Option<&Critic> {
         None
     }
-    /// Weights recorded every few steps: rows of `1 + l` values
-    /// `[t, ŵ_1 … ŵ_l]` (empty for blocks without a critic).
-    fn weight_log(&self) -> &[f64] {
-        &[]
+    /// The columns of the block's log ([`Controller::log_columns`](crate::control::Controller::log_columns)): `t`, `w0` … `w{l−1}`
+    /// for a critic, recorded every few steps; empty for blocks without one.
+    fn log_columns(&self) -> Vec<String> {
+        Vec::new()
     }
+    /// Move the log rows recorded since the last call (`[t, ŵ_1 … ŵ_l]`)
+    /// onto the end of `out`.
+    fn drain_log(&mut self, _out: &mut Vec<f64>) {}
 }
