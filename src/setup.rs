@@ -232,6 +232,14 @@ impl TaskController {
         }
     }
 
+    /// The signals it records ([`Controller::signals`]).
+    pub fn signals(&self) -> Vec<crate::control::Signal> {
+        match self {
+            TaskController::Stack(c) => c.signals(),
+            TaskController::OpenLoop(c) => c.signals(),
+        }
+    }
+
     /// What runs (`optimal_modifier+clik+adp_critic`, `open_loop`).
     pub fn name(&self) -> String {
         match self {

@@ -145,3 +145,121 @@ fn the_same_scenario_gives_the_same_numbers() {
     assert_eq!(a.result.record, b.result.record);
     assert_eq!(a.result.log, b.result.log);
 }
+
+/// The summary is computed online as the rows go (ring buffers for the
+/// windows); computed here directly over the stored rows, column by
+/// column, every metric is the same to the last bit.
+#[test]
+fn the_online_summary_equals_a_direct_computation_over_the_stored_rows() {
+    let s = Scenario::default();
+    let run = paper_run(PlantKind::Analytic);
+    let (rec, sum) = (&run.result.record, &run.summary);
+    let c = |n: &str| rec.column(n).unwrap();
+    let (t, x, y, fx) = (c("t"), c("x"), c("y"), c("fx"));
+    let (xr, yr, xd) = (c("x_r"), c("y_r"), c("x_d"));
+    let contact: Vec<bool> = c("contact").iter().map(|&v| v > 0.5).collect();
+    let rows = t.len();
+    let dt = s.timing.control_period;
+    let onset = contact.iter().position(|&v| v).unwrap();
+    assert_eq!(sum.contact_onset_s, Some(t[onset]));
+    let transitions = contact.windows(2).filter(|w| w[0] != w[1]).count() as u64;
+    assert_eq!(sum.contact_transitions, transitions);
+    // The steady window: the last 5 s, every sample in contact.
+    let te = t[rows - 1];
+    let window: Vec<usize> = (0..rows).filter(|&i| t[i] >= te - 5.0).collect();
+    assert!(window.iter().all(|&i| contact[i]));
+    let mut pen = 0.0;
+    for &i in &window {
+        pen += s.surface.x0 - x[i];
+    }
+    assert_eq!(sum.steady_penetration_m, Some(pen / window.len() as f64));
+    assert_eq!(sum.steady_window_s, Some([te - 5.0, te]));
+    // Tracking from contact on, and over the second before it.
+    let stats = |from: usize, to: usize| {
+        let (mut s2, mut mx) = ([0.0; 2], [0.0f64; 2]);
+        for i in from..to {
+            let e = [x[i] - xr[i], y[i] - yr[i]];
+            for j in 0..2 {
+                s2[j] += e[j] * e[j];
+                mx[j] = mx[j].max(e[j].abs());
+            }
+        }
+        let n = (to - from) as f64;
+        ([(s2[0] / n).sqrt(), (s2[1] / n).sqrt()], mx)
+    };
+    let (rms, max) = stats(onset, rows);
+    assert_eq!(sum.tracking_rms_m, Some(rms));
+    assert_eq!(sum.tracking_max_m, Some(max));
+    let before = stats(onset - (1.0 / dt) as usize, onset).0;
+    assert_eq!(sum.tracking_rms_before_contact_m, Some(before));
+    // Cost (9) and the critic's cost (19), by the rectangle rule.
+    let (q, r) = (s.admittance.q_e1, s.admittance.r_e);
+    let mut cost = 0.0;
+    for i in 0..rows {
+        let e = x[i] - xd[i];
+        cost += (q * e * e + r * fx[i] * fx[i]) * dt;
+    }
+    assert_eq!(sum.cost_admittance, cost);
+    let (psi, u) = (c("psi"), c("control_cost"));
+    let critic: f64 = (0..rows).map(|i| (psi[i] + u[i]) * dt).sum();
+    assert_eq!(sum.cost_critic, Some(critic));
+    assert_eq!(sum.peak_force_n, fx.iter().cloned().fold(0.0, f64::max));
+    // Torques: the largest and the samples at the bound.
+    let a = s.robot.torque_limit;
+    let mut saturated = 0;
+    for i in 0..2 {
+        let tau = c(&format!("tau{i}"));
+        let tau_cmd = c(&format!("tau_cmd{i}"));
+        let m = tau.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        let mc = tau_cmd.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        assert_eq!(
+            (sum.max_abs_torque[i], sum.max_abs_torque_command[i]),
+            (m, mc)
+        );
+        saturated += tau.iter().filter(|v| v.abs() >= 0.99 * a).count();
+    }
+    assert_eq!(sum.saturated_fraction, saturated as f64 / (2 * rows) as f64);
+    // The weights at the end and a second before.
+    let log = &run.result.log;
+    let w = log.names.len();
+    let last = log.row(log.rows() - 1);
+    let earlier = (0..log.rows())
+        .rev()
+        .map(|i| log.row(i))
+        .find(|row| row[0] <= last[0] - 1.0 + 1e-9)
+        .unwrap();
+    assert!((last[0] - earlier[0] - 1.0).abs() < 1e-9, "rows 1 s apart");
+    let norm = last[1..].iter().map(|v| v * v).sum::<f64>().sqrt();
+    let rate = (1..w)
+        .map(|j| (last[j] - earlier[j]).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    assert_eq!(
+        (sum.weights_norm_final, sum.weights_rate_final),
+        (norm, rate)
+    );
+}
+
+/// A run that keeps no rows (the command line's) gives the same summary
+/// as one that keeps them all.
+#[test]
+fn a_streamed_run_summarises_as_a_kept_one() {
+    let mut s = Scenario::default();
+    s.timing.duration = 6.0;
+    let model = adpsim::setup::load_model(&s).unwrap();
+    let k = adpsim::setup::optimal_gain(&s).unwrap();
+    let cancel = CancelToken::new();
+    let kept = experiment::run_task(&s, PlantKind::Rapier, &model, k, None, &cancel, None).unwrap();
+    let mut none = adpsim::sim::Fanout(Vec::new());
+    let streamed =
+        experiment::run_task_streamed(&s, PlantKind::Rapier, &model, k, None, &cancel, &mut none)
+            .unwrap();
+    assert_eq!(streamed.result.record.rows(), 0, "no rows kept");
+    assert_eq!(streamed.result.rows, kept.result.rows);
+    let json = |sm: &Summary| {
+        let mut v = serde_json::to_value(sm).unwrap();
+        v.as_object_mut().unwrap().remove("wall_time_s");
+        v
+    };
+    assert_eq!(json(&streamed.summary), json(&kept.summary));
+}

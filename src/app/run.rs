@@ -22,6 +22,24 @@ pub fn run(
 ) -> Result<Summary, AppError> {
     let model = setup::load_model(s)?;
     let gain = experiment::resolve_gain(s, kind, &model, cancel)?;
+    let ctrl = setup::build_controller(s, &model, setup::Purpose::Task { k: gain.0 })?;
+    let mut columns = crate::sim::base_signals(model.dof());
+    columns.extend(ctrl.signals());
+    let written = crate::sim::TableLayout::new(&columns, &setup::constant_columns(&model));
+    let (rows, bytes) = timeseries_size_estimate(s, written.keep.len());
+    if bytes >= SIZE_WARNING_BYTES {
+        eprintln!(
+            "{}: about {} ({rows:.0} rows of {} columns); --log-every K keeps every K-th row{}",
+            s.output.format.file_name(),
+            human_bytes(bytes),
+            written.keep.len(),
+            if s.output.format == crate::scenario::TimeseriesFormat::Csv {
+                ", output.format = \"arrow\" takes about 40 % of the space"
+            } else {
+                ""
+            }
+        );
+    }
     let frames = (render.frames || render.video).then_some(render.from);
     let mut run = run_into_folder(s, kind, &model, gain, cancel, out, frames, None)?;
     if let Some(rows) = &run.frames {
@@ -31,17 +49,29 @@ pub fn run(
     Ok(run.run.summary)
 }
 
-/// The size of the timeseries a run of `s` writes, bytes: an estimate
-/// from the number of rows and the columns (about 20 characters a value in
-/// CSV, 8 bytes in Arrow), for the warning before a long run.
-pub fn timeseries_size_estimate(s: &Scenario, columns: usize) -> f64 {
+/// A timeseries estimated at this size or more is announced before the run.
+pub const SIZE_WARNING_BYTES: f64 = 100e6;
+
+/// The rows and bytes of the timeseries a run of `s` writes with `columns`
+/// columns: an estimate (about 16 characters a value in CSV, as in the 20 s
+/// paper run's 11.7 MB; 8 bytes in Arrow), for the notice before a long run.
+pub fn timeseries_size_estimate(s: &Scenario, columns: usize) -> (f64, f64) {
     let rows =
         (s.timing.duration / s.timing.control_period / s.output.log_every.max(1) as f64).ceil();
     let per_value = match s.output.format {
-        crate::scenario::TimeseriesFormat::Csv => 20.0,
+        crate::scenario::TimeseriesFormat::Csv => 16.0,
         crate::scenario::TimeseriesFormat::Arrow => 8.0,
     };
-    rows * columns as f64 * per_value
+    (rows, rows * columns as f64 * per_value)
+}
+
+/// `1.2 GB`, `350 MB`.
+fn human_bytes(b: f64) -> String {
+    if b >= 1e9 {
+        format!("{:.1} GB", b / 1e9)
+    } else {
+        format!("{:.0} MB", b / 1e6)
+    }
 }
 
 /// What to render after a run.

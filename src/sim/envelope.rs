@@ -19,6 +19,9 @@ pub const ENVELOPE_MAX_VALUES: usize = 1 << 22;
 /// difference of the min/max.
 pub type DeriveFn = Box<dyn FnMut(&[f64]) -> f64 + Send>;
 
+/// Builds a [`DeriveFn`] from the record's column names.
+pub type DeriveMaker = Box<dyn Fn(&[String]) -> Option<DeriveFn> + Send>;
+
 /// A derived column: its name and how to build its function from the
 /// record's column names (`None` when a column it needs is absent: the
 /// derived column is then left out).
@@ -26,7 +29,7 @@ pub struct Derived {
     /// Column name.
     pub name: String,
     /// Builds the function from the record's column names.
-    pub make: Box<dyn Fn(&[String]) -> Option<DeriveFn> + Send>,
+    pub make: DeriveMaker,
 }
 
 impl Derived {
