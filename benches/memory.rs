@@ -4,10 +4,9 @@
 //! peak resident memory and wall time per simulated second.
 //!
 //! `cargo bench --bench memory` (add `-- 20 200` for other durations, s).
-//! The timeseries is streamed whatever its size; this bench writes every
-//! 10th row (`--log-every 10`) to spare the disk 1.2 GB at 2000 s, and once
-//! every row at the middle duration to show the stream does not change the
-//! peak.
+//! Every row is written (1.2 GB of `timeseries.csv` at 2000 s, in the
+//! system's temporary folder, removed after), then the durations again
+//! with `--log-every 10`.
 
 use std::path::Path;
 use std::process::Command;
@@ -58,6 +57,7 @@ fn child(duration: &str, log_every: &str, out: &str) {
             "--log-every",
             log_every,
         ])
+        .stdout(std::process::Stdio::null())
         .stderr(std::process::Stdio::null())
         .status()
         .unwrap();
@@ -82,10 +82,10 @@ fn main() {
         "{:>10} {:>10} {:>14} {:>12} {:>16}",
         "duration_s", "log_every", "peak_rss_MB", "wall_s", "wall_per_sim_s_ms"
     );
-    let mut runs: Vec<(f64, usize)> = durations.iter().map(|&d| (d, 10)).collect();
-    if durations.len() >= 2 {
-        runs.push((durations[durations.len() / 2], 1));
-    }
+    let runs: Vec<(f64, usize)> = [1, 10]
+        .iter()
+        .flat_map(|&every| durations.iter().map(move |&d| (d, every)))
+        .collect();
     for (d, every) in runs {
         let (peak, wall) = measure(d, every, &out);
         println!(

@@ -345,3 +345,50 @@ pub fn compare(s: &Scenario, out: &Path, cancel: &CancelToken) -> Result<Compari
     }
     Ok(cmp)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Rows `[t, x, fx, q0]` of one joint, sent in chunks of `chunk` rows.
+    fn send(rows: &[[f64; 4]], chunk: usize) -> std::sync::mpsc::Receiver<Vec<f64>> {
+        let (tx, rx) = std::sync::mpsc::sync_channel(1000);
+        for c in rows.chunks(chunk) {
+            tx.send(c.iter().flatten().copied().collect()).unwrap();
+        }
+        rx
+    }
+
+    #[test]
+    fn rows_pair_across_chunks_and_a_longer_run_keeps_only_its_last_row() {
+        let a: Vec<[f64; 4]> = (0..7).map(|i| [i as f64, 0.1, 0.0, i as f64]).collect();
+        // b stopped after 5 rows; its angles differ from a's by 0.5, then 1.5.
+        let b: Vec<[f64; 4]> = (0..5)
+            .map(|i| [i as f64, 0.3, 0.0, i as f64 + if i < 4 { 0.5 } else { 1.5 }])
+            .collect();
+        let p = pair_rows([send(&a, 3), send(&b, 2)], 1);
+        let (max, rms) = p.joints.result().unwrap();
+        assert_eq!(max, 1.5);
+        assert!((rms - ((4.0 * 0.25 + 2.25) / 5.0f64).sqrt()).abs() < 1e-15);
+        // The last rows: a's seventh (unpaired), b's fifth.
+        assert_eq!(p.last[0], [6.0, 0.1, 0.0, 6.0]);
+        assert_eq!(p.last[1], [4.0, 0.3, 0.0, 5.5]);
+        // The difference b − a row by row, at a's times.
+        let d = p.diff.record();
+        assert_eq!(d.names, ["t", "x", "fx", "q0"]);
+        assert_eq!(d.rows(), 5);
+        assert_eq!(d.column("t").unwrap(), [0.0, 1.0, 2.0, 3.0, 4.0]);
+        assert!(d
+            .column("x")
+            .unwrap()
+            .iter()
+            .all(|v| (v - 0.2).abs() < 1e-15));
+        assert_eq!(d.column("q0").unwrap(), [0.5, 0.5, 0.5, 0.5, 1.5]);
+    }
+
+    #[test]
+    fn two_runs_without_rows_compare_to_nothing() {
+        let p = pair_rows([send(&[], 1), send(&[], 1)], 1);
+        assert_eq!(p.joints.result(), None);
+    }
+}

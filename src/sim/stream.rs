@@ -108,7 +108,9 @@ impl CsvStream {
         let omit = omit.to_vec();
         let partial = super::io::partial_path(path);
         let file = std::fs::File::create(&partial)?;
-        let (tx, rx) = std::sync::mpsc::sync_channel::<StreamMsg>(64);
+        // A few chunks in flight: a writer slower than the run holds it back
+        // rather than letting the queue grow (each chunk is a second of rows).
+        let (tx, rx) = std::sync::mpsc::sync_channel::<StreamMsg>(4);
         let every = every.max(1);
         let handle = std::thread::spawn(move || -> std::io::Result<()> {
             let mut w = std::io::BufWriter::new(file);
