@@ -445,3 +445,89 @@ fn regression_no_surface_no_predicted_penetration() {
         );
     }
 }
+
+/// One shipped arm falling freely under gravity from rest at `q0`, zero
+/// torque, no damping, no surface, for 0.3 s: joint angles every step and the
+/// total energy `T + V`.
+fn free_fall(kind: PlantKind, sets: &[&str], substeps: usize) -> (Vec<Vec<f64>>, Vec<f64>, f64) {
+    let mut all: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+    all.extend([
+        "surface.enabled=false".to_string(),
+        format!("rapier.substeps={substeps}"),
+        "rapier.solver_iterations=1".to_string(),
+        "analytic.integrator=\"rk4\"".to_string(),
+    ]);
+    let s = Scenario::from_toml_str("", &all).unwrap();
+    let model = adpsim::setup::load_model(&s).unwrap();
+    let mut d = Data::new(&model);
+    let mut plant = adpsim::setup::build_plant(&s, kind, &model).unwrap();
+    let n = model.dof();
+    let (mut q, mut e, mut t_max) = (Vec::new(), Vec::new(), 0.0f64);
+    for _ in 0..300 {
+        plant.step(&vec![0.0; n]).unwrap();
+        let o = plant.observation();
+        let t = model::kinetic_energy(&model, &mut d, &o.q, &o.qd);
+        t_max = t_max.max(t);
+        e.push(t + model::potential_energy(&model, &mut d, &o.q));
+        q.push(o.q.clone());
+    }
+    (q, e, t_max)
+}
+
+/// Every shipped arm with gravity acting on it (in the plane of the planar
+/// arms, along −z for arm7): with zero torque and no damping the analytic
+/// plant (RK4, 1 ms: local error O(dt⁵)) keeps `T + V` to 1e−6 of the
+/// kinetic energy the fall reaches; Rapier's semi-implicit Euler keeps it
+/// to first order in its step (halving the step halves the drift), and its
+/// joint angles converge on the analytic plant's at first order too, which
+/// a wrong gravity, inertia or joint frame would not do.
+#[test]
+fn shipped_arms_under_gravity_keep_their_energy_and_the_plants_converge() {
+    let arms: [&[&str]; 3] = [
+        &[
+            "robot.gravity=[0.0, -9.81, 0.0]",
+            "robot.q0=[0.3, 1.2]",
+            "robot.qd0=[0.0, 0.0]",
+        ],
+        &[
+            "robot.urdf=three_link_planar",
+            "robot.gravity=[0.0, -9.81, 0.0]",
+            "robot.q0=[0.3, 1.2, -0.5]",
+            "robot.qd0=[0.0, 0.0, 0.0]",
+        ],
+        &[
+            "robot.urdf=arm7",
+            "robot.tip=tool",
+            "robot.q0=[0.0, -0.4, 0.2, -2.0, 0.1, 1.6, 0.7]",
+            "robot.qd0=[0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]",
+        ],
+    ];
+    for sets in arms {
+        let name = sets[0];
+        let (qa, ea, t_max) = free_fall(PlantKind::Analytic, sets, 1);
+        assert!(t_max > 0.1, "{name}: the arm fell (T reached {t_max} J)");
+        let drift = |e: &[f64]| e.iter().map(|v| (v - e[0]).abs()).fold(0.0f64, f64::max);
+        let da = drift(&ea);
+        assert!(
+            da < 1e-6 * t_max,
+            "{name}: analytic drift {da} J of {t_max} J"
+        );
+        let mut last = None;
+        for sub in [4, 8, 16] {
+            let (qr, er, _) = free_fall(PlantKind::Rapier, sets, sub);
+            let dq = qr
+                .iter()
+                .zip(&qa)
+                .flat_map(|(r, a)| r.iter().zip(a).map(|(x, y)| (x - y).abs()))
+                .fold(0.0f64, f64::max);
+            let de = drift(&er);
+            eprintln!("{name}: {sub} substeps: max |Δq| {dq:.3e} rad, energy drift {de:.3e} J of T {t_max:.3} J");
+            if let Some((dq0, de0)) = last {
+                let (rq, re) = (dq / dq0, de / de0);
+                assert!((0.35..0.65).contains(&rq), "{name}: |Δq| ratio {rq}");
+                assert!((0.35..0.65).contains(&re), "{name}: drift ratio {re}");
+            }
+            last = Some((dq, de));
+        }
+    }
+}

@@ -113,26 +113,64 @@ fn with_a_slide_the_dynamics_keep_their_identities() {
     assert!((mj - mc).abs().max() < 1e-12);
 }
 
-#[test]
-fn the_rapier_plant_refuses_a_slide_on_the_chain_by_name() {
+/// The arm with its slide on a plant, gravity along −z, moving from a
+/// state with every joint in motion under a torque on each revolute joint
+/// and a force on the slide.
+fn slide_run(kind: adpsim::plant::PlantKind, substeps: usize) -> Vec<Vec<f64>> {
     let s = adpsim::scenario::Scenario::from_toml_str(
         "",
         &[
             format!("robot.urdf={URDF}"),
             "robot.tip=tool".into(),
-            "robot.q0=[0.0, 0.1, 0.0]".into(),
-            "robot.qd0=[0.0, 0.0, 0.0]".into(),
+            "robot.q0=[0.3, 0.1, -0.4]".into(),
+            "robot.qd0=[0.5, 0.2, -0.3]".into(),
             "surface.enabled=false".into(),
+            format!("rapier.substeps={substeps}"),
+            "rapier.solver_iterations=1".into(),
         ],
     )
     .unwrap();
     let m = adpsim::setup::load_model(&s).unwrap();
-    let e = adpsim::setup::build_plant(&s, adpsim::plant::PlantKind::Rapier, &m)
-        .err()
-        .expect("a prismatic chain is refused on Rapier");
-    assert!(
-        e.to_string().contains("slide") && e.to_string().contains("prismatic"),
-        "{e}"
+    let mut plant = adpsim::setup::build_plant(&s, kind, &m).unwrap();
+    // 1 N·m, 15 N along the slide (against gravity's pull on it), 0.5 N·m.
+    let tau = [1.0, 15.0, 0.5];
+    let mut q = Vec::new();
+    for _ in 0..400 {
+        plant.step(&tau).unwrap();
+        q.push(plant.observation().q.clone());
+    }
+    q
+}
+
+/// Regression: the Rapier plant refused a prismatic joint on the chain.
+/// Now it slides the joint by a force pair along its axis, and its
+/// trajectory converges on the analytic plant's at first order in the
+/// physics step (semi-implicit Euler): halving the step halves the
+/// difference, which a wrong force (direction, point, sign) would not do.
+#[test]
+fn the_rapier_plant_slides_a_prismatic_joint_as_the_model_says() {
+    use adpsim::plant::PlantKind;
+    let a = slide_run(PlantKind::Analytic, 1);
+    let diff = |r: &[Vec<f64>]| {
+        r.iter()
+            .zip(&a)
+            .flat_map(|(x, y)| x.iter().zip(y).map(|(u, v)| (u - v).abs()))
+            .fold(0.0f64, f64::max)
+    };
+    let (e4, e8, e16) = (
+        diff(&slide_run(PlantKind::Rapier, 4)),
+        diff(&slide_run(PlantKind::Rapier, 8)),
+        diff(&slide_run(PlantKind::Rapier, 16)),
     );
-    assert!(adpsim::setup::build_plant(&s, adpsim::plant::PlantKind::Analytic, &m).is_ok());
+    eprintln!("max |q_rapier − q_analytic| over 0.4 s: {e4:.3e}, {e8:.3e}, {e16:.3e}");
+    for (coarse, fine) in [(e4, e8), (e8, e16)] {
+        let ratio = fine / coarse;
+        assert!(
+            (0.35..0.65).contains(&ratio),
+            "first order: ratio {ratio} ({coarse} → {fine})"
+        );
+    }
+    // The slide moved: the test does not pass on a still joint.
+    let travel = (a.last().unwrap()[1] - 0.1).abs();
+    assert!(travel > 0.01, "slide travel {travel} m");
 }

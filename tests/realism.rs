@@ -767,8 +767,24 @@ fn timeseries_streams_while_running_and_matches_the_record_byte_for_byte() {
     let a = std::fs::read(cli.join("timeseries.csv")).unwrap();
     assert_eq!(a, std::fs::read(&lib).unwrap());
     assert_eq!(
-        String::from_utf8(a).unwrap().lines().count(),
+        String::from_utf8(a.clone()).unwrap().lines().count(),
         1 + 3000usize.div_ceil(7)
+    );
+    // The size announced before long runs: right to within a third.
+    let columns = String::from_utf8(a.clone())
+        .unwrap()
+        .lines()
+        .next()
+        .unwrap()
+        .split(',')
+        .count();
+    let (rows, bytes) = adpsim::app::run::timeseries_size_estimate(&s, columns);
+    assert_eq!(rows as usize, 3000usize.div_ceil(7));
+    let ratio = a.len() as f64 / bytes;
+    assert!(
+        (0.67..1.5).contains(&ratio),
+        "{} bytes, estimated {bytes}",
+        a.len()
     );
 }
 

@@ -144,6 +144,24 @@ pub fn kinetic_energy(model: &Model, data: &mut Data, q: &[f64], qd: &[f64]) -> 
     e
 }
 
+/// Potential energy of the chain in the model's gravity,
+/// `V = −Σ_i m_i g · c_i(q)` with `c_i` each body's world centre of mass, J
+/// (Pinocchio's `computePotentialEnergy`; zero at the world origin), so
+/// that `T + V` is what a torque-free, undamped plant conserves under
+/// gravity.
+///
+/// In: `q`, n. Out: `V`; `data` holds the poses of `q` afterwards (it runs
+/// [`forward_kinematics`]).
+pub fn potential_energy(model: &Model, data: &mut Data, q: &[f64]) -> f64 {
+    forward_kinematics(model, data, q);
+    model
+        .joints
+        .iter()
+        .zip(&data.com)
+        .map(|(j, c)| -j.inertia.mass * model.gravity.dot(c))
+        .sum()
+}
+
 /// [`crba`] over the poses already in `data`.
 pub(crate) fn crba_after_fk(model: &Model, data: &mut Data) {
     let n = model.dof();

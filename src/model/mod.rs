@@ -20,7 +20,7 @@ mod urdf;
 
 pub use dynamics::{
     bias_torques, coriolis_matrix, crba, gravity_torques, kinetic_energy,
-    mass_matrix_from_jacobians, rnea,
+    mass_matrix_from_jacobians, potential_energy, rnea,
 };
 pub(crate) use dynamics::{crba_after_fk, rnea_after_fk};
 pub(crate) use kinematics::jacobian_after_fk;

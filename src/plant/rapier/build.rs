@@ -160,23 +160,28 @@ fn physics_world(model: &Model, cfg: &PlantConfig, rcfg: &RapierConfig) -> Physi
 
 /// The arm multibody: a fixed root, then per joint a dynamic body with the
 /// joint's inertia at its pose for `q0`, attached to the previous body by a
-/// revolute multibody joint.
+/// revolute multibody joint, or a prismatic one for a sliding joint.
 fn build_arm(world: &mut PhysicsWorld, model: &Model, q0: &[f64]) -> Result<Arm, PlantError> {
     let n = model.dof();
-    if let Some(j) = model.joints.iter().find(|j| j.kind.slides()) {
-        return Err(bad(
-            "robot.urdf",
-            format!("{} (joint `{}` is prismatic)", model.name, j.name),
-            "revolute or continuous joints on the chain: the Rapier plant does not drive prismatic joints yet (the analytic plant does)",
-        ));
-    }
     let root = world.bodies.insert(RigidBodyBuilder::fixed());
     let mut bodies = Vec::with_capacity(n);
     let mut parent_body = root;
     let mut parent_pose = Isometry3::identity();
     for (i, joint) in model.joints.iter().enumerate() {
         let frame = parent_pose * joint.origin;
-        let pose = frame * UnitQuaternion::from_axis_angle(&joint.axis, q0[i]);
+        let motion = if joint.kind.slides() {
+            Isometry3::translation(
+                joint.axis.x * q0[i],
+                joint.axis.y * q0[i],
+                joint.axis.z * q0[i],
+            )
+        } else {
+            Isometry3::from_parts(
+                nalgebra::Translation3::identity(),
+                UnitQuaternion::from_axis_angle(&joint.axis, q0[i]),
+            )
+        };
+        let pose = frame * motion;
         let inertia = &joint.inertia;
         let body = world.bodies.insert(
             RigidBodyBuilder::dynamic()
@@ -188,11 +193,17 @@ fn build_arm(world: &mut PhysicsWorld, model: &Model, q0: &[f64]) -> Result<Arm,
                 ))
                 .can_sleep(false),
         );
-        // Rapier's revolute joint turns about the joint frames' local x:
-        // rotate x onto the URDF axis in both frames, so the child frame
-        // is the joint frame rotated by q about `joint.axis`.
+        // Rapier's revolute and prismatic joints turn about and slide along
+        // the joint frames' local x: rotate x onto the URDF axis in both
+        // frames, so the child frame is the joint frame moved by q along or
+        // about `joint.axis`.
         let a = Rotation::from_rotation_arc(Vector::X, to_vec(&joint.axis));
-        let data = GenericJointBuilder::new(JointAxesMask::LOCKED_REVOLUTE_AXES)
+        let mask = if joint.kind.slides() {
+            JointAxesMask::LOCKED_PRISMATIC_AXES
+        } else {
+            JointAxesMask::LOCKED_REVOLUTE_AXES
+        };
+        let data = GenericJointBuilder::new(mask)
             .local_frame1(to_pose(&joint.origin) * Pose::from_rotation(a))
             .local_frame2(Pose::from_rotation(a))
             .contacts_enabled(false)
@@ -345,7 +356,7 @@ fn set_arm_state(
         return Err(bad(
             "model",
             format!("{} DoFs in Rapier", mb.ndofs()),
-            &format!("{n} revolute DoFs"),
+            &format!("{n} DoFs, one per joint"),
         ));
     }
     let mut disp = vec![0.0; n];

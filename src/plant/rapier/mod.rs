@@ -15,9 +15,10 @@
 //!   implicit in the step.
 //! - Joint torques: Rapier has no generalized-force input, so each physics
 //!   step applies, for joint `i`, the torque `τ_i z_i` (world axis `z_i`) to
-//!   body `i` and `−τ_i z_i` to its parent (when the parent is dynamic). The
-//!   pair does no work on any other joint, so it is exactly the generalized
-//!   force `τ_i` on joint `i`.
+//!   body `i` and `−τ_i z_i` to its parent (when the parent is dynamic); for
+//!   a prismatic joint the force `τ_i z_i` (N) on body `i` and `−τ_i z_i` on
+//!   its parent, both at body `i`'s origin. Each pair does no work on any
+//!   other joint, so it is exactly the generalized force `τ_i` on joint `i`.
 //! - Colliders: only the end-effector ball (radius `r` =
 //!   `model.ee.sphere_radius`, centred on the end-effector point, density 0 so
 //!   it leaves the arm's inertia alone) and the plate, in collision groups that
@@ -235,14 +236,17 @@ impl RapierPlant {
         self.dropouts
     }
 
-    /// Set each body's user torque for the coming physics step.
+    /// Set each body's user torque (and force) for the coming physics step.
     fn apply_joint_torques(&mut self) {
         for t in self.body_torque.iter_mut() {
             *t = Vector::ZERO;
         }
         for (i, joint) in self.model.joints.iter().enumerate() {
-            // Body i is joint i's frame rotated about its own axis, so its
-            // rotation maps the axis to the world axis.
+            if joint.kind.slides() {
+                continue;
+            }
+            // Body i is joint i's frame moved along or about its own axis, so
+            // its rotation maps the axis to the world axis.
             let axis = *self.world.bodies[self.bodies[i]].rotation() * to_vec(&joint.axis);
             let t = axis * self.tau[i];
             self.body_torque[i] += t;
@@ -253,8 +257,25 @@ impl RapierPlant {
         }
         for (i, b) in self.bodies.iter().enumerate() {
             let rb = &mut self.world.bodies[*b];
+            rb.reset_forces(false);
             rb.reset_torques(false);
             rb.add_torque(self.body_torque[i], false);
+        }
+        // After the resets: a force at a point adds its moment to the torque.
+        for (i, joint) in self.model.joints.iter().enumerate() {
+            if !joint.kind.slides() {
+                continue;
+            }
+            // A force pair along the axis, on the child and (reversed) on the
+            // parent at one point, the child frame's origin: it does work on
+            // the slide only, and puts no net force or moment on the chain.
+            let rb = &self.world.bodies[self.bodies[i]];
+            let f = (*rb.rotation() * to_vec(&joint.axis)) * self.tau[i];
+            let point = rb.translation();
+            self.world.bodies[self.bodies[i]].add_force_at_point(f, point, false);
+            if i > 0 {
+                self.world.bodies[self.bodies[i - 1]].add_force_at_point(-f, point, false);
+            }
         }
     }
 

@@ -65,8 +65,14 @@ impl RapierPlant {
         let qd = mb.generalized_velocity();
         for (i, &l) in self.links.iter().enumerate() {
             let link = mb.link(l).expect("arm link");
-            // The revolute DoF is the joint frame's angular x coordinate.
-            self.obs.q[i] = link.joint().coords()[3];
+            // The DoF is the joint frame's linear x coordinate for a slide,
+            // its angular x coordinate for a revolute joint.
+            let k = if self.model.joints[i].kind.slides() {
+                0
+            } else {
+                3
+            };
+            self.obs.q[i] = link.joint().coords()[k];
             self.obs.qd[i] = qd[link.assembly_id()];
         }
         // End-effector velocity from the multibody's body Jacobian (computed
