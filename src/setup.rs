@@ -9,12 +9,12 @@ use crate::control::inner::{AdpCritic, ComputedTorque, InnerLoop};
 use crate::control::outer::{
     FixedAdmittance, ModifierSettings, OptimalModifier, OuterLoop, Passthrough,
 };
-use crate::control::{ControlError, Controller, SinusoidTorque, Stack};
+use crate::control::{ControlError, Controller, HoldPose, SinusoidTorque, Stack};
 use crate::model::{Model, ModelError};
 use crate::plant::{
     AnalyticPlant, Imperfect, Plant, PlantConfig, PlantError, PlantKind, RapierPlant,
 };
-use crate::scenario::{ControllerKind, Scenario};
+use crate::scenario::{ControllerKind, Scenario, TargetKind};
 use crate::sim::{CancelToken, RunOptions};
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -219,6 +219,8 @@ pub enum Purpose {
 pub enum TaskController {
     /// Outer loop → CLIK → inner loop.
     Stack(Box<Stack>),
+    /// The inner loop alone holding `robot.q0` (`controller.target = "hold"`).
+    Hold(Box<HoldPose>),
     /// The open-loop torque profile.
     OpenLoop(SinusoidTorque),
 }
@@ -228,6 +230,7 @@ impl TaskController {
     pub fn as_controller(&mut self) -> &mut dyn Controller {
         match self {
             TaskController::Stack(c) => c.as_mut(),
+            TaskController::Hold(c) => c.as_mut(),
             TaskController::OpenLoop(c) => c,
         }
     }
@@ -236,6 +239,7 @@ impl TaskController {
     pub fn signals(&self) -> Vec<crate::control::Signal> {
         match self {
             TaskController::Stack(c) => c.signals(),
+            TaskController::Hold(c) => c.signals(),
             TaskController::OpenLoop(c) => c.signals(),
         }
     }
@@ -244,6 +248,7 @@ impl TaskController {
     pub fn name(&self) -> String {
         match self {
             TaskController::Stack(c) => c.name().to_string(),
+            TaskController::Hold(c) => c.name().to_string(),
             TaskController::OpenLoop(c) => c.name().to_string(),
         }
     }
@@ -252,6 +257,7 @@ impl TaskController {
     pub fn nodes(&self) -> usize {
         match self {
             TaskController::Stack(c) => c.inner().critic().map_or(0, |k| k.nodes()),
+            TaskController::Hold(c) => c.inner().critic().map_or(0, |k| k.nodes()),
             TaskController::OpenLoop(_) => 0,
         }
     }
@@ -260,7 +266,7 @@ impl TaskController {
     pub fn clamped_steps(&self) -> u64 {
         match self {
             TaskController::Stack(c) => c.outer().clamped_steps(),
-            TaskController::OpenLoop(_) => 0,
+            TaskController::Hold(_) | TaskController::OpenLoop(_) => 0,
         }
     }
 }
@@ -296,14 +302,25 @@ pub fn build_controller(
             s.computed_torque,
             s.robot.torque_limit,
         )?),
-        _ => Box::new(AdpCritic::new(
-            model.clone(),
-            s.critic_config(),
-            s.controller.lambda,
-            dt,
-            s.output.weight_log_every,
-        )?),
+        // Where gravity acts, G(q) is fed forward (the paper's arm moves in
+        // the horizontal plane: none there, its results unchanged).
+        _ => Box::new(
+            AdpCritic::new(
+                model.clone(),
+                s.critic_config(),
+                s.controller.lambda,
+                dt,
+                s.output.weight_log_every,
+            )?
+            .with_gravity_feedforward(crate::model::gravity_acts(model)),
+        ),
     };
+    if s.controller.target == TargetKind::Hold {
+        return Ok(TaskController::Hold(Box::new(HoldPose::new(
+            s.robot.q0.clone(),
+            inner,
+        ))));
+    }
     // q_r(0) from inverse kinematics of x_r(0) = x_d(0), from the plant's start.
     let (xd0, _) = s.reference.at(0.0);
     let q_r0 = inverse_kinematics(model, xd0, &s.robot.q0)?;
@@ -381,6 +398,8 @@ impl Setup {
             ke_opt,
             k1_steady: k1,
             surface: s.surface.enabled,
+            hold: s.controller.target == TargetKind::Hold
+                && s.controller.kind != ControllerKind::OpenLoop,
         };
         Ok(Setup {
             model: model.clone(),

@@ -13,9 +13,10 @@ pub const FORCE_NORM: &str = "force_norm";
 /// The envelope plots read ([`ENVELOPE_BUCKETS`] buckets): the record's
 /// columns, then `x-x_r`, `y-y_r`, `x-x_d`, the running cost (9)
 /// [`COST9`] with weights `q_e1`, `r_e` at period `dt` (as
-/// [`cost9_running`](super::cost9_running) computes it), and `|F|`
-/// [`FORCE_NORM`] (each where its signals are recorded).
-pub fn plot_envelope(q_e1: f64, r_e: f64, dt: f64) -> Envelope {
+/// [`cost9_running`](super::cost9_running) computes it), `|F|`
+/// [`FORCE_NORM`], and `q{i}-q_r{i}` for the `n` joints (each where its
+/// signals are recorded).
+pub fn plot_envelope(q_e1: f64, r_e: f64, dt: f64, n: usize) -> Envelope {
     let find = |names: &[String], c: &str| names.iter().position(|n| n == c);
     let cost = Derived {
         name: COST9.into(),
@@ -42,14 +43,13 @@ pub fn plot_envelope(q_e1: f64, r_e: f64, dt: f64) -> Envelope {
             Some(f)
         }),
     };
-    Envelope::new(
-        ENVELOPE_BUCKETS,
-        vec![
-            Derived::difference("x", "x_r"),
-            Derived::difference("y", "y_r"),
-            Derived::difference("x", "x_d"),
-            cost,
-            norm,
-        ],
-    )
+    let mut derived = vec![
+        Derived::difference("x", "x_r"),
+        Derived::difference("y", "y_r"),
+        Derived::difference("x", "x_d"),
+        cost,
+        norm,
+    ];
+    derived.extend((0..n).map(|i| Derived::difference(&format!("q{i}"), &format!("q_r{i}"))));
+    Envelope::new(ENVELOPE_BUCKETS, derived)
 }

@@ -42,6 +42,9 @@ pub struct SummaryParams {
     pub k1_steady: f64,
     /// Whether the scenario has a surface.
     pub surface: bool,
+    /// Whether the controller holds a pose (`controller.target = "hold"`):
+    /// the summary then reports the joint error against it.
+    pub hold: bool,
 }
 
 /// Cost (9), `∫ (Q_E1 (x − x_d)² + R_E F²) dt`, by the rectangle rule over
@@ -132,6 +135,16 @@ pub struct Summary {
     /// without contact.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub tracking_rms_before_contact_m: Option<[f64; 2]>,
+    /// Holding a pose: RMS of `q_i − q_r,i` over the run, rad (m for a
+    /// slide), per joint; absent for the contact task.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub hold_error_rms: Option<Vec<f64>>,
+    /// Holding a pose: largest `|q_i − q_r,i|` over the run, per joint.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub hold_error_max: Option<Vec<f64>>,
+    /// Holding a pose: `q_i − q_r,i` at the end, per joint.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub hold_error_final: Option<Vec<f64>>,
     /// `∫ (Q_E1 (x − x_d)² + R_E F²) dt` over the run, eq. (9).
     pub cost_admittance: f64,
     /// `∫ (ψ(s) + U(τ)) dt` over the run, eq. (19); absent for controllers
@@ -236,6 +249,8 @@ struct Columns {
     reference: Option<[usize; 3]>,
     /// `psi`, `control_cost`: the critic's costs (19).
     critic: Option<[usize; 2]>,
+    /// `q{i}`, `q_r{i}` per joint, when holding a pose.
+    hold: Option<Vec<(usize, usize)>>,
 }
 
 /// The summary computed online as the rows arrive (a [`RowSink`]): running
@@ -272,6 +287,8 @@ pub struct Summariser {
     /// `(t, contact, x0 − x)` of the rows that may fall in the final
     /// [`STEADY_WINDOW_S`] window.
     window: std::collections::VecDeque<(f64, bool, f64)>,
+    /// Holding a pose: Σ e², max |e| and the last e of `q − q_r` per joint.
+    hold: (Vec<f64>, Vec<f64>, Vec<f64>),
     log_width: usize,
     /// Weight rows `[t, ŵ…]` of the last second, the front being the latest
     /// row at least 1 s before the newest (or the first row).
@@ -306,6 +323,7 @@ impl Summariser {
             before_rows: (1.0 / p.control_period_s) as usize,
             before_stats: None,
             window: std::collections::VecDeque::new(),
+            hold: (vec![0.0; n], vec![0.0; n], vec![0.0; n]),
             log_width: 0,
             log_recent: std::collections::VecDeque::new(),
         }
@@ -344,6 +362,15 @@ impl Summariser {
                 },
                 critic: if has("psi") {
                     Some([find("psi")?, find("control_cost")?])
+                } else {
+                    None
+                },
+                hold: if self.p.hold {
+                    Some(
+                        (0..n)
+                            .map(|i| Ok((find(&format!("q{i}"))?, find(&format!("q_r{i}"))?)))
+                            .collect::<Result<_, MissingSignal>>()?,
+                    )
                 } else {
                     None
                 },
@@ -422,6 +449,15 @@ impl Summariser {
             self.window.pop_front();
         }
         self.window.push_back((t, contact, p.surface_x0 - x));
+        if let Some(h) = &c.hold {
+            let (sum, max, last) = &mut self.hold;
+            for (j, &(q, qr)) in h.iter().enumerate() {
+                let e = row[q] - row[qr];
+                sum[j] += e * e;
+                max[j] = max[j].max(e.abs());
+                last[j] = e;
+            }
+        }
         self.rows += 1;
     }
 
@@ -520,6 +556,12 @@ impl Summariser {
             tracking_rms_m: in_contact.map(|s| s.0),
             tracking_max_m: in_contact.map(|s| s.1),
             tracking_rms_before_contact_m: self.before_stats,
+            hold_error_rms: c.hold.as_ref().map(|_| {
+                let cnt = rows.max(1) as f64;
+                self.hold.0.iter().map(|s| (s / cnt).sqrt()).collect()
+            }),
+            hold_error_max: c.hold.as_ref().map(|_| self.hold.1.clone()),
+            hold_error_final: c.hold.as_ref().map(|_| self.hold.2.clone()),
             cost_admittance: self.cost9,
             cost_critic,
             ke: p.ke,

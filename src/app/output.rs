@@ -138,7 +138,8 @@ pub fn run_into_folder(
         }
     };
     let dt = s.timing.control_period;
-    let mut envelope = analysis::plot_envelope(s.admittance.q_e1, s.admittance.r_e, dt);
+    let mut envelope =
+        analysis::plot_envelope(s.admittance.q_e1, s.admittance.r_e, dt, model.dof());
     let mut weight_envelope = sim::LogRows(sim::Envelope::new(sim::ENVELOPE_BUCKETS, vec![]));
     let mut sampler = frames.map(|from| sim::Sampler::new(s.render.fps, dt, from));
     let mut sinks: Vec<&mut dyn sim::RowSink> = vec![
@@ -174,12 +175,22 @@ pub fn run_into_folder(
     let plot = envelope.record();
     write_provenance(out, s, run.summary.plant)?;
     write_json(&out.join("summary.json"), &run.summary)?;
+    let hold = s.controller.target == crate::scenario::TargetKind::Hold;
     if s.output.plots && s.controller.kind != ControllerKind::OpenLoop {
-        plot::fig4_tracking(
-            &out.join("fig4_tracking.png"),
-            &plot,
-            run.summary.plant.as_str(),
-        )?;
+        if hold {
+            plot::hold_errors(
+                &out.join("hold_errors.png"),
+                &plot,
+                run.summary.plant.as_str(),
+                model.dof(),
+            )?;
+        } else {
+            plot::fig4_tracking(
+                &out.join("fig4_tracking.png"),
+                &plot,
+                run.summary.plant.as_str(),
+            )?;
+        }
         plot::fig5_control(
             &out.join("fig5_control.png"),
             &plot,
@@ -245,10 +256,12 @@ const OUTPUT_NAMES: &[&str] = &[
     "timeseries.arrow",
     ".timeseries.arrow.partial",
     "weights.csv",
+    ".weights.csv.partial",
     "summary.json",
     "scenario.toml",
     "provenance.json",
     "fig4_tracking.png",
+    "hold_errors.png",
     "fig5_control.png",
     "fig6_gains.png",
     "comparison.json",

@@ -12,6 +12,7 @@
 pub mod admittance;
 pub mod clik;
 mod error;
+pub mod hold;
 pub mod inner;
 pub mod joint;
 pub mod outer;
@@ -19,6 +20,7 @@ pub mod reference;
 pub mod stack;
 
 pub use error::ControlError;
+pub use hold::HoldPose;
 pub use joint::{JointPd, OpenLoopConfig, SineTerm, SinusoidTorque};
 pub use reference::{ProbeTerm, ReferenceConfig};
 pub use stack::Stack;

@@ -144,6 +144,29 @@ pub fn kinetic_energy(model: &Model, data: &mut Data, q: &[f64], qd: &[f64]) -> 
     e
 }
 
+/// Whether gravity can do work on the chain: `false` when every revolute
+/// axis is parallel to the model's gravity and every slide perpendicular
+/// to it (at `q = 0`, which for such a chain holds at every `q`: the arm
+/// moves in a plane normal to gravity, as the paper's does), so that
+/// `G(q) ≡ 0`; also `false` without gravity.
+pub fn gravity_acts(model: &Model) -> bool {
+    let g = model.gravity;
+    let gn = g.norm();
+    if gn == 0.0 {
+        return false;
+    }
+    let mut data = Data::new(model);
+    forward_kinematics(model, &mut data, &vec![0.0; model.dof()]);
+    !model.joints.iter().zip(&data.joint_axis).all(|(j, a)| {
+        let c = a.dot(&g) / (a.norm() * gn);
+        if j.kind.slides() {
+            c.abs() < 1e-12
+        } else {
+            (c.abs() - 1.0).abs() < 1e-12
+        }
+    })
+}
+
 /// Potential energy of the chain in the model's gravity,
 /// `V = −Σ_i m_i g · c_i(q)` with `c_i` each body's world centre of mass, J
 /// (Pinocchio's `computePotentialEnergy`; zero at the world origin), so

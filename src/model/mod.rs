@@ -19,7 +19,7 @@ pub mod linalg;
 mod urdf;
 
 pub use dynamics::{
-    bias_torques, coriolis_matrix, crba, gravity_torques, kinetic_energy,
+    bias_torques, coriolis_matrix, crba, gravity_acts, gravity_torques, kinetic_energy,
     mass_matrix_from_jacobians, potential_energy, rnea,
 };
 pub(crate) use dynamics::{crba_after_fk, rnea_after_fk};

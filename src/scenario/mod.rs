@@ -17,7 +17,7 @@ pub mod sections;
 pub use doc::commented_toml;
 pub use error::ScenarioError;
 pub use sections::{
-    ControllerKind, ControllerSection, OutputSection, RobotSection, SurfaceSection,
+    ControllerKind, ControllerSection, OutputSection, RobotSection, SurfaceSection, TargetKind,
     TimeseriesFormat, TimingSection,
 };
 

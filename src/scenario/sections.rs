@@ -148,6 +148,22 @@ impl SurfaceSection {
     }
 }
 
+/// Where the inner loop's joint target comes from (`controller.target`).
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, schemars::JsonSchema,
+)]
+#[serde(rename_all = "snake_case")]
+pub enum TargetKind {
+    /// The paper's task: the outer loop modifies the reference, CLIK turns
+    /// it into joint targets.
+    #[default]
+    Task,
+    /// Hold the start pose `robot.q0`: the inner loop alone, `q_r = q0`,
+    /// `q̇_r = q̈_r = 0` (a joint-space controller holding a pose, against
+    /// gravity where it acts).
+    Hold,
+}
+
 /// Which controller drives the arm.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "snake_case")]
@@ -183,6 +199,10 @@ pub struct ControllerSection {
     /// `adp` (default, the paper's), `computed_torque`, `fixed_admittance`
     /// (the baselines) or `open_loop`.
     pub kind: ControllerKind,
+    /// Where the inner loop's joint target comes from: `task` (default, the
+    /// paper's: the outer loop and CLIK) or `hold` (`robot.q0`, held: the
+    /// inner loop alone, for `adp` and `computed_torque`).
+    pub target: TargetKind,
     /// `Λ = λ I` of the sliding variable `s = ė + Λ e`, 1/s, > 0. Default 10 (our choice: the paper gives no value).
     pub lambda: f64,
 }
@@ -191,6 +211,7 @@ impl Default for ControllerSection {
     fn default() -> Self {
         Self {
             kind: ControllerKind::Adp,
+            target: TargetKind::Task,
             lambda: 10.0,
         }
     }

@@ -68,6 +68,35 @@ pub fn fig4_panels<'a>(
     ])
 }
 
+/// Holding a pose: `q_i − q_r,i` of each of the `n` joints over time, one
+/// panel per joint (each on its own scale).
+pub fn hold_errors(path: &Path, rec: &Record, plant: &str, n: usize) -> Result<(), PlotError> {
+    let p = "hold_errors.png";
+    let t = column(rec, "t", p)?;
+    let mut panels = Vec::new();
+    for i in 0..n {
+        let e = difference(rec, &format!("q{i}"), &format!("q_r{i}"), p)?;
+        panels.push(
+            Panel::new(
+                format!(
+                    "joint {}: q{i} − q_r{i} holding the pose ({plant} plant)",
+                    i + 1
+                ),
+                "time t (s)",
+                "error (rad or m)",
+                vec![Series::line(
+                    format!("q{i} − q_r{i}"),
+                    &t,
+                    e,
+                    COLORS[i % 10],
+                )],
+            )
+            .without_legend(),
+        );
+    }
+    figure(path, 1200, 200, &panels)
+}
+
 /// `a − b` of a record: its derived column `a-b` where it has one (an
 /// [`Envelope`](crate::sim::Envelope) computes it row by row before
 /// decimating), else computed from the two columns.

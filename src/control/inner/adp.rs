@@ -32,6 +32,11 @@ pub struct AdpCritic {
     last: CriticStep,
     steps: u64,
     weight_log: Vec<f64>,
+    /// Add the model's `G(q)` to the critic's torque (and leave it out of
+    /// the drift the critic sees).
+    gravity_feedforward: bool,
+    /// `G(q)` of the last step, n (zero without the feed-forward).
+    gravity: Vec<f64>,
 }
 
 impl AdpCritic {
@@ -62,8 +67,21 @@ impl AdpCritic {
             last: CriticStep::default(),
             steps: 0,
             weight_log: Vec::new(),
+            gravity_feedforward: false,
+            gravity: vec![0.0; n],
             model,
         })
+    }
+
+    /// The same with the model's gravity torque `G(q)` fed forward when
+    /// `on`: the command is `τ = G(q) + τ_critic`, and the critic sees the
+    /// drift without gravity, `f = −M⁻¹ C q̇ − q̈_r + Λ q̇_e` (what is left
+    /// once `G` is cancelled). Off (the default), `τ = τ_critic`, as in the
+    /// paper, whose arm moves in the horizontal plane. The actuator clamps
+    /// the sum to its bound.
+    pub fn with_gravity_feedforward(mut self, on: bool) -> Self {
+        self.gravity_feedforward = on;
+        self
     }
 
     /// The critic (weights, centres); mutable to set trained weights.
@@ -87,7 +105,17 @@ impl InnerLoop for AdpCritic {
             self.s[i] = qde + lambda * qe;
             self.f[i] = -target.qdd_r[i] + lambda * qde;
         }
+        if self.gravity_feedforward {
+            let g = model::gravity_torques(&self.model, &mut self.data, &obs.q);
+            self.gravity.copy_from_slice(g.as_slice());
+        }
         model::bias_torques(&self.model, &mut self.data, &obs.q, &obs.qd);
+        if self.gravity_feedforward {
+            // C q̇ + G less the G the feed-forward cancels.
+            for i in 0..n {
+                self.data.tau[i] -= self.gravity[i];
+            }
+        }
         model::crba_after_fk(&self.model, &mut self.data);
         if !linalg::cholesky_in_place(&mut self.data.mass_matrix) {
             tau.fill(f64::NAN); // the runner stops on a non-finite command
@@ -107,6 +135,11 @@ impl InnerLoop for AdpCritic {
             }
         }
         self.last = self.critic.step(&self.s, &self.f, &self.g, self.dt, tau);
+        if self.gravity_feedforward {
+            for i in 0..n {
+                tau[i] += self.gravity[i];
+            }
+        }
         let every = self.weight_log_every as u64;
         if every > 0 && self.steps % every == 0 {
             self.weight_log.push(obs.t);
