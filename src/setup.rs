@@ -283,19 +283,6 @@ pub fn build_controller(
             terms: s.open_loop.terms.clone(),
         }));
     }
-    let (inner_r, reach) = model.reach_radii();
-    let margin = s.admittance.workspace_margin;
-    let workspace = (inner_r + margin, (reach - margin).max(inner_r + margin));
-    let outer: Box<dyn OuterLoop> = match (purpose, s.controller.kind) {
-        (Purpose::Probing, _) => Box::new(Passthrough::new(workspace)),
-        (Purpose::Task { .. }, ControllerKind::FixedAdmittance) => {
-            Box::new(FixedAdmittance::new(s.fixed_admittance, dt, workspace)?)
-        }
-        (Purpose::Task { k }, _) => Box::new(OptimalModifier::new(
-            k,
-            ModifierSettings::from_config(&s.admittance, dt, workspace),
-        )?),
-    };
     let inner: Box<dyn InnerLoop> = match s.controller.kind {
         ControllerKind::ComputedTorque => Box::new(ComputedTorque::new(
             model.clone(),
@@ -321,6 +308,19 @@ pub fn build_controller(
             inner,
         ))));
     }
+    let (inner_r, reach) = model.reach_radii();
+    let margin = s.admittance.workspace_margin;
+    let workspace = (inner_r + margin, (reach - margin).max(inner_r + margin));
+    let outer: Box<dyn OuterLoop> = match (purpose, s.controller.kind) {
+        (Purpose::Probing, _) => Box::new(Passthrough::new(workspace)),
+        (Purpose::Task { .. }, ControllerKind::FixedAdmittance) => {
+            Box::new(FixedAdmittance::new(s.fixed_admittance, dt, workspace)?)
+        }
+        (Purpose::Task { k }, _) => Box::new(OptimalModifier::new(
+            k,
+            ModifierSettings::from_config(&s.admittance, dt, workspace),
+        )?),
+    };
     // q_r(0) from inverse kinematics of x_r(0) = x_d(0), from the plant's start.
     let (xd0, _) = s.reference.at(0.0);
     let q_r0 = inverse_kinematics(model, xd0, &s.robot.q0)?;

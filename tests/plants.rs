@@ -531,3 +531,91 @@ fn shipped_arms_under_gravity_keep_their_energy_and_the_plants_converge() {
         }
     }
 }
+
+/// `controller.target = "hold"`: the inner loop alone on `robot.q0`. With
+/// gravity acting, computed torque (`M v + C q̇ + G` of the exact model)
+/// cancels gravity at the pose exactly, so the arm stays put to round-off
+/// on both plants. The ADP critic with `G(q)` fed forward does the same on
+/// the analytic plant (at `s = 0` its torque is `tanh(0) = 0`; without the
+/// feed-forward the arm would sag); on Rapier the round-off of the engine
+/// (q̇ ~ 1e−19) seeds the critic, which then chatters at its bound
+/// (docs/findings.md), so that case is not asserted here.
+#[test]
+fn holding_a_pose_against_gravity_stays_put_on_both_plants() {
+    let cases: [(&str, &[&str], &[PlantKind]); 3] = [
+        (
+            "two_link adp",
+            &[
+                "robot.gravity=[0.0, -9.81, 0.0]",
+                "robot.q0=[0.3, 1.2]",
+                "robot.torque_limit=100.0",
+                "controller.kind=\"adp\"",
+            ],
+            &[PlantKind::Analytic],
+        ),
+        (
+            "two_link computed_torque",
+            &[
+                "robot.gravity=[0.0, -9.81, 0.0]",
+                "robot.q0=[0.3, 1.2]",
+                "robot.torque_limit=100.0",
+                "controller.kind=\"computed_torque\"",
+            ],
+            &KINDS,
+        ),
+        (
+            "arm7 computed_torque",
+            &[
+                "robot.urdf=arm7",
+                "robot.tip=tool",
+                "robot.q0=[0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]",
+                "robot.qd0=[0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]",
+                "robot.torque_limit=87.0",
+                "controller.kind=\"computed_torque\"",
+            ],
+            &KINDS,
+        ),
+    ];
+    for (name, sets, kinds) in cases {
+        let mut all: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+        all.extend([
+            "surface.enabled=false".to_string(),
+            "controller.target=\"hold\"".to_string(),
+            "timing.duration=1.0".to_string(),
+        ]);
+        let s = Scenario::from_toml_str("", &all).unwrap();
+        let model = adpsim::setup::load_model(&s).unwrap();
+        let cancel = adpsim::sim::CancelToken::new();
+        for &kind in kinds {
+            let run =
+                adpsim::experiment::run_task(&s, kind, &model, [0.0, 0.0], None, &cancel, None)
+                    .unwrap();
+            let sum = &run.summary;
+            assert!(
+                sum.completed,
+                "{name} on {}: {:?}",
+                kind.as_str(),
+                sum.stop_reason
+            );
+            assert!(
+                sum.controller_blocks.starts_with("hold+"),
+                "{}",
+                sum.controller_blocks
+            );
+            let worst = sum
+                .hold_error_max
+                .as_ref()
+                .unwrap()
+                .iter()
+                .fold(0.0f64, |a, b| a.max(*b));
+            assert!(
+                worst < 1e-9,
+                "{name} on {}: the pose moved {worst} rad",
+                kind.as_str()
+            );
+            // Gravity was there to fight: the held torque is not zero.
+            let tau = sum.max_abs_torque.iter().fold(0.0f64, |a, b| a.max(*b));
+            assert!(tau > 1.0, "{name} on {}: max torque {tau}", kind.as_str());
+        }
+    }
+}
