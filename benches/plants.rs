@@ -55,6 +55,59 @@ fn control_period(c: &mut Criterion) {
     }
 }
 
+/// One control period (plant step plus a small open-loop torque) for arms
+/// of n = 2, 3 and 7 joints, gravity on, no surface: how the plants' cost
+/// grows with the arm (Pinocchio-style O(n) RNEA, O(n²) CRBA on the
+/// analytic plant; Rapier's multibody). The arm swings freely under
+/// gravity and the torque; with no damping its energy, and so its speed,
+/// stays bounded.
+fn control_period_by_size(c: &mut Criterion) {
+    let arms: [(&str, &[&str]); 3] = [
+        ("n2", &["robot.gravity=[0.0, -9.81, 0.0]"]),
+        (
+            "n3",
+            &[
+                "robot.urdf=three_link_planar",
+                "robot.gravity=[0.0, -9.81, 0.0]",
+                "robot.q0=[0.3, 1.2, -0.5]",
+                "robot.qd0=[0.0, 0.0, 0.0]",
+            ],
+        ),
+        (
+            "n7",
+            &[
+                "robot.urdf=arm7",
+                "robot.tip=tool",
+                "robot.q0=[0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]",
+                "robot.qd0=[0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]",
+                "robot.torque_limit=87.0",
+            ],
+        ),
+    ];
+    for (label, sets) in arms {
+        let mut all: Vec<String> = sets.iter().map(|v| v.to_string()).collect();
+        all.push("surface.enabled=false".into());
+        let s = Scenario::from_toml_str("", &all).unwrap();
+        let model = adpsim::setup::load_model(&s).unwrap();
+        let n = model.dof();
+        for kind in [PlantKind::Analytic, PlantKind::Rapier] {
+            let mut plant = adpsim::setup::build_plant(&s, kind, &model).unwrap();
+            let mut ctrl = SinusoidTorque::demo(n);
+            let mut tau = vec![0.0; n];
+            c.bench_function(
+                &format!("control_period_by_size/{label}/{}", kind.as_str()),
+                |b| {
+                    b.iter(|| {
+                        use adpsim::control::Controller;
+                        ctrl.compute(plant.observation(), &mut tau);
+                        plant.step(black_box(&tau)).unwrap();
+                    })
+                },
+            );
+        }
+    }
+}
+
 /// The paper's controller alone (modifier → CLIK → critic, weight update
 /// included) on a fixed observation in contact.
 fn controller(c: &mut Criterion) {
@@ -114,6 +167,7 @@ criterion_group!(
     benches,
     dynamics,
     control_period,
+    control_period_by_size,
     controller,
     paper_scenario
 );
