@@ -20,6 +20,13 @@ const DEEP_CASES: u32 = 1_500;
 const STEPS: f64 = 10.0;
 
 const URDF: &str = include_str!("../urdf/two_link_planar.urdf");
+/// Trees with fixed frames and prismatic joints: the shipped 7-joint arm
+/// (a hand with two sliding fingers, a `tool` frame) and the test arm with
+/// a slide on its chain.
+const TREES: [&str; 2] = [
+    include_str!("../urdf/arm7.urdf"),
+    include_str!("fixtures/prismatic_arm.urdf"),
+];
 
 /// Every `section.key` of the default scenario, with its default value.
 fn scenario_keys() -> Vec<(String, String, toml::Value)> {
@@ -189,7 +196,10 @@ fn exercise_urdf(text: &str) -> Result<(), String> {
     };
     use std::sync::Arc;
     let outcome = catch_unwind(AssertUnwindSafe(|| -> Result<(), String> {
-        let Ok(model) = Model::from_urdf_str(text, None) else {
+        // A tree needs its tip (`tool` in the shipped trees); a chain has one.
+        let Ok(model) = Model::from_urdf_str(text, None)
+            .or_else(|_| Model::from_urdf_str_with_tip(text, None, Some("tool")))
+        else {
             return Ok(());
         };
         let model = Arc::new(model);
@@ -233,33 +243,43 @@ fn exercise_urdf(text: &str) -> Result<(), String> {
     }
 }
 
-/// Structural mutations of the shipped URDF: a whole element removed or
-/// duplicated, a joint's type changed, a link reference renamed.
+/// Structural mutations of the shipped two-link URDF and of the trees
+/// ([`TREES`]): a whole element removed or duplicated, a joint's type
+/// changed, a link reference renamed.
 fn urdf_structure() -> impl Strategy<Value = String> {
-    fn blocks(tag: &str) -> Vec<(usize, usize)> {
+    prop_oneof![
+        2 => structure_of(URDF),
+        1 => structure_of(TREES[0]),
+        1 => structure_of(TREES[1]),
+    ]
+}
+
+/// [`urdf_structure`] of one description.
+fn structure_of(base: &'static str) -> impl Strategy<Value = String> {
+    let blocks = move |tag: &str| -> Vec<(usize, usize)> {
         let (open, close) = (format!("<{tag} "), format!("</{tag}>"));
         let mut v = Vec::new();
         let mut from = 0;
-        while let Some(a) = URDF[from..].find(&open).map(|i| i + from) {
-            let Some(b) = URDF[a..].find(&close).map(|i| i + a + close.len()) else {
+        while let Some(a) = base[from..].find(&open).map(|i| i + from) {
+            let Some(b) = base[a..].find(&close).map(|i| i + a + close.len()) else {
                 break;
             };
             v.push((a, b));
             from = b;
         }
         v
-    }
+    };
     let elements: Vec<(usize, usize)> = [blocks("link"), blocks("joint")].concat();
     let k = elements.len();
     let (e1, e2) = (elements.clone(), elements);
     prop_oneof![
         (0..k).prop_map(move |i| {
             let (a, b) = e1[i];
-            format!("{}{}", &URDF[..a], &URDF[b..])
+            format!("{}{}", &base[..a], &base[b..])
         }),
         (0..k).prop_map(move |i| {
             let (a, b) = e2[i];
-            format!("{}{}{}", &URDF[..b], &URDF[a..b], &URDF[b..])
+            format!("{}{}{}", &base[..b], &base[a..b], &base[b..])
         }),
         prop::sample::select(vec![
             "fixed",
@@ -270,12 +290,16 @@ fn urdf_structure() -> impl Strategy<Value = String> {
             "bogus",
             "",
         ])
-        .prop_map(|t| URDF.replacen("type=\"revolute\"", &format!("type=\"{t}\""), 1)),
+        .prop_map(move |t| base.replacen(
+            "type=\"revolute\"",
+            &format!("type=\"{t}\""),
+            1
+        )),
         prop::sample::select(vec!["base_link", "link1", "link2", "ghost", ""]).prop_flat_map(
-            |name| {
+            move |name| {
                 (0..3usize).prop_map(move |which| {
                     let pat = ["<parent link=\"", "<child link=\"", "<parent link=\""][which];
-                    let mut text = URDF.to_string();
+                    let mut text = base.to_string();
                     let mut seen = 0;
                     let mut at = 0;
                     while let Some(i) = text[at..].find(pat).map(|i| i + at) {
@@ -452,6 +476,36 @@ fn the_fuzzers_reach_the_interesting_cases() {
     assert!(
         ok > 20 && err > 20,
         "structural URDFs: {ok} valid, {err} refused"
+    );
+    // The trees' mutants reach both sides too, prismatic joints included.
+    for base in TREES {
+        let (mut ok, mut err) = (0, 0);
+        for _ in 0..300 {
+            let t = structure_of(base).new_tree(&mut runner).unwrap().current();
+            match Model::from_urdf_str_with_tip(&t, None, Some("tool")) {
+                Ok(_) => ok += 1,
+                Err(_) => err += 1,
+            }
+        }
+        assert!(
+            ok > 20 && err > 20,
+            "tree mutants: {ok} valid, {err} refused"
+        );
+        let _ = slides;
+    }
+    let with_slide = (0..300)
+        .filter(|_| {
+            let t = structure_of(TREES[1])
+                .new_tree(&mut runner)
+                .unwrap()
+                .current();
+            Model::from_urdf_str_with_tip(&t, None, Some("tool"))
+                .is_ok_and(|m| m.joints.iter().any(|j| j.kind.slides()))
+        })
+        .count();
+    assert!(
+        with_slide > 20,
+        "accepted mutants with a slide on the chain: {with_slide}"
     );
 }
 
