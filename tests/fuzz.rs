@@ -491,7 +491,6 @@ fn the_fuzzers_reach_the_interesting_cases() {
             ok > 20 && err > 20,
             "tree mutants: {ok} valid, {err} refused"
         );
-        let _ = slides;
     }
     let with_slide = (0..300)
         .filter(|_| {
