@@ -10,7 +10,7 @@ use crate::control::outer::{
     FixedAdmittance, ModifierSettings, OptimalModifier, OuterLoop, Passthrough,
 };
 use crate::control::{ControlError, Controller, SinusoidTorque, Stack};
-use crate::model::{Model, ModelError};
+use crate::model::{Model, ModelError, PackagePaths};
 use crate::plant::{
     AnalyticPlant, Imperfect, Plant, PlantConfig, PlantError, PlantKind, RapierPlant,
 };
@@ -58,14 +58,27 @@ pub enum SetupError {
 }
 
 /// A URDF path, or a built-in arm's name; `tip` ends the chain at that
-/// link (`None`: the description's one obvious end).
+/// link (`None`: the description's one obvious end). `package://` meshes
+/// are looked for in `ROS_PACKAGE_PATH`, then above the file.
 pub fn resolve_urdf(name: &str, tip: Option<&str>) -> Result<Model, SetupError> {
+    resolve_urdf_with_packages(name, tip, &PackagePaths::from_env(Vec::new()))
+}
+
+/// [`resolve_urdf`] looking for `package://` meshes in `packages`, then
+/// above the file.
+pub fn resolve_urdf_with_packages(
+    name: &str,
+    tip: Option<&str>,
+    packages: &PackagePaths,
+) -> Result<Model, SetupError> {
     let path = PathBuf::from(name);
     if path.exists() || name.ends_with(".urdf") || name.contains(std::path::MAIN_SEPARATOR) {
-        return Ok(Model::from_urdf_file_with_tip(&path, tip)?);
+        return Ok(Model::from_urdf_file_with_packages(&path, tip, packages)?);
     }
     match BUILTIN_URDFS.iter().find(|(n, _)| *n == name) {
-        Some((_, text)) => Ok(Model::from_urdf_str_with_tip(text, None, tip)?),
+        Some((_, text)) => Ok(Model::from_urdf_str_with_packages(
+            text, None, tip, packages,
+        )?),
         None => Err(SetupError::OutOfRange {
             key: "robot.urdf".into(),
             value: name.into(),
@@ -83,8 +96,12 @@ pub fn resolve_urdf(name: &str, tip: Option<&str>) -> Result<Model, SetupError> 
 
 /// Read the URDF the scenario names and check the robot-dependent values
 /// against it (sizes of `q0`/`qd0`, joint limits, the reference in reach).
+/// Its `package://` meshes are looked for in `ROS_PACKAGE_PATH`, then in
+/// `robot.package_paths`, then above the file; one not found is no error
+/// here (only rendering needs it).
 pub fn load_model(s: &Scenario) -> Result<Arc<Model>, SetupError> {
-    let mut model = resolve_urdf(&s.robot.urdf, s.robot.tip.as_deref())?;
+    let mut model =
+        resolve_urdf_with_packages(&s.robot.urdf, s.robot.tip.as_deref(), &package_paths(s))?;
     model.gravity = nalgebra::Vector3::from(s.robot.gravity);
     let n = model.dof();
     let bad = |key: String, value: String, expected: String| {
@@ -148,6 +165,12 @@ pub fn load_model(s: &Scenario) -> Result<Arc<Model>, SetupError> {
         }
     }
     Ok(Arc::new(model))
+}
+
+/// Where the scenario's `package://` meshes are looked for:
+/// `ROS_PACKAGE_PATH`, then `robot.package_paths`.
+pub fn package_paths(s: &Scenario) -> PackagePaths {
+    PackagePaths::from_env(s.robot.package_paths.iter().map(PathBuf::from).collect())
 }
 
 /// The settings both plants share.

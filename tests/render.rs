@@ -343,7 +343,8 @@ fn bad_frames_are_errors() {
     ));
 }
 
-/// A missing mesh file is skipped with a warning; an STL file is drawn.
+/// A binary STL file is drawn (a 0.2 m wedge, fixed to the world), in its
+/// URDF colour.
 #[test]
 fn mesh_visuals() {
     let dir = tmp_dir("mesh");
@@ -372,8 +373,7 @@ fn mesh_visuals() {
     ))
     .unwrap();
     let extra = r#"<link name="base_link">
-    <visual><origin xyz="0.5 -0.5 0"/><geometry><mesh filename="wedge.stl"/></geometry><material name="ee_red"/></visual>
-    <visual><origin xyz="0 0 0"/><geometry><mesh filename="missing.stl"/></geometry></visual>"#;
+    <visual><origin xyz="0.5 -0.5 0"/><geometry><mesh filename="wedge.stl"/></geometry><material name="ee_red"/></visual>"#;
     let urdf = urdf.replacen("<link name=\"base_link\">", extra, 1);
     let m = Model::from_urdf_str(&urdf, Some(&dir)).unwrap();
     let cfg = RenderConfig {
@@ -381,13 +381,101 @@ fn mesh_visuals() {
         ..small(160, 160)
     };
     let mut r = Renderer::new(&m, &cfg).unwrap();
-    assert_eq!(r.warnings().len(), 1, "{:?}", r.warnings());
-    assert!(r.warnings()[0].contains("missing.stl"));
     let img = r.render(&frame(&Q_TASK)).unwrap();
     keep(&img, "mesh.png");
     let c = pixel_at(&img, r.project([0.55, -0.45, 0.0]).unwrap());
     assert!(is_red(c), "wedge pixel {c:?}");
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+fn mesh_fixture(name: &str) -> String {
+    format!(
+        "{}/tests/fixtures/meshes/{name}",
+        env!("CARGO_MANIFEST_DIR")
+    )
+}
+
+/// The fixture arm drawn with mesh files (tests/fixtures/meshes): link 1
+/// an STL box found through `package://` by walking up, in the URDF's
+/// orange; link 2 a COLLADA box in the file's own green; the base an OBJ
+/// tetrahedron in its `.mtl` blue.
+#[test]
+fn mesh_arm_renders_stl_dae_and_obj_in_their_colours() {
+    let m = Model::from_urdf_file(mesh_fixture("mesh_arm.urdf")).unwrap();
+    let cfg = RenderConfig {
+        camera: CameraKind::TopDown,
+        ..small(240, 240)
+    };
+    let mut r = Renderer::new(&m, &cfg).unwrap();
+    let img = r.render(&frame(&Q_TASK)).unwrap();
+    keep(&img, "mesh_arm.png");
+    let mut d = Data::new(&m);
+    forward_kinematics(&m, &mut d, &Q_TASK);
+    let elbow = d.joint_origin[1];
+    let ee = d.ee_position;
+    let at = |p: nalgebra::Vector3<f64>| pixel_at(&img, r.project([p.x, p.y, p.z]).unwrap());
+    let link1 = at(0.5 * elbow);
+    let link2 = at(0.5 * (elbow + ee));
+    let (c1, c2) = (link1.map(i32::from), link2.map(i32::from));
+    // URDF orange (0.95, 0.55, 0.1), shaded.
+    assert!(
+        c1[0] > c1[1] + 30 && c1[1] > c1[2] + 30,
+        "link 1 pixel {link1:?} is not orange"
+    );
+    // The DAE's green (0.1, 0.8, 0.1), shaded.
+    assert!(
+        c2[1] > c2[0] + 60 && c2[1] > c2[2] + 60,
+        "link 2 pixel {link2:?} is not green"
+    );
+    // The OBJ's blue (0.1, 0.2, 0.8), at the tetrahedron's slanted face
+    // (the base's joint cylinder covers its corner at the origin).
+    let base = at(nalgebra::Vector3::new(-0.04, -0.04, 0.0));
+    let c0 = base.map(i32::from);
+    assert!(
+        c0[2] > c0[0] + 60 && c0[2] > c0[1] + 40,
+        "base pixel {base:?} is not blue"
+    );
+}
+
+/// A mesh that is nowhere: the model loads (headless), rendering is an
+/// error naming the link, the filename and every place looked.
+#[test]
+fn a_missing_mesh_is_a_render_error_naming_where_it_looked() {
+    let m = Model::from_urdf_file(mesh_fixture("missing_mesh.urdf")).unwrap();
+    let cfg = small(64, 48);
+    for e in [
+        Renderer::new(&m, &cfg)
+            .err()
+            .expect("rendered a missing mesh"),
+        Renderer::check(&m, &cfg).unwrap_err(),
+    ] {
+        let RenderError::MeshNotFound {
+            link,
+            filename,
+            why,
+        } = &e
+        else {
+            panic!("{e}")
+        };
+        assert_eq!(link, "link2");
+        assert_eq!(
+            filename,
+            "package://adpsim_no_such_package/meshes/link2.stl"
+        );
+        assert!(!why.looked().is_empty());
+        let text = e.to_string();
+        for want in [
+            "link2",
+            "package://adpsim_no_such_package/meshes/link2.stl",
+            &mesh_fixture(""),
+        ] {
+            assert!(
+                text.contains(want.trim_end_matches('/')),
+                "{want} not in: {text}"
+            );
+        }
+    }
+    assert!(Renderer::check(&model(), &cfg).is_ok());
 }
 
 // ---------------------------------------------------------------------------
@@ -988,5 +1076,80 @@ fn cli_run_without_the_backend_still_writes_its_data() {
         !names.iter().any(|n| n.contains("mp4") || n == "frames"),
         "video or frames left: {names:?}"
     );
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A mesh that is nowhere: `adpsim run` without rendering completes and
+/// says nothing of it; with `--video` it is refused before the run (exit
+/// 1, no output folder), naming the link, the filename and every place
+/// looked — among them the folders of `ROS_PACKAGE_PATH`, read from the
+/// child process's environment.
+#[test]
+fn cli_run_with_a_missing_mesh_fails_only_when_it_renders() {
+    let dir = tmp_dir("cli-missing-mesh");
+    let urdf = format!("robot.urdf={}", mesh_fixture("missing_mesh.urdf"));
+    let run = |out: &Path, video: bool| {
+        let mut c = std::process::Command::new(env!("CARGO_BIN_EXE_adpsim"));
+        c.args(["run", "--plant", "analytic", "--set", "timing.duration=0.2"])
+            .args(["--set", "output.plots=false", "--set", &urdf]);
+        if video {
+            c.arg("--video");
+        }
+        c.arg("--out").arg(out);
+        c
+    };
+    let headless = dir.join("headless");
+    let out = run(&headless, false).output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    assert_eq!(summary_json(&headless)["completed"], true);
+    assert!(
+        !stderr.to_lowercase().contains("mesh") && !stderr.contains("adpsim_no_such_package"),
+        "a headless run spoke of meshes: {stderr}"
+    );
+
+    let ros = [dir.join("ros_a"), dir.join("ros_b")];
+    for f in &ros {
+        std::fs::create_dir_all(f).unwrap();
+    }
+    let rendered = dir.join("rendered");
+    let out = run(&rendered, true)
+        .env("ROS_PACKAGE_PATH", std::env::join_paths(&ros).unwrap())
+        .env_remove("XDG_RUNTIME_DIR")
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    let places = [
+        ros[0].display().to_string(),
+        ros[1].display().to_string(),
+        mesh_fixture("").trim_end_matches('/').to_string(),
+    ];
+    for want in [
+        "`link2`",
+        "package://adpsim_no_such_package/meshes/link2.stl",
+        "ROS_PACKAGE_PATH",
+    ]
+    .into_iter()
+    .chain(places.iter().map(String::as_str))
+    {
+        assert!(stderr.contains(want), "{want} not in: {stderr}");
+    }
+    assert!(!rendered.exists(), "an output folder for a refused run");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// `adpsim run --video` with the mesh arm writes its video.
+#[test]
+fn cli_run_renders_the_mesh_arm() {
+    let dir = tmp_dir("cli-mesh-arm");
+    let urdf = format!("robot.urdf={}", mesh_fixture("mesh_arm.urdf"));
+    let out = adpsim_run(&dir, &["--set", &urdf]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{stderr}");
+    let r = &summary_json(&dir)["render"];
+    assert!(r.get("error").is_none(), "{r}");
+    assert!(r["frames"].as_u64().unwrap() > 0, "{r}");
+    assert!(dir.join("video.mp4").is_file());
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -79,6 +79,11 @@ pub fn reproduce(
 ) -> Result<Reproduction, AppError> {
     let start = std::time::Instant::now();
     let model = setup::load_model(s)?;
+    // A mesh the video needs and cannot have is refused before the runs.
+    #[cfg(feature = "render")]
+    if video {
+        crate::render::Renderer::check(&model, &s.render)?;
+    }
     let k_opt = setup::optimal_gain(s)?;
     std::fs::create_dir_all(out)?;
     // 1. Learn K_e^pro in both coordinate choices.

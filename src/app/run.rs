@@ -21,6 +21,11 @@ pub fn run(
     cancel: &CancelToken,
 ) -> Result<Summary, AppError> {
     let model = setup::load_model(s)?;
+    // A mesh the frames need and cannot have is refused before the run.
+    #[cfg(feature = "render")]
+    if render.frames || render.video {
+        crate::render::Renderer::check(&model, &s.render)?;
+    }
     let gain = experiment::resolve_gain(s, kind, &model, cancel)?;
     let ctrl = setup::build_controller(s, &model, setup::Purpose::Task { k: gain.0 })?;
     let mut columns = crate::sim::base_signals(model.dof());

@@ -95,9 +95,6 @@ pub fn render_record(
     let start = std::time::Instant::now();
     let mut renderer = Renderer::new(model, cfg)?;
     renderer.set_timeline(&timeline(timeline_record, from)?);
-    for w in renderer.warnings() {
-        eprintln!("adpsim render: warning: {w}");
-    }
     eprintln!(
         "rendering with {} ({}, {})",
         renderer.adapter().name,

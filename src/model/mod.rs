@@ -16,6 +16,7 @@ mod diagnose;
 mod dynamics;
 mod kinematics;
 pub mod linalg;
+mod resolve;
 mod urdf;
 
 pub use dynamics::{
@@ -25,6 +26,7 @@ pub use dynamics::{
 pub(crate) use dynamics::{crba_after_fk, rnea_after_fk};
 pub(crate) use kinematics::jacobian_after_fk;
 pub use kinematics::{ee_jacobian, ee_velocity, forward_kinematics, Data};
+pub use resolve::{Looked, PackagePaths, Unresolved, Via};
 pub use urdf::ModelError;
 
 use nalgebra::{Isometry3, Matrix3, Unit, Vector3};
@@ -144,10 +146,14 @@ pub enum Geometry {
         /// Radius, m.
         radius: f64,
     },
-    /// Mesh file (resolved path) and scale.
+    /// Mesh file and scale.
     Mesh {
-        /// Mesh file; a relative path is resolved against the URDF file's folder.
+        /// The `<mesh filename>` as the URDF writes it (`package://…`,
+        /// `file://…` or a path).
         filename: String,
+        /// The file it names, or where it was looked for (see
+        /// [`PackagePaths`]); only rendering needs the file.
+        resolved: Result<std::path::PathBuf, Unresolved>,
         /// Scale along x, y, z.
         scale: Vector3<f64>,
     },
@@ -166,6 +172,10 @@ pub struct Visual {
     pub geometry: Geometry,
     /// RGBA colour, each 0–1; grey (0.7, 0.7, 0.7, 1) when the URDF gives none.
     pub color: [f32; 4],
+    /// Whether the URDF gives the colour (a `<material>` with a `<color>`,
+    /// or naming a robot-level material that has one); when not, a mesh
+    /// file's own material colour is drawn instead of the grey.
+    pub color_given: bool,
 }
 
 /// A joint off the chain, held still.
@@ -226,12 +236,15 @@ impl Model {
         self.joints.iter().map(|j| j.name.clone()).collect()
     }
 
-    /// Read a model from URDF text. `base_dir` resolves relative mesh paths.
+    /// Read a model from URDF text. `base_dir` is the folder relative mesh
+    /// paths start from (and `package://` packages are looked for above);
+    /// packages are looked for in `ROS_PACKAGE_PATH` first
+    /// ([`PackagePaths::from_env`]).
     pub fn from_urdf_str(
         text: &str,
         base_dir: Option<&std::path::Path>,
     ) -> Result<Model, ModelError> {
-        urdf::build(text, base_dir, None)
+        Model::from_urdf_str_with_tip(text, base_dir, None)
     }
 
     /// [`Model::from_urdf_str`] with the chain ending at link `tip` (`None`:
@@ -241,10 +254,22 @@ impl Model {
         base_dir: Option<&std::path::Path>,
         tip: Option<&str>,
     ) -> Result<Model, ModelError> {
-        urdf::build(text, base_dir, tip)
+        Model::from_urdf_str_with_packages(text, base_dir, tip, &PackagePaths::from_env(Vec::new()))
     }
 
-    /// Read a model from a URDF file.
+    /// [`Model::from_urdf_str_with_tip`] looking for `package://` packages
+    /// in `packages` (and then above `base_dir`) rather than in
+    /// `ROS_PACKAGE_PATH` alone.
+    pub fn from_urdf_str_with_packages(
+        text: &str,
+        base_dir: Option<&std::path::Path>,
+        tip: Option<&str>,
+        packages: &PackagePaths,
+    ) -> Result<Model, ModelError> {
+        urdf::build(text, &resolve::Resolver::new(packages, base_dir), tip)
+    }
+
+    /// Read a model from a URDF file (packages from `ROS_PACKAGE_PATH`).
     pub fn from_urdf_file(path: impl AsRef<std::path::Path>) -> Result<Model, ModelError> {
         Model::from_urdf_file_with_tip(path, None)
     }
@@ -254,15 +279,43 @@ impl Model {
         path: impl AsRef<std::path::Path>,
         tip: Option<&str>,
     ) -> Result<Model, ModelError> {
+        Model::from_urdf_file_with_packages(path, tip, &PackagePaths::from_env(Vec::new()))
+    }
+
+    /// [`Model::from_urdf_file_with_tip`] looking for `package://` packages
+    /// in `packages`, then above the file.
+    pub fn from_urdf_file_with_packages(
+        path: impl AsRef<std::path::Path>,
+        tip: Option<&str>,
+        packages: &PackagePaths,
+    ) -> Result<Model, ModelError> {
         let path = path.as_ref();
         let text = std::fs::read_to_string(path).map_err(|e| ModelError::Io {
             path: path.display().to_string(),
             message: e.to_string(),
         })?;
-        urdf::build(&text, path.parent(), tip).map_err(|e| ModelError::InFile {
-            path: path.display().to_string(),
-            source: Box::new(e),
+        Model::from_urdf_str_with_packages(&text, path.parent(), tip, packages).map_err(|e| {
+            ModelError::InFile {
+                path: path.display().to_string(),
+                source: Box::new(e),
+            }
         })
+    }
+
+    /// The mesh visuals whose file was not found, with why:
+    /// `(link, filename, why)`. Empty when every mesh resolved.
+    pub fn unresolved_meshes(&self) -> Vec<(&str, &str, &Unresolved)> {
+        self.visuals
+            .iter()
+            .filter_map(|v| match &v.geometry {
+                Geometry::Mesh {
+                    filename,
+                    resolved: Err(why),
+                    ..
+                } => Some((v.link.as_str(), filename.as_str(), why)),
+                _ => None,
+            })
+            .collect()
     }
 
     /// Per-joint actuator bound `A` from the URDF effort limits, N·m; joints

@@ -1,9 +1,9 @@
 //! URDF → [`Model`]: parse with `urdf-rs`, check the chain, fold fixed joints.
 
+use super::resolve::Resolver;
 use super::{EndEffector, Geometry, Inertia, Joint, JointKind, LockedJoint, Model, Visual};
 use nalgebra::{Isometry3, Matrix3, Translation3, Unit, UnitQuaternion, Vector3};
 use std::collections::HashMap;
-use std::path::Path;
 
 /// Everything that can be wrong with a robot description.
 #[derive(Debug, Clone, thiserror::Error, PartialEq)]
@@ -186,7 +186,7 @@ fn link_inertia(link: &urdf_rs::Link) -> Result<Inertia, ModelError> {
 
 fn geometry(
     g: &urdf_rs::Geometry,
-    base_dir: Option<&Path>,
+    resolver: &Resolver<'_>,
     link: &str,
 ) -> Result<Geometry, ModelError> {
     let bad = || ModelError::NotFinite {
@@ -227,14 +227,9 @@ fn geometry(
         urdf_rs::Geometry::Mesh { filename, scale } => {
             let scale = scale.map(|s| s.0).unwrap_or([1.0; 3]);
             check(&scale)?;
-            let resolved = match base_dir {
-                Some(dir) if !Path::new(filename).is_absolute() && !filename.contains("://") => {
-                    dir.join(filename).display().to_string()
-                }
-                _ => filename.clone(),
-            };
             Geometry::Mesh {
-                filename: resolved,
+                filename: filename.clone(),
+                resolved: resolver.resolve(filename),
                 scale: Vector3::from(scale),
             }
         }
@@ -286,22 +281,19 @@ fn add_visuals(
     link: &urdf_rs::Link,
     body: Option<usize>,
     link_in_body: &Isometry3<f64>,
-    base_dir: Option<&Path>,
+    resolver: &Resolver<'_>,
 ) -> Result<(), ModelError> {
     for v in &link.visual {
-        let color = v
-            .material
-            .as_ref()
-            .and_then(|m| {
-                m.color.as_ref().map(|c| c.rgba.0).or_else(|| {
-                    robot
-                        .materials
-                        .iter()
-                        .find(|g| g.name == m.name)
-                        .and_then(|g| g.color.as_ref().map(|c| c.rgba.0))
-                })
+        let given = v.material.as_ref().and_then(|m| {
+            m.color.as_ref().map(|c| c.rgba.0).or_else(|| {
+                robot
+                    .materials
+                    .iter()
+                    .find(|g| g.name == m.name)
+                    .and_then(|g| g.color.as_ref().map(|c| c.rgba.0))
             })
-            .unwrap_or([0.7, 0.7, 0.7, 1.0]);
+        });
+        let color = given.unwrap_or([0.7, 0.7, 0.7, 1.0]);
         let origin = finite_pose(&v.origin, || {
             format!("link `{}` <visual><origin>", link.name)
         })?;
@@ -309,8 +301,9 @@ fn add_visuals(
             link: link.name.clone(),
             body,
             origin: link_in_body * origin,
-            geometry: geometry(&v.geometry, base_dir, &link.name)?,
+            geometry: geometry(&v.geometry, resolver, &link.name)?,
             color: color.map(|c| c.clamp(0.0, 1.0) as f32),
+            color_given: given.is_some(),
         });
     }
     Ok(())
@@ -322,7 +315,7 @@ struct Branches<'a> {
     links: &'a HashMap<&'a str, &'a urdf_rs::Link>,
     children: &'a HashMap<&'a str, Vec<&'a urdf_rs::Joint>>,
     on_path: &'a [&'a str],
-    base_dir: Option<&'a Path>,
+    resolver: &'a Resolver<'a>,
 }
 
 impl Branches<'_> {
@@ -387,7 +380,7 @@ impl Branches<'_> {
             if let Some(b) = body {
                 joints[b].inertia = joints[b].inertia.combined(&inertia, &pose);
             }
-            add_visuals(self.robot, visuals, child, body, &pose, self.base_dir)?;
+            add_visuals(self.robot, visuals, child, body, &pose, self.resolver)?;
             self.fold_branches(child.name.as_str(), body, &pose, joints, visuals, locked)?;
         }
         Ok(())
@@ -398,7 +391,7 @@ impl Branches<'_> {
 /// (`None`: the one obvious end, see [`ModelError::AmbiguousTip`]).
 pub(super) fn build(
     text: &str,
-    base_dir: Option<&Path>,
+    resolver: &Resolver<'_>,
     tip: Option<&str>,
 ) -> Result<Model, ModelError> {
     let robot = parse(text)?;
@@ -515,7 +508,7 @@ pub(super) fn build(
         links: &links,
         children: &children,
         on_path: &on_path,
-        base_dir,
+        resolver,
     };
     add_visuals(
         &robot,
@@ -523,7 +516,7 @@ pub(super) fn build(
         links[root],
         None,
         &link_in_body,
-        base_dir,
+        resolver,
     )?;
     // The root is welded to the world: its mass never matters, but a
     // malformed inertial is still reported.
@@ -609,7 +602,7 @@ pub(super) fn build(
             }
         }
         let body = joints.len().checked_sub(1);
-        add_visuals(&robot, &mut visuals, child, body, &link_in_body, base_dir)?;
+        add_visuals(&robot, &mut visuals, child, body, &link_in_body, resolver)?;
         ctx.fold_branches(
             child.name.as_str(),
             body,

@@ -1,9 +1,11 @@
 //! The renderer's one error type.
 
 use crate::config::InvalidSetting;
+use crate::model::Unresolved;
 
 /// What went wrong while rendering or writing frames.
 #[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
 pub enum RenderError {
     /// No graphics adapter for the requested backends.
     #[error(
@@ -36,6 +38,31 @@ pub enum RenderError {
     /// [`RenderConfig::validate`]: super::RenderConfig::validate
     #[error("invalid render configuration: {0}")]
     Config(#[from] InvalidSetting),
+    /// A mesh visual's file was not found (or its filename is not a form
+    /// adpsim reads); `why` lists every place looked.
+    #[error("link `{link}`: mesh `{filename}`: {why}")]
+    MeshNotFound {
+        /// The URDF link the visual belongs to.
+        link: String,
+        /// The `<mesh filename>` as the URDF writes it.
+        filename: String,
+        /// Why: every place looked ([`Unresolved::looked`]), or what is
+        /// wrong with the filename.
+        why: Unresolved,
+    },
+    /// A mesh visual's file was found but cannot be read as a mesh.
+    #[error("link `{link}`: mesh `{filename}` ({}): {message}", path.display())]
+    MeshRead {
+        /// The URDF link the visual belongs to.
+        link: String,
+        /// The `<mesh filename>` as the URDF writes it.
+        filename: String,
+        /// The file it resolved to.
+        path: std::path::PathBuf,
+        /// What is wrong with it (unreadable, unknown format, malformed, no
+        /// triangles).
+        message: String,
+    },
     /// The frame state does not fit the model (e.g. wrong number of joints).
     #[error("invalid frame state: {0}")]
     Frame(String),

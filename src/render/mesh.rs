@@ -1,8 +1,7 @@
-//! Triangle meshes: the unit primitives every shape is drawn from, and STL /
-//! OBJ files for URDF `<mesh>` visuals.
+//! Triangle meshes: the unit primitives every shape is drawn from (mesh
+//! files for URDF `<mesh>` visuals are read in `mesh_file.rs`).
 
 use std::f32::consts::{PI, TAU};
-use std::path::Path;
 
 /// One vertex: position and outward unit normal, in the mesh's own frame.
 #[repr(C)]
@@ -24,36 +23,21 @@ pub(crate) struct MeshData {
 }
 
 impl MeshData {
-    fn push(&mut self, pos: [f32; 3], normal: [f32; 3]) -> u32 {
+    pub(super) fn push(&mut self, pos: [f32; 3], normal: [f32; 3]) -> u32 {
         self.vertices.push(Vertex { pos, normal });
         (self.vertices.len() - 1) as u32
     }
 
-    fn tri(&mut self, a: u32, b: u32, c: u32) {
+    pub(super) fn tri(&mut self, a: u32, b: u32, c: u32) {
         self.indices.extend_from_slice(&[a, b, c]);
-    }
-
-    /// Flat-shaded mesh from a triangle soup; normals from the winding.
-    fn from_triangles(tris: &[[[f32; 3]; 3]]) -> MeshData {
-        let mut m = MeshData::default();
-        for t in tris {
-            let e1 = sub(t[1], t[0]);
-            let e2 = sub(t[2], t[0]);
-            let n = normalize(cross(e1, e2));
-            let a = m.push(t[0], n);
-            let b = m.push(t[1], n);
-            let c = m.push(t[2], n);
-            m.tri(a, b, c);
-        }
-        m
     }
 }
 
-fn sub(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {
+pub(super) fn sub(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {
     [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
 }
 
-fn cross(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {
+pub(super) fn cross(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {
     [
         a[1] * b[2] - a[2] * b[1],
         a[2] * b[0] - a[0] * b[2],
@@ -61,7 +45,7 @@ fn cross(a: [f32; 3], b: [f32; 3]) -> [f32; 3] {
     ]
 }
 
-fn normalize(a: [f32; 3]) -> [f32; 3] {
+pub(super) fn normalize(a: [f32; 3]) -> [f32; 3] {
     let n = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
     if n > 0.0 {
         [a[0] / n, a[1] / n, a[2] / n]
@@ -202,103 +186,6 @@ pub(crate) fn cone(segments: u32) -> MeshData {
     m
 }
 
-/// Read an STL (binary or ASCII) or Wavefront OBJ file as a flat-shaded mesh
-/// in the file's own units (the URDF `scale` is applied by the caller).
-pub(crate) fn load_mesh_file(path: &Path) -> Result<MeshData, String> {
-    let bytes = std::fs::read(path).map_err(|e| e.to_string())?;
-    let ext = path
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(|e| e.to_ascii_lowercase())
-        .unwrap_or_default();
-    let tris = match ext.as_str() {
-        "stl" => parse_stl(&bytes)?,
-        "obj" => parse_obj(&String::from_utf8_lossy(&bytes))?,
-        other => {
-            return Err(format!(
-                "unsupported mesh format '.{other}' (STL and OBJ are supported)"
-            ))
-        }
-    };
-    if tris.is_empty() {
-        return Err("mesh has no triangles".to_string());
-    }
-    Ok(MeshData::from_triangles(&tris))
-}
-
-fn parse_stl(bytes: &[u8]) -> Result<Vec<[[f32; 3]; 3]>, String> {
-    let binary_len = |n: usize| 84 + 50 * n;
-    if bytes.len() >= 84 {
-        let n = u32::from_le_bytes([bytes[80], bytes[81], bytes[82], bytes[83]]) as usize;
-        if bytes.len() == binary_len(n) {
-            let f =
-                |o: usize| f32::from_le_bytes([bytes[o], bytes[o + 1], bytes[o + 2], bytes[o + 3]]);
-            return Ok((0..n)
-                .map(|i| {
-                    let o = 84 + 50 * i + 12;
-                    let v = |k: usize| [f(o + 12 * k), f(o + 12 * k + 4), f(o + 12 * k + 8)];
-                    [v(0), v(1), v(2)]
-                })
-                .collect());
-        }
-    }
-    let text = String::from_utf8_lossy(bytes);
-    if !text.trim_start().starts_with("solid") {
-        return Err("not a binary STL (size mismatch) nor an ASCII STL".to_string());
-    }
-    let mut verts = Vec::new();
-    for line in text.lines() {
-        let mut it = line.split_whitespace();
-        if it.next() == Some("vertex") {
-            let c: Vec<f32> = it.filter_map(|s| s.parse().ok()).collect();
-            if c.len() != 3 {
-                return Err(format!("bad STL vertex line '{}'", line.trim()));
-            }
-            verts.push([c[0], c[1], c[2]]);
-        }
-    }
-    if verts.len() % 3 != 0 {
-        return Err("ASCII STL vertex count is not a multiple of 3".to_string());
-    }
-    Ok(verts.chunks(3).map(|c| [c[0], c[1], c[2]]).collect())
-}
-
-fn parse_obj(text: &str) -> Result<Vec<[[f32; 3]; 3]>, String> {
-    let mut pos: Vec<[f32; 3]> = Vec::new();
-    let mut tris = Vec::new();
-    for (lineno, line) in text.lines().enumerate() {
-        let mut it = line.split_whitespace();
-        match it.next() {
-            Some("v") => {
-                let c: Vec<f32> = it.take(3).filter_map(|s| s.parse().ok()).collect();
-                if c.len() != 3 {
-                    return Err(format!("line {}: bad vertex", lineno + 1));
-                }
-                pos.push([c[0], c[1], c[2]]);
-            }
-            Some("f") => {
-                let mut idx = Vec::new();
-                for tok in it {
-                    let first = tok.split('/').next().unwrap_or("");
-                    let i: i64 = first
-                        .parse()
-                        .map_err(|_| format!("line {}: bad face index '{tok}'", lineno + 1))?;
-                    let i = if i < 0 { pos.len() as i64 + i } else { i - 1 };
-                    if i < 0 || i as usize >= pos.len() {
-                        return Err(format!("line {}: face index out of range", lineno + 1));
-                    }
-                    idx.push(i as usize);
-                }
-                for k in 1..idx.len().saturating_sub(1) {
-                    tris.push([pos[idx[0]], pos[idx[k]], pos[idx[k + 1]]]);
-                }
-            }
-            _ => {}
-        }
-    }
-    Ok(tris)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -326,26 +213,5 @@ mod tests {
         check_winding(&cylinder(16), "cylinder");
         check_winding(&sphere(8, 12), "sphere");
         check_winding(&cone(16), "cone");
-    }
-
-    #[test]
-    fn stl_and_obj() {
-        let mut bin = vec![0u8; 80];
-        bin.extend_from_slice(&1u32.to_le_bytes());
-        for v in [
-            0.0f32, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0,
-        ] {
-            bin.extend_from_slice(&v.to_le_bytes());
-        }
-        bin.extend_from_slice(&[0, 0]);
-        assert_eq!(
-            parse_stl(&bin).unwrap(),
-            vec![[[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]]
-        );
-        let ascii = "solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\nendloop\nendfacet\nendsolid t\n";
-        assert_eq!(parse_stl(ascii.as_bytes()).unwrap().len(), 1);
-        let obj = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1/1 2/2 3/3 4/4\n";
-        assert_eq!(parse_obj(obj).unwrap().len(), 2);
-        assert!(parse_obj("v 0 0 0\nf 1 2 3\n").is_err());
     }
 }

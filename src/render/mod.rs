@@ -55,6 +55,8 @@ mod layout;
 #[cfg(feature = "render")]
 mod mesh;
 #[cfg(feature = "render")]
+mod mesh_file;
+#[cfg(feature = "render")]
 mod overlay;
 #[cfg(feature = "render")]
 mod scene;

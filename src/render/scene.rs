@@ -2,10 +2,12 @@
 //! markers, force arrow and ground, as a list of mesh instances.
 
 use super::mesh::{self, MeshData};
+use super::mesh_file::load_mesh_file;
 use super::{RenderConfig, RenderError};
 use crate::model::{forward_kinematics, Data, Geometry, Model};
 use nalgebra::{Isometry3, Matrix3, Matrix4, Point3, Translation3, UnitQuaternion, Vector3};
-use std::path::Path;
+use std::collections::HashMap;
+use std::path::PathBuf;
 
 /// What one frame shows: the state of the run at time `t`.
 #[derive(Debug, Clone, PartialEq, Default, serde::Serialize, serde::Deserialize)]
@@ -113,6 +115,19 @@ struct Part {
     mesh: usize,
     /// Transform in the visual's frame, scale included.
     local: Matrix4<f64>,
+    /// Its own colour (a mesh file's material, for a visual whose URDF
+    /// gives none); `None`: the visual's.
+    color: Option<[f32; 4]>,
+}
+
+impl Part {
+    fn new(mesh: usize, local: Matrix4<f64>) -> Part {
+        Part {
+            mesh,
+            local,
+            color: None,
+        }
+    }
 }
 
 #[derive(Debug, Clone)]
@@ -137,9 +152,10 @@ pub(crate) struct Scene {
     cfg: RenderConfig,
     /// The ground grid's line instances (fixed).
     grid: Vec<Item>,
-    /// Problems met while preparing (missing mesh files, …).
-    pub warnings: Vec<String>,
 }
+
+/// A mesh file's parts in the scene: `(mesh slot, the file's colour)`.
+type FileParts = Vec<(usize, Option<[f32; 4]>)>;
 
 fn scale_translate(t: Vector3<f64>, s: Vector3<f64>) -> Matrix4<f64> {
     Matrix4::new_translation(&t) * Matrix4::new_nonuniform_scaling(&s)
@@ -147,70 +163,86 @@ fn scale_translate(t: Vector3<f64>, s: Vector3<f64>) -> Matrix4<f64> {
 
 impl Scene {
     /// Prepare the scene. Mesh files are loaded into `meshes` (after the
-    /// built-in primitives, which the caller has already put there).
-    pub fn new(model: &Model, cfg: &RenderConfig, meshes: &mut Vec<MeshData>) -> Scene {
-        let mut warnings = Vec::new();
+    /// built-in primitives, which the caller has already put there), each
+    /// file once. Errors: [`RenderError::MeshNotFound`] for a mesh visual
+    /// whose file was not found, [`RenderError::MeshRead`] for one that
+    /// cannot be read.
+    pub fn new(
+        model: &Model,
+        cfg: &RenderConfig,
+        meshes: &mut Vec<MeshData>,
+    ) -> Result<Scene, RenderError> {
         let mut visuals = Vec::new();
+        let mut files: HashMap<PathBuf, FileParts> = HashMap::new();
         for v in &model.visuals {
             let parts = match &v.geometry {
-                Geometry::Box { size } => vec![Part {
-                    mesh: CUBE,
-                    local: scale_translate(Vector3::zeros(), *size),
-                }],
-                Geometry::Cylinder { radius, length } => vec![Part {
-                    mesh: CYLINDER,
-                    local: scale_translate(
-                        Vector3::zeros(),
-                        Vector3::new(*radius, *radius, *length),
-                    ),
-                }],
+                Geometry::Box { size } => {
+                    vec![Part::new(CUBE, scale_translate(Vector3::zeros(), *size))]
+                }
+                Geometry::Cylinder { radius, length } => vec![Part::new(
+                    CYLINDER,
+                    scale_translate(Vector3::zeros(), Vector3::new(*radius, *radius, *length)),
+                )],
                 Geometry::Capsule { radius, length } => {
                     let r = Vector3::repeat(*radius);
                     vec![
-                        Part {
-                            mesh: CYLINDER,
-                            local: scale_translate(
+                        Part::new(
+                            CYLINDER,
+                            scale_translate(
                                 Vector3::zeros(),
                                 Vector3::new(*radius, *radius, *length),
                             ),
-                        },
-                        Part {
-                            mesh: SPHERE,
-                            local: scale_translate(Vector3::new(0.0, 0.0, 0.5 * length), r),
-                        },
-                        Part {
-                            mesh: SPHERE,
-                            local: scale_translate(Vector3::new(0.0, 0.0, -0.5 * length), r),
-                        },
+                        ),
+                        Part::new(
+                            SPHERE,
+                            scale_translate(Vector3::new(0.0, 0.0, 0.5 * length), r),
+                        ),
+                        Part::new(
+                            SPHERE,
+                            scale_translate(Vector3::new(0.0, 0.0, -0.5 * length), r),
+                        ),
                     ]
                 }
-                Geometry::Sphere { radius } => vec![Part {
-                    mesh: SPHERE,
-                    local: scale_translate(Vector3::zeros(), Vector3::repeat(*radius)),
-                }],
-                Geometry::Mesh { filename, scale } => {
-                    let path = filename.strip_prefix("file://").unwrap_or(filename);
-                    if path.contains("://") {
-                        warnings.push(format!(
-                            "link '{}': mesh '{filename}' is not a file path (package:// is not resolved); not drawn",
-                            v.link
-                        ));
-                        continue;
+                Geometry::Sphere { radius } => vec![Part::new(
+                    SPHERE,
+                    scale_translate(Vector3::zeros(), Vector3::repeat(*radius)),
+                )],
+                Geometry::Mesh {
+                    filename,
+                    resolved,
+                    scale,
+                } => {
+                    let path = resolved.as_ref().map_err(|why| RenderError::MeshNotFound {
+                        link: v.link.clone(),
+                        filename: filename.clone(),
+                        why: why.clone(),
+                    })?;
+                    if !files.contains_key(path) {
+                        let loaded =
+                            load_mesh_file(path).map_err(|message| RenderError::MeshRead {
+                                link: v.link.clone(),
+                                filename: filename.clone(),
+                                path: path.clone(),
+                                message,
+                            })?;
+                        let slots = loaded
+                            .into_iter()
+                            .map(|p| {
+                                meshes.push(p.mesh);
+                                (meshes.len() - 1, p.color)
+                            })
+                            .collect();
+                        files.insert(path.clone(), slots);
                     }
-                    match mesh::load_mesh_file(Path::new(path)) {
-                        Ok(m) => {
-                            meshes.push(m);
-                            vec![Part {
-                                mesh: meshes.len() - 1,
-                                local: scale_translate(Vector3::zeros(), *scale),
-                            }]
-                        }
-                        Err(e) => {
-                            warnings
-                                .push(format!("link '{}': mesh '{path}': {e}; not drawn", v.link));
-                            continue;
-                        }
-                    }
+                    let local = scale_translate(Vector3::zeros(), *scale);
+                    files[path]
+                        .iter()
+                        .map(|&(mesh, file_color)| Part {
+                            mesh,
+                            local,
+                            color: if v.color_given { None } else { file_color },
+                        })
+                        .collect()
                 }
             };
             visuals.push(PreparedVisual {
@@ -237,7 +269,6 @@ impl Scene {
             ground_z: 0.0,
             cfg: cfg.clone(),
             grid: Vec::new(),
-            warnings,
         };
         // Ground: just below the lowest point of the model at q = 0.
         let mut items = Vec::new();
@@ -279,7 +310,7 @@ impl Scene {
             it.pass = Pass::Lines;
             scene.grid.push(it);
         }
-        scene
+        Ok(scene)
     }
 
     /// Points the camera must keep in frame: the workspace disc (or the
@@ -326,7 +357,7 @@ impl Scene {
             };
             let pm = pose.to_homogeneous();
             for p in &v.parts {
-                let mut c = v.color;
+                let mut c = p.color.unwrap_or(v.color);
                 c[3] *= alpha;
                 out.push(item(p.mesh, pm * p.local, c));
             }

@@ -29,6 +29,13 @@ pub struct RobotSection {
     /// Gravity, world frame `[x, y, z]`, m/s², finite. Default `[0, 0, −9.81]`
     /// (the paper's arm moves in the horizontal plane, so it feels none).
     pub gravity: [f64; 3],
+    /// Folders holding ROS packages, for the URDF's `package://NAME/…` mesh
+    /// filenames: a package is a folder named `NAME` directly inside one of
+    /// them, or any folder below one holding a `package.xml` whose `<name>`
+    /// is `NAME`. Searched after the folders of `ROS_PACKAGE_PATH` and before
+    /// the folders above the URDF file. Relative to the working directory.
+    /// Only rendering needs the meshes. Default `[]`.
+    pub package_paths: Vec<String>,
 }
 
 impl Default for RobotSection {
@@ -40,6 +47,7 @@ impl Default for RobotSection {
             torque_limit: 6.0,
             tip: None,
             gravity: [0.0, 0.0, -9.81],
+            package_paths: Vec::new(),
         }
     }
 }
@@ -51,7 +59,15 @@ impl RobotSection {
         check("torque_limit", self.torque_limit, |v| v > 0.0, "> 0 N·m")?;
         check_each("q0", &self.q0, |_| true, "a finite angle, rad")?;
         check_each("qd0", &self.qd0, |_| true, "a finite rate, rad/s")?;
-        check_each("gravity", &self.gravity, |_| true, "finite, m/s²")
+        check_each("gravity", &self.gravity, |_| true, "finite, m/s²")?;
+        match self.package_paths.iter().position(|p| p.trim().is_empty()) {
+            Some(i) => Err(InvalidSetting::new(
+                format!("package_paths[{i}]"),
+                "\"\"",
+                "a folder path",
+            )),
+            None => Ok(()),
+        }
     }
 }
 

@@ -4,7 +4,7 @@
 use crate::model::Model;
 use crate::render::mesh::{self, MeshData, Vertex};
 use crate::render::scene::{InstanceRaw, Scene};
-use crate::render::RenderConfig;
+use crate::render::{RenderConfig, RenderError};
 use wgpu::util::DeviceExt;
 
 /// Where one mesh lies in the shared buffers.
@@ -30,26 +30,24 @@ pub(super) struct MeshBuffers {
 
 impl MeshBuffers {
     /// Prepare the scene of `model` — the built-in primitives in their fixed
-    /// slots, then the model's mesh files — and upload its meshes. Scene
-    /// warnings (unreadable mesh files) are printed to stderr here.
-    pub fn for_scene(
-        device: &wgpu::Device,
+    /// slots, then the model's mesh files — on the CPU, before any device
+    /// exists. Errors: a mesh file not found or unreadable ([`Scene::new`]).
+    pub fn prepare(
         model: &Model,
         cfg: &RenderConfig,
-    ) -> (Scene, MeshBuffers) {
+    ) -> Result<(Scene, Vec<MeshData>), RenderError> {
         let mut mesh_data: Vec<MeshData> = vec![
             mesh::cube(),
             mesh::cylinder(32),
             mesh::sphere(16, 24),
             mesh::cone(24),
         ];
-        // Its warnings reach the caller through `Renderer::warnings`.
-        let scene = Scene::new(model, cfg, &mut mesh_data);
-        (scene, Self::upload(device, &mesh_data))
+        let scene = Scene::new(model, cfg, &mut mesh_data)?;
+        Ok((scene, mesh_data))
     }
 
     /// Concatenate `meshes` into one vertex and one index buffer.
-    fn upload(device: &wgpu::Device, meshes: &[MeshData]) -> MeshBuffers {
+    pub fn upload(device: &wgpu::Device, meshes: &[MeshData]) -> MeshBuffers {
         let mut vertices: Vec<Vertex> = Vec::new();
         let mut indices: Vec<u32> = Vec::new();
         let mut ranges = Vec::new();

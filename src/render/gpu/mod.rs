@@ -101,18 +101,32 @@ pub struct Renderer {
 }
 
 impl Renderer {
+    /// What [`Renderer::new`] would say of `model`'s visuals and of `cfg`,
+    /// without a device: every mesh file found and read, the settings in
+    /// range. For a command to refuse a render before a long run rather than
+    /// after it. Errors: [`RenderError::Config`], [`RenderError::MeshNotFound`],
+    /// [`RenderError::MeshRead`].
+    pub fn check(model: &Model, cfg: &RenderConfig) -> Result<(), RenderError> {
+        cfg.validate()?;
+        MeshBuffers::prepare(model, cfg).map(|_| ())
+    }
+
     /// Set up the renderer for `model` with `cfg`.
     ///
     /// Errors: [`RenderError::NoAdapter`] when no adapter exists for
     /// `cfg.backends` (the message says what to install),
     /// [`RenderError::Config`] for bad settings, [`RenderError::Device`] /
-    /// [`RenderError::Gpu`] when the adapter fails. Never panics on a
-    /// missing adapter. Mesh files that cannot be read are skipped and listed
-    /// in [`Renderer::warnings`].
+    /// [`RenderError::Gpu`] when the adapter fails,
+    /// [`RenderError::MeshNotFound`] / [`RenderError::MeshRead`] for a mesh
+    /// visual whose file is not found or cannot be read (naming the link,
+    /// the filename and every place looked). Never panics on a missing
+    /// adapter or a bad mesh file.
     pub fn new(model: &Model, cfg: &RenderConfig) -> Result<Renderer, RenderError> {
         cfg.validate()?;
+        // The scene first: a bad mesh file is reported with or without an adapter.
+        let (scene, mesh_data) = MeshBuffers::prepare(model, cfg)?;
         let gpu = Gpu::open(cfg)?;
-        let (scene, meshes) = MeshBuffers::for_scene(&gpu.device, model, cfg);
+        let meshes = MeshBuffers::upload(&gpu.device, &mesh_data);
         let pipelines = Pipelines::new(&gpu.device, gpu.summary.msaa_samples);
         let targets = Targets::new(&gpu.device, cfg.width, cfg.height, gpu.summary.msaa_samples);
         let instances = InstanceBuffer::new(&gpu.device);
@@ -258,12 +272,6 @@ impl Renderer {
     /// The configuration the renderer was built with.
     pub fn config(&self) -> &RenderConfig {
         &self.cfg
-    }
-
-    /// Problems met while preparing the scene (e.g. mesh files that could
-    /// not be read, and were therefore not drawn). Also printed to stderr.
-    pub fn warnings(&self) -> &[String] {
-        &self.scene.warnings
     }
 
     /// Number of frames rendered so far.
