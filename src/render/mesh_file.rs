@@ -214,8 +214,41 @@ mod tests {
             .vertices
             .iter()
             .all(|v| v.normal == [0.0, 0.0, 1.0]));
+        // STL facet normals are not trusted, even non-zero ones: a triangle
+        // wound towards +x with a stale facet normal along +z.
+        let p = dir.join("stale.stl");
+        std::fs::write(
+            &p,
+            "solid s\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 0 1 0\nvertex 0 0 1\nendloop\nendfacet\nendsolid s\n",
+        )
+        .unwrap();
+        let parts = load_mesh_file(&p).unwrap();
+        assert!(
+            parts[0]
+                .mesh
+                .vertices
+                .iter()
+                .all(|v| v.normal == [1.0, 0.0, 0.0]),
+            "{:?}",
+            parts[0].mesh.vertices
+        );
         let _ = std::fs::remove_dir_all(&dir);
     }
+
+    /// A COLLADA triangle whose indices run past its three positions.
+    const BAD_INDEX_DAE: &str = r##"<?xml version="1.0"?>
+<COLLADA xmlns="http://www.collada.org/2005/11/COLLADASchema" version="1.4.1">
+  <library_geometries><geometry id="g"><mesh>
+    <source id="pos"><float_array id="pa" count="9">0 0 0 1 0 0 0 1 0</float_array>
+      <technique_common><accessor source="#pa" count="3" stride="3">
+        <param name="X" type="float"/><param name="Y" type="float"/><param name="Z" type="float"/>
+      </accessor></technique_common></source>
+    <vertices id="v"><input semantic="POSITION" source="#pos"/></vertices>
+    <triangles count="1"><input semantic="VERTEX" source="#v" offset="0"/><p>0 1 7</p></triangles>
+  </mesh></geometry></library_geometries>
+  <library_visual_scenes><visual_scene id="s"><node id="n"><instance_geometry url="#g"/></node></visual_scene></library_visual_scenes>
+  <scene><instance_visual_scene url="#s"/></scene>
+</COLLADA>"##;
 
     #[test]
     fn bad_files_are_errors_not_panics() {
@@ -226,6 +259,8 @@ mod tests {
             ("truncated.stl", &[0u8; 90]),
             ("broken.dae", b"<COLLADA><library_geometries><geometry id='g'><mesh><triangles count='1'><input semantic='VERTEX' source='#nowhere' offset='0'/><p>0 1 2</p></triangles></mesh></geometry></library_geometries></COLLADA>"),
             ("not_xml.dae", b"<COLLADA"),
+            // Indices past the positions: the reader itself panics on this.
+            ("bad_index.dae", BAD_INDEX_DAE.as_bytes()),
             ("out_of_range.obj", b"v 0 0 0\nf 1 2 3\n"),
             ("empty.obj", b"# nothing\n"),
             ("mesh.ply", b"ply\nformat ascii 1.0\n"),
