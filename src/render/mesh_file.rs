@@ -198,22 +198,24 @@ mod tests {
     }
 
     #[test]
-    fn file_normals_against_the_winding_are_turned() {
+    fn file_normals_are_kept_and_turned_to_the_winding() {
         let dir = std::env::temp_dir().join(format!("adpsim-meshfile-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
-        // One triangle wound towards +z with its normal written towards −z.
-        let p = dir.join("flipped.obj");
+        // Two triangles wound towards +z with smooth normals tilted off
+        // the face's: one as written, one written pointing in (−z side).
+        let p = dir.join("smooth.obj");
         std::fs::write(
             &p,
-            "v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 -1\nf 1//1 2//1 3//1\n",
+            "v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0.6 0 0.8\nvn -0.6 0 -0.8\nf 1//1 2//1 3//1\nf 1//2 2//2 3//2\n",
         )
         .unwrap();
         let parts = load_mesh_file(&p).unwrap();
-        assert!(parts[0]
-            .mesh
-            .vertices
-            .iter()
-            .all(|v| v.normal == [0.0, 0.0, 1.0]));
+        let normals: Vec<[f32; 3]> = parts[0].mesh.vertices.iter().map(|v| v.normal).collect();
+        assert_eq!(normals.len(), 6);
+        assert!(
+            normals.iter().all(|n| near(*n, [0.6, 0.0, 0.8])),
+            "the file's normals, turned to the winding's side: {normals:?}"
+        );
         // STL facet normals are not trusted, even non-zero ones: a triangle
         // wound towards +x with a stale facet normal along +z.
         let p = dir.join("stale.stl");
