@@ -1136,6 +1136,24 @@ fn cli_run_with_a_missing_mesh_fails_only_when_it_renders() {
         assert!(stderr.contains(want), "{want} not in: {stderr}");
     }
     assert!(!rendered.exists(), "an output folder for a refused run");
+    // `reproduce` renders its video at the end: it refuses before its runs.
+    let reproduced = dir.join("reproduce");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_adpsim"))
+        .args(["reproduce", "--set", &urdf, "--out"])
+        .arg(&reproduced)
+        .env_remove("XDG_RUNTIME_DIR")
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{stderr}");
+    assert!(
+        stderr.contains("package://adpsim_no_such_package/meshes/link2.stl"),
+        "{stderr}"
+    );
+    assert!(
+        !reproduced.exists(),
+        "an output folder for a refused reproduction"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -16,7 +16,11 @@
 //!   model) and a text overlay — rendered for a
 //!   [`FrameState`] into an [`image::RgbaImage`]. The markers, the arrow
 //!   and a dot at the end-effector point are drawn over the arm, never
-//!   hidden in it.
+//!   hidden in it. URDF `<mesh>` visuals (STL, OBJ, COLLADA) are read with
+//!   the `mesh-loader` crate; one whose file cannot be found or read is an
+//!   error naming the link, the filename and every place looked
+//!   ([`RenderError::MeshNotFound`], [`RenderError::MeshRead`];
+//!   [`Renderer::check`] says so without a device).
 //! - The frame ([`frame_layout`]): the full view and, beside it, an inset
 //!   looking down on the end effector and following it (the contact in
 //!   millimetres, the surface's face at rest marked); given the run's
