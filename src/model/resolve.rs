@@ -37,13 +37,7 @@ impl PackagePaths {
     /// Windows; empty entries skipped) and `extra` folders.
     pub fn new(ros_package_path: Option<&str>, extra: Vec<PathBuf>) -> Self {
         Self {
-            ros_package_path: ros_package_path
-                .map(|v| {
-                    std::env::split_paths(v)
-                        .filter(|p| !p.as_os_str().is_empty())
-                        .collect()
-                })
-                .unwrap_or_default(),
+            ros_package_path: ros_package_path.map(split).unwrap_or_default(),
             extra: extra
                 .into_iter()
                 .filter(|p| !p.as_os_str().is_empty())
@@ -53,8 +47,11 @@ impl PackagePaths {
 
     /// From this process's `ROS_PACKAGE_PATH` (unset: none) and `extra`.
     pub fn from_env(extra: Vec<PathBuf>) -> Self {
-        let ros = std::env::var_os("ROS_PACKAGE_PATH");
-        Self::new(ros.as_ref().and_then(|v| v.to_str()), extra)
+        let mut paths = Self::new(None, extra);
+        if let Some(v) = std::env::var_os("ROS_PACKAGE_PATH") {
+            paths.ros_package_path = split(&v);
+        }
+        paths
     }
 
     /// The file `filename` (a URDF `<mesh filename>`) names, for a URDF in
@@ -149,6 +146,13 @@ impl fmt::Display for Looked {
             Looked::NoFile { via, path } => write!(f, "{} ({via}): no such file", path.display()),
         }
     }
+}
+
+/// The folders of a `ROS_PACKAGE_PATH` value, empty entries left out.
+fn split(value: impl AsRef<std::ffi::OsStr>) -> Vec<PathBuf> {
+    std::env::split_paths(&value)
+        .filter(|p| !p.as_os_str().is_empty())
+        .collect()
 }
 
 /// Why a mesh filename names no file.
