@@ -135,7 +135,7 @@ impl fmt::Display for Looked {
                 package,
             } => write!(
                 f,
-                "{}: no folder named `{package}` (nor a package.xml naming it)",
+                "{} and the folders above it: none is named `{package}` or holds a package.xml naming it",
                 folder.display()
             ),
             Looked::NoPackage {
