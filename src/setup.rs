@@ -186,7 +186,28 @@ pub fn plant_config(s: &Scenario, model: &Model) -> PlantConfig {
         } else {
             Vec::new()
         },
+        link_collisions: s.robot.link_collisions,
     }
+}
+
+/// Each body's name for the reports: the links whose collision shapes it
+/// carries (`a+b`), or, with none, its joint's name.
+pub fn body_names(model: &Model) -> Vec<String> {
+    (0..model.dof())
+        .map(|b| {
+            let mut links: Vec<&str> = Vec::new();
+            for c in model.collisions.iter().filter(|c| c.body == Some(b)) {
+                if !links.contains(&c.link.as_str()) {
+                    links.push(&c.link);
+                }
+            }
+            if links.is_empty() {
+                format!("body of joint `{}`", model.joints[b].name)
+            } else {
+                links.join("+")
+            }
+        })
+        .collect()
 }
 
 /// Build the plant of the given kind, wrapped in the sensor and actuator
@@ -423,6 +444,7 @@ impl Setup {
             surface: s.surface.enabled,
             hold: s.controller.target == TargetKind::Hold
                 && s.controller.kind != ControllerKind::OpenLoop,
+            body_names: body_names(model),
         };
         Ok(Setup {
             model: model.clone(),

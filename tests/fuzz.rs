@@ -211,6 +211,7 @@ fn exercise_urdf(text: &str) -> Result<(), String> {
             q0: vec![0.0; n],
             qd0: vec![0.0; n],
             joint_friction: Vec::new(),
+            link_collisions: false,
         };
         let plants: Vec<Box<dyn Plant>> = [
             AnalyticPlant::new(model.clone(), cfg.clone(), AnalyticConfig::default())

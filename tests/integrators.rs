@@ -52,6 +52,7 @@ fn integrate(
         q0: s.robot.q0.clone(),
         qd0: qd0.to_vec(),
         joint_friction: Vec::new(),
+        link_collisions: false,
     };
     let mut plant = AnalyticPlant::new(
         model.clone(),

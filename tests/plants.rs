@@ -303,6 +303,7 @@ fn out_of_range_plant_settings_are_refused_with_their_key() {
         q0: s.robot.q0.clone(),
         qd0: vec![0.0; 2],
         joint_friction: Vec::new(),
+        link_collisions: false,
     };
     let key = |e: PlantError| match e {
         PlantError::Setting(e) => e.key,

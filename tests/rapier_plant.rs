@@ -30,6 +30,7 @@ fn config(model: &Model, q0: &[f64], qd0: &[f64], surface: Option<Surface>) -> P
         q0: q0.to_vec(),
         qd0: qd0.to_vec(),
         joint_friction: Vec::new(),
+        link_collisions: false,
     }
 }
 

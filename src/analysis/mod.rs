@@ -15,7 +15,7 @@ pub use compare::{joint_difference, JointDifference};
 pub use envelope::{plot_envelope, COST9, FORCE_NORM};
 pub use learning::{interval_data, LearnedGain};
 pub use summary::{
-    cost9, cost9_running, summarise, Summariser, Summary, SummaryParams, TaskOutcome,
+    cost9, cost9_running, summarise, LinkContact, Summariser, Summary, SummaryParams, TaskOutcome,
     SATURATION_WARNING, STEADY_WINDOW_S,
 };
 

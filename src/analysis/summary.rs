@@ -45,6 +45,22 @@ pub struct SummaryParams {
     /// Whether the controller holds a pose (`controller.target = "hold"`):
     /// the summary then reports the joint error against it.
     pub hold: bool,
+    /// Names of the bodies, n (the links whose collision shapes each body
+    /// carries), for [`LinkContact::links`]; only read when the record
+    /// has a `link_contact` column.
+    pub body_names: Vec<String>,
+}
+
+/// Link shapes touching the surface (`robot.link_collisions`): when, how
+/// long, which.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct LinkContact {
+    /// First time a link shape touched the surface, s; absent if none did.
+    pub onset_s: Option<f64>,
+    /// Time with at least one link shape touching, s (rows × control period).
+    pub duration_s: f64,
+    /// The bodies that touched, in body order (their links' names).
+    pub links: Vec<String>,
 }
 
 /// Cost (9), `∫ (Q_E1 (x − x_d)² + R_E F²) dt`, by the rectangle rule over
@@ -145,6 +161,10 @@ pub struct Summary {
     /// Holding a pose: `q_i − q_r,i` at the end, per joint.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub hold_error_final: Option<Vec<f64>>,
+    /// Link shapes touching the surface; present with
+    /// `robot.link_collisions` on.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub link_contact: Option<LinkContact>,
     /// `∫ (Q_E1 (x − x_d)² + R_E F²) dt` over the run, eq. (9).
     pub cost_admittance: f64,
     /// `∫ (ψ(s) + U(τ)) dt` over the run, eq. (19); absent for controllers
@@ -251,6 +271,8 @@ struct Columns {
     critic: Option<[usize; 2]>,
     /// `q{i}`, `q_r{i}` per joint, when holding a pose.
     hold: Option<Vec<(usize, usize)>>,
+    /// `link_contact`, with link collisions on.
+    link_contact: Option<usize>,
 }
 
 /// The summary computed online as the rows arrive (a [`RowSink`]): running
@@ -293,6 +315,9 @@ pub struct Summariser {
     /// Weight rows `[t, ŵ…]` of the last second, the front being the latest
     /// row at least 1 s before the newest (or the first row).
     log_recent: std::collections::VecDeque<Vec<f64>>,
+    /// Link contacts: the bodies seen touching (mask), the first time, the
+    /// rows with any.
+    links: (u64, Option<f64>, usize),
 }
 
 impl Summariser {
@@ -326,6 +351,7 @@ impl Summariser {
             hold: (vec![0.0; n], vec![0.0; n], vec![0.0; n]),
             log_width: 0,
             log_recent: std::collections::VecDeque::new(),
+            links: (0, None, 0),
         }
     }
 
@@ -374,6 +400,9 @@ impl Summariser {
                 } else {
                     None
                 },
+                link_contact: has("link_contact")
+                    .then(|| find("link_contact"))
+                    .transpose()?,
             })
         })();
     }
@@ -456,6 +485,14 @@ impl Summariser {
                 sum[j] += e * e;
                 max[j] = max[j].max(e.abs());
                 last[j] = e;
+            }
+        }
+        if let Some(k) = c.link_contact {
+            let mask = row[k];
+            if mask.is_finite() && mask > 0.0 {
+                self.links.0 |= mask as u64;
+                self.links.1.get_or_insert(t);
+                self.links.2 += 1;
             }
         }
         self.rows += 1;
@@ -562,6 +599,19 @@ impl Summariser {
             }),
             hold_error_max: c.hold.as_ref().map(|_| self.hold.1.clone()),
             hold_error_final: c.hold.as_ref().map(|_| self.hold.2.clone()),
+            link_contact: c.link_contact.map(|_| LinkContact {
+                onset_s: self.links.1,
+                duration_s: self.links.2 as f64 * dt,
+                links: (0..64)
+                    .filter(|b| self.links.0 & (1u64 << b) != 0)
+                    .map(|b| {
+                        p.body_names
+                            .get(b)
+                            .cloned()
+                            .unwrap_or_else(|| format!("body {b}"))
+                    })
+                    .collect(),
+            }),
             cost_admittance: self.cost9,
             cost_critic,
             ke: p.ke,

@@ -295,7 +295,11 @@ fn dispatch(cli: Cli) -> Result<ExitCode, AppError> {
             print!("{}", run::describe(&summary));
             println!("  wrote {}", out.display());
             let task_failed = !summary.task.succeeded()
-                || summary.saturated_fraction > crate::analysis::SATURATION_WARNING;
+                || summary.saturated_fraction > crate::analysis::SATURATION_WARNING
+                || summary
+                    .link_contact
+                    .as_ref()
+                    .is_some_and(|l| l.onset_s.is_some());
             Ok(if summary.completed && strict && task_failed {
                 ExitCode::from(2)
             } else if summary.completed {

@@ -29,6 +29,7 @@ pub fn run(
     let gain = experiment::resolve_gain(s, kind, &model, cancel)?;
     let ctrl = setup::build_controller(s, &model, setup::Purpose::Task { k: gain.0 })?;
     let mut columns = crate::sim::base_signals(model.dof());
+    columns.extend(crate::sim::link_signals(s.robot.link_collisions));
     columns.extend(ctrl.signals());
     let written = crate::sim::TableLayout::new(&columns, &setup::constant_columns(&model));
     let (rows, bytes) = timeseries_size_estimate(s, written.keep.len());
@@ -177,6 +178,16 @@ pub fn describe(s: &Summary) -> String {
             String::new()
         }
     );
+    if let Some(l) = &s.link_contact {
+        o += &match l.onset_s {
+            Some(t) => format!(
+                "  LINKS TOUCHED the surface: {} (first at {t:.3} s, {:.3} s in all)\n",
+                l.links.join(", "),
+                l.duration_s
+            ),
+            None => "  no link shape touched the surface\n".into(),
+        };
+    }
     let law = s
         .predicted_penetration_m
         .map(|p| format!(" (law predicts {p:.5} m)"))

@@ -12,6 +12,7 @@
 //! Conventions: SI units throughout (m, kg, rad, N·m); all world-frame
 //! quantities are expressed in the URDF root link's frame, which is the world.
 
+mod collision;
 mod diagnose;
 mod dynamics;
 mod kinematics;
@@ -19,6 +20,7 @@ pub mod linalg;
 mod resolve;
 mod urdf;
 
+pub use collision::{link_shapes, Collision, CollisionError, Convex, LinkShape};
 pub use dynamics::{
     bias_torques, coriolis_matrix, crba, gravity_acts, gravity_torques, kinetic_energy,
     mass_matrix_from_jacobians, potential_energy, rnea,
@@ -219,6 +221,9 @@ pub struct Model {
     pub joints: Vec<Joint>,
     /// Every visual element of every link.
     pub visuals: Vec<Visual>,
+    /// Every `<collision>` element of every link, except the tip's contact
+    /// sphere (the end-effector ball, [`EndEffector::sphere_radius`]).
+    pub collisions: Vec<Collision>,
     /// The end-effector point.
     pub ee: EndEffector,
     /// Gravity, world frame, m/s². Default `(0, 0, −9.81)`.

@@ -1,7 +1,9 @@
 //! URDF → [`Model`]: parse with `urdf-rs`, check the chain, fold fixed joints.
 
 use super::resolve::Resolver;
-use super::{EndEffector, Geometry, Inertia, Joint, JointKind, LockedJoint, Model, Visual};
+use super::{
+    Collision, EndEffector, Geometry, Inertia, Joint, JointKind, LockedJoint, Model, Visual,
+};
 use nalgebra::{Isometry3, Matrix3, Translation3, Unit, UnitQuaternion, Vector3};
 use std::collections::HashMap;
 
@@ -274,10 +276,17 @@ fn joint_axis(j: &urdf_rs::Joint) -> Result<Unit<Vector3<f64>>, ModelError> {
     Ok(Unit::new_normalize(axis))
 }
 
-/// Add a link's visuals, posed in its body's frame.
-fn add_visuals(
+/// The visual and collision elements gathered so far.
+#[derive(Default)]
+struct Shapes {
+    visuals: Vec<Visual>,
+    collisions: Vec<Collision>,
+}
+
+/// Add a link's visuals and collision elements, posed in its body's frame.
+fn add_shapes(
     robot: &urdf_rs::Robot,
-    visuals: &mut Vec<Visual>,
+    shapes: &mut Shapes,
     link: &urdf_rs::Link,
     body: Option<usize>,
     link_in_body: &Isometry3<f64>,
@@ -297,13 +306,24 @@ fn add_visuals(
         let origin = finite_pose(&v.origin, || {
             format!("link `{}` <visual><origin>", link.name)
         })?;
-        visuals.push(Visual {
+        shapes.visuals.push(Visual {
             link: link.name.clone(),
             body,
             origin: link_in_body * origin,
             geometry: geometry(&v.geometry, resolver, &link.name)?,
             color: color.map(|c| c.clamp(0.0, 1.0) as f32),
             color_given: given.is_some(),
+        });
+    }
+    for c in &link.collision {
+        let origin = finite_pose(&c.origin, || {
+            format!("link `{}` <collision><origin>", link.name)
+        })?;
+        shapes.collisions.push(Collision {
+            link: link.name.clone(),
+            body,
+            origin: link_in_body * origin,
+            geometry: geometry(&c.geometry, resolver, &link.name)?,
         });
     }
     Ok(())
@@ -329,7 +349,7 @@ impl Branches<'_> {
         body: Option<usize>,
         link_in_body: &Isometry3<f64>,
         joints: &mut [Joint],
-        visuals: &mut Vec<Visual>,
+        shapes: &mut Shapes,
         locked: &mut Vec<LockedJoint>,
     ) -> Result<(), ModelError> {
         for j in self.children.get(link).into_iter().flatten() {
@@ -380,8 +400,8 @@ impl Branches<'_> {
             if let Some(b) = body {
                 joints[b].inertia = joints[b].inertia.combined(&inertia, &pose);
             }
-            add_visuals(self.robot, visuals, child, body, &pose, self.resolver)?;
-            self.fold_branches(child.name.as_str(), body, &pose, joints, visuals, locked)?;
+            add_shapes(self.robot, shapes, child, body, &pose, self.resolver)?;
+            self.fold_branches(child.name.as_str(), body, &pose, joints, shapes, locked)?;
         }
         Ok(())
     }
@@ -499,7 +519,7 @@ pub(super) fn build(
     // Walk the chain, folding fixed joints and locked branches into the
     // body they hang from.
     let mut joints: Vec<Joint> = Vec::new();
-    let mut visuals: Vec<Visual> = Vec::new();
+    let mut shapes = Shapes::default();
     let mut locked: Vec<LockedJoint> = Vec::new();
     // Pose of the current link frame in the current body frame (world if no body yet).
     let mut link_in_body = Isometry3::identity();
@@ -510,9 +530,9 @@ pub(super) fn build(
         on_path: &on_path,
         resolver,
     };
-    add_visuals(
+    add_shapes(
         &robot,
-        &mut visuals,
+        &mut shapes,
         links[root],
         None,
         &link_in_body,
@@ -526,7 +546,7 @@ pub(super) fn build(
         None,
         &link_in_body,
         &mut joints,
-        &mut visuals,
+        &mut shapes,
         &mut locked,
     )?;
     for j in &path {
@@ -602,13 +622,13 @@ pub(super) fn build(
             }
         }
         let body = joints.len().checked_sub(1);
-        add_visuals(&robot, &mut visuals, child, body, &link_in_body, resolver)?;
+        add_shapes(&robot, &mut shapes, child, body, &link_in_body, resolver)?;
         ctx.fold_branches(
             child.name.as_str(),
             body,
             &link_in_body,
             &mut joints,
-            &mut visuals,
+            &mut shapes,
             &mut locked,
         )?;
     }
@@ -616,17 +636,37 @@ pub(super) fn build(
         return Err(ModelError::NoMovingJoint);
     }
     let tip = links[tip_name.as_str()];
-    let sphere_radius = tip
+    let at_origin = |o: &urdf_rs::Pose| o.xyz.0.iter().all(|v| v.abs() < 1e-12);
+    let sphere = |g: &urdf_rs::Geometry| match g {
+        urdf_rs::Geometry::Sphere { radius } => Some(*radius),
+        _ => None,
+    };
+    // The tip's contact sphere: its first sphere about its origin, in a
+    // collision element or, failing that, a visual one.
+    let ball = tip
         .collision
         .iter()
-        .map(|c| (&c.geometry, &c.origin))
-        .chain(tip.visual.iter().map(|v| (&v.geometry, &v.origin)))
-        .find_map(|(g, o)| match g {
-            urdf_rs::Geometry::Sphere { radius } if o.xyz.0.iter().all(|v| v.abs() < 1e-12) => {
-                Some(*radius)
-            }
-            _ => None,
-        });
+        .position(|c| at_origin(&c.origin) && sphere(&c.geometry).is_some());
+    let sphere_radius = match ball {
+        Some(i) => sphere(&tip.collision[i].geometry),
+        None => tip
+            .visual
+            .iter()
+            .filter(|v| at_origin(&v.origin))
+            .find_map(|v| sphere(&v.geometry)),
+    };
+    if let Some(i) = ball {
+        // The end-effector ball is that element: it is not a link shape too.
+        let k = shapes
+            .collisions
+            .iter()
+            .enumerate()
+            .filter(|(_, c)| c.link == tip.name)
+            .nth(i)
+            .map(|(k, _)| k)
+            .expect("the tip's collision elements were gathered");
+        shapes.collisions.remove(k);
+    }
     Ok(Model {
         name: robot.name.clone(),
         root_link: root.to_string(),
@@ -639,7 +679,8 @@ pub(super) fn build(
             sphere_radius,
         },
         joints,
-        visuals,
+        visuals: shapes.visuals,
+        collisions: shapes.collisions,
         gravity: Vector3::new(0.0, 0.0, -9.81),
     })
 }

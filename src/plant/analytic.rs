@@ -8,7 +8,7 @@
 
 use super::{Actuator, Integrator, Observation, Plant, PlantConfig, PlantError, Surface};
 use crate::config::{check_count, InvalidSetting};
-use crate::model::{self, linalg, Data, Model};
+use crate::model::{self, linalg, Data, LinkShape, Model};
 use nalgebra::Vector3;
 use std::sync::Arc;
 
@@ -66,6 +66,8 @@ pub struct AnalyticPlant {
     rhs: Vec<f64>,
     /// Viscous damping per joint (URDF damping + joint friction), N·m·s/rad, n.
     damping: Vec<f64>,
+    /// The links' contact shapes; empty with link collisions off.
+    shapes: Vec<LinkShape>,
     obs: Observation,
     steps: u64,
 }
@@ -87,7 +89,17 @@ impl AnalyticPlant {
         let mut state = cfg.q0.clone();
         state.extend_from_slice(&cfg.qd0);
         let z = vec![0.0; 2 * n];
+        let shapes = if cfg.link_collisions {
+            model::link_shapes(&model).map_err(|e| PlantError::BadConfig {
+                key: "robot.link_collisions",
+                value: "true".into(),
+                expected: format!("collision shapes that can be read ({e})"),
+            })?
+        } else {
+            Vec::new()
+        };
         let mut plant = Self {
+            shapes,
             data: Data::new(&model),
             actuator: Actuator {
                 limit: cfg.torque_limit.clone(),
@@ -130,6 +142,79 @@ impl AnalyticPlant {
         self.obs.force = Vector3::new(f, 0.0, 0.0);
         self.obs.contact = contact;
         self.obs.surface_x = sx;
+        self.obs.link_contacts = if self.cfg.link_collisions {
+            let links = LinkContact {
+                model: &self.model,
+                surface: self.cfg.surface.as_ref(),
+                shapes: &self.shapes,
+                face: self.face(),
+            };
+            // The law needs FK at this state, which `ee_velocity` has done.
+            self.rhs.fill(0.0);
+            Some(links.add_forces(&self.data, qd, &mut self.rhs))
+        } else {
+            None
+        };
+    }
+
+    /// x of the surface face the links touch: `x0 − r`, where the ball of
+    /// radius `r` about the end-effector point touches it (law (48) begins
+    /// there), m.
+    fn face(&self) -> f64 {
+        let r = self.model.ee.sphere_radius.unwrap_or(0.0);
+        self.cfg
+            .surface
+            .as_ref()
+            .map_or(f64::INFINITY, |s| s.x0 - r)
+    }
+}
+
+/// Law (48) acting on the links' contact shapes, each at its deepest point
+/// into the surface face (its support point along −x).
+struct LinkContact<'a> {
+    model: &'a Model,
+    surface: Option<&'a Surface>,
+    shapes: &'a [LinkShape],
+    /// x of the face, m.
+    face: f64,
+}
+
+impl LinkContact<'_> {
+    /// Add each touching shape's generalised force `J_pᵀ F x̂` to `rhs` (n)
+    /// at the state whose forward kinematics `data` holds, with rates `qd`;
+    /// return the touching bodies as a bit mask (see
+    /// [`Observation::link_contacts`]).
+    fn add_forces(&self, data: &Data, qd: &[f64], rhs: &mut [f64]) -> u64 {
+        let Some(s) = self.surface else { return 0 };
+        let mut mask = 0u64;
+        for shape in self.shapes {
+            let b = shape.body;
+            let pose = data.body_pose[b] * shape.origin;
+            let p = shape.shape.support_point(&pose, &-Vector3::x()).coords;
+            let depth = p.x - self.face;
+            // The plate's face is finite (as on Rapier); a point beside it
+            // touches nothing.
+            if depth > 0.0 || p.y.abs() > Surface::HALF_WIDTH || p.z.abs() > Surface::HALF_HEIGHT {
+                continue;
+            }
+            // Serial chain: body b is moved by joints 0..=b. Column i of the
+            // point's Jacobian: z_i × (p − o_i) about an axis, z_i along one.
+            let column = |i: usize| {
+                let z = data.joint_axis[i];
+                if self.model.joints[i].kind.slides() {
+                    z
+                } else {
+                    z.cross(&(p - data.joint_origin[i]))
+                }
+            };
+            let xdot: f64 = (0..=b).map(|i| column(i).x * qd[i]).sum();
+            let f = (-s.damping * xdot - s.stiffness * depth).max(0.0);
+            for (i, r) in rhs.iter_mut().enumerate().take(b + 1) {
+                *r += column(i).x * f;
+            }
+            mask |= super::link_contact_bit(b);
+        }
+        mask
     }
 }
 
@@ -138,7 +223,7 @@ impl AnalyticPlant {
 fn derivative(
     model: &Model,
     data: &mut Data,
-    surface: Option<&Surface>,
+    links: &LinkContact<'_>,
     damping: &[f64],
     tau: &[f64],
     y: &[f64],
@@ -149,7 +234,7 @@ fn derivative(
     let (q, qd) = y.split_at(n);
     // External force along +x through the point Jacobian's first row.
     model::forward_kinematics(model, data, q);
-    let fx = match surface {
+    let fx = match links.surface {
         Some(s) => {
             model::jacobian_after_fk(model, data);
             let xdot: f64 = (0..n).map(|i| data.jacobian[(0, i)] * qd[i]).sum();
@@ -163,6 +248,9 @@ fn derivative(
         }
     } else {
         rhs.fill(0.0);
+    }
+    if !links.shapes.is_empty() {
+        links.add_forces(data, qd, rhs);
     }
     // Bias C q̇ + G by RNEA with q̈ = 0.
     model::rnea_after_fk(model, data, Some(qd), None, model.gravity);
@@ -198,14 +286,19 @@ impl Plant for AnalyticPlant {
     fn step(&mut self, tau_cmd: &[f64]) -> Result<(), PlantError> {
         self.actuator.saturate(tau_cmd, &mut self.tau);
         let h = self.cfg.control_period / self.acfg.substeps as f64;
-        let surface = self.cfg.surface.as_ref();
         let m = &*self.model;
+        let links = LinkContact {
+            model: m,
+            surface: self.cfg.surface.as_ref(),
+            shapes: &self.shapes,
+            face: self.face(),
+        };
         let tableau = self.acfg.integrator.tableau();
         for _ in 0..self.acfg.substeps {
             let (data, rhs, damping, tau) =
                 (&mut self.data, &mut self.rhs, &self.damping, &self.tau);
             let ok = tableau.step(h, &mut self.state, &mut self.k, &mut self.stage, |y, dy| {
-                derivative(m, data, surface, damping, tau, y, rhs, dy)
+                derivative(m, data, &links, damping, tau, y, rhs, dy)
             });
             if !ok || self.state.iter().any(|v| !v.is_finite()) {
                 return Err(PlantError::Diverged {

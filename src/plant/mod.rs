@@ -53,6 +53,13 @@ impl Default for Surface {
 }
 
 impl Surface {
+    /// Half the face's extent along y, m: the plate spans `y ∈ [−1.5, 1.5]`.
+    /// The end-effector law (48) ignores it; link shapes beside the face
+    /// touch nothing.
+    pub const HALF_WIDTH: f64 = 1.5;
+    /// Half the face's extent along z, m: the plate spans `z ∈ [−0.2, 0.2]`.
+    pub const HALF_HEIGHT: f64 = 0.2;
+
     /// Range checks (keys `x0`, `stiffness`, `damping`).
     pub fn validate(&self) -> Result<(), crate::config::InvalidSetting> {
         use crate::config::check;
@@ -90,6 +97,10 @@ pub struct Observation {
     pub contact: bool,
     /// Current x of the surface face (the plate moves on Rapier), m.
     pub surface_x: f64,
+    /// With link collisions on: the bodies whose link shapes touched the
+    /// surface at the end of the last period, bit `b` for body `b` (joint
+    /// `b`'s; see [`link_contact_bit`]); `None` with link collisions off.
+    pub link_contacts: Option<u64>,
 }
 
 impl Observation {
@@ -104,8 +115,16 @@ impl Observation {
             force: Vector3::zeros(),
             contact: false,
             surface_x: 0.0,
+            link_contacts: None,
         }
     }
+}
+
+/// The bit of body `b` in [`Observation::link_contacts`]: `1 << b`, with
+/// bodies from 52 on sharing bit 52 so that the mask is exact as a float
+/// column.
+pub fn link_contact_bit(b: usize) -> u64 {
+    1u64 << b.min(52)
 }
 
 /// The actuator: clamps each commanded torque to `[−A_i, A_i]` (paper eq. 1).
@@ -142,6 +161,10 @@ pub struct PlantConfig {
     /// `<dynamics damping>`, N·m·s/rad, n ≥ 0 each; empty (the default)
     /// means none.
     pub joint_friction: Vec<f64>,
+    /// Whether the links' collision shapes ([`crate::model::link_shapes`])
+    /// touch the surface too, besides the end-effector ball (default
+    /// `false`).
+    pub link_collisions: bool,
 }
 
 /// Errors from building or stepping a plant.

@@ -36,6 +36,12 @@ pub struct RobotSection {
     /// the folders above the URDF file. Relative to the working directory.
     /// Only rendering needs the meshes. Default `[]`.
     pub package_paths: Vec<String>,
+    /// Whether every link also touches the surface through its URDF
+    /// `<collision>` shapes (primitives as they are, meshes as their convex
+    /// hulls), besides the end-effector ball. The run reports each link
+    /// contact (the `link_contact` column, `summary.json`'s `link_contact`).
+    /// Default `false`: only the ball touches.
+    pub link_collisions: bool,
 }
 
 impl Default for RobotSection {
@@ -48,6 +54,7 @@ impl Default for RobotSection {
             tip: None,
             gravity: [0.0, 0.0, -9.81],
             package_paths: Vec::new(),
+            link_collisions: false,
         }
     }
 }

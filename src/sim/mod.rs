@@ -137,6 +137,21 @@ pub fn base_signals(n: usize) -> Vec<Signal> {
     v
 }
 
+/// The signals the runner records after [`base_signals`] when the plant
+/// observes them: `link_contact` with link collisions on
+/// ([`Observation::link_contacts`](crate::plant::Observation::link_contacts)).
+pub fn link_signals(link_collisions: bool) -> Vec<Signal> {
+    if link_collisions {
+        vec![Signal::new(
+            "link_contact",
+            "1",
+            "bodies whose link shapes touch the surface, bit b for joint b's body (0: none)",
+        )]
+    } else {
+        Vec::new()
+    }
+}
+
 /// Drive `plant` with `controller` for `opts.duration` seconds.
 ///
 /// Stops early, with `completed = false` and a `stop_reason` naming the
@@ -162,6 +177,8 @@ pub fn run_with_sink(
     let steps = (opts.duration / dt).round().max(0.0) as u64;
     let log_every = opts.log_every.max(1) as u64;
     let mut columns = base_signals(n);
+    let links = plant.observation().link_contacts.is_some();
+    columns.extend(link_signals(links));
     let base = columns.len();
     columns.extend(controller.signals());
     let names: Vec<String> = columns.iter().map(|s| s.name.clone()).collect();
@@ -217,6 +234,9 @@ pub fn run_with_sink(
             row[o + 6..o + 9].copy_from_slice(obs.force.as_slice());
             row[o + 9] = if obs.contact { 1.0 } else { 0.0 };
             row[o + 10] = obs.surface_x;
+            if links {
+                row[o + 11] = obs.link_contacts.unwrap_or(0) as f64;
+            }
             controller.write_signals(&mut row[base..]);
         }
         if let Err(e) = plant.step(&tau) {

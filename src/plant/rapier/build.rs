@@ -5,8 +5,8 @@
 //! the order of insertion into the world, which Rapier's results depend on.
 
 use super::convert::{mass_properties, to_pose, to_vec};
-use super::{Plate, RapierConfig, RapierPlant, EE_GROUP, PLATE_GROUP};
-use crate::model::Model;
+use super::{Plate, RapierConfig, RapierPlant, EE_GROUP, LINK_GROUP, PLATE_GROUP};
+use crate::model::{self, Convex, LinkShape, Model};
 use crate::plant::{Actuator, Observation, PlantConfig, PlantError, Surface};
 use nalgebra::{Isometry3, UnitQuaternion};
 use rapier3d_f64::dynamics::{GenericJointBuilder, RigidBodyVelocity};
@@ -20,10 +20,6 @@ use std::sync::Arc;
 
 /// Plate thickness along x, m.
 const PLATE_THICKNESS: f64 = 0.02;
-/// Plate half-extent along y, m.
-const PLATE_HALF_Y: f64 = 1.5;
-/// Plate half-extent along z, m.
-const PLATE_HALF_Z: f64 = 0.2;
 /// Ball radius when there is no surface: the ball touches nothing then, so
 /// any small radius will do, m.
 const FREE_SPACE_RADIUS: f64 = 0.01;
@@ -64,6 +60,11 @@ impl RapierPlant {
         let mut world = physics_world(&model, &cfg, &rcfg);
         let arm = build_arm(&mut world, &model, &cfg.q0)?;
         let ee_collider = attach_ball(&mut world, &model, arm.bodies[model.ee.body], ee_radius);
+        let link_colliders = if cfg.link_collisions {
+            attach_link_shapes(&mut world, &model, &arm.bodies)?
+        } else {
+            Vec::new()
+        };
         let plate = cfg
             .surface
             .as_ref()
@@ -89,6 +90,7 @@ impl RapierPlant {
             bodies: arm.bodies,
             links: arm.links,
             ee_collider,
+            link_colliders,
             ee_radius,
             plate,
             substeps: rcfg.substeps,
@@ -272,6 +274,83 @@ fn attach_ball(
     )
 }
 
+/// The links' contact shapes ([`model::link_shapes`]) as colliders on
+/// their bodies: density 0, frictionless, no bounce, meeting only the plate.
+/// Returns each collider with its body index.
+fn attach_link_shapes(
+    world: &mut PhysicsWorld,
+    model: &Model,
+    bodies: &[RigidBodyHandle],
+) -> Result<Vec<(ColliderHandle, usize)>, PlantError> {
+    let shapes = model::link_shapes(model).map_err(|e| {
+        bad(
+            "robot.link_collisions",
+            "true".into(),
+            &format!("collision shapes that can be read ({e})"),
+        )
+    })?;
+    let mut out = Vec::with_capacity(shapes.len());
+    for shape in &shapes {
+        let builder = link_collider(shape)?
+            .density(0.0)
+            .friction(0.0)
+            .restitution(0.0)
+            .collision_groups(only_with(LINK_GROUP, PLATE_GROUP))
+            .solver_groups(only_with(LINK_GROUP, PLATE_GROUP));
+        let handle =
+            world
+                .colliders
+                .insert_with_parent(builder, bodies[shape.body], &mut world.bodies);
+        out.push((handle, shape.body));
+    }
+    Ok(out)
+}
+
+/// One link shape as a collider posed in its body's frame. URDF cylinders
+/// run along z, Rapier's along y: they are turned a quarter about x.
+fn link_collider(shape: &LinkShape) -> Result<ColliderBuilder, PlantError> {
+    let pose = to_pose(&shape.origin);
+    Ok(match &shape.shape {
+        Convex::Sphere { radius } => ColliderBuilder::ball(*radius).position(pose),
+        Convex::Box { half } => ColliderBuilder::cuboid(half.x, half.y, half.z).position(pose),
+        Convex::Cylinder {
+            radius,
+            half_length,
+        } => ColliderBuilder::cylinder(*half_length, *radius).position(
+            pose * Pose::from_rotation(Rotation::from_rotation_x(std::f64::consts::FRAC_PI_2)),
+        ),
+        Convex::Capsule {
+            radius,
+            half_length,
+        } => ColliderBuilder::capsule_z(*half_length, *radius).position(pose),
+        Convex::Hull { points } => {
+            let pts: Vec<Vector> = points.iter().map(|p| to_vec(&p.coords)).collect();
+            ColliderBuilder::convex_hull(&pts)
+                .ok_or_else(|| {
+                    bad(
+                        "robot.link_collisions",
+                        "true".into(),
+                        &format!(
+                            "link `{}`: a collision mesh with a convex hull (its vertices are \
+                             flat or too few)",
+                            shape.link
+                        ),
+                    )
+                })?
+                .position(pose)
+        }
+        // A new convex form must be taught to this plant.
+        #[allow(unreachable_patterns)]
+        other => {
+            return Err(bad(
+                "robot.link_collisions",
+                format!("{other:?}"),
+                "a shape the Rapier plant knows",
+            ))
+        }
+    })
+}
+
 /// The plate: a box of mass `mass` whose +x face rests at `x0 − r`, on a
 /// prismatic joint along x to a fixed ground body, held at rest by a
 /// force-based position motor with stiffness `G_E` and damping `C_E` (none
@@ -280,7 +359,11 @@ fn build_plate(world: &mut PhysicsWorld, s: &Surface, r: f64, mass: f64) -> Plat
     let face_rest = s.x0 - r;
     let centre_rest = face_rest - 0.5 * PLATE_THICKNESS;
     let ground = world.bodies.insert(RigidBodyBuilder::fixed());
-    let (hx, hy, hz) = (0.5 * PLATE_THICKNESS, PLATE_HALF_Y, PLATE_HALF_Z);
+    let (hx, hy, hz) = (
+        0.5 * PLATE_THICKNESS,
+        Surface::HALF_WIDTH,
+        Surface::HALF_HEIGHT,
+    );
     let box_inertia = Vector::new(
         mass / 3.0 * (hy * hy + hz * hz),
         mass / 3.0 * (hx * hx + hz * hz),
@@ -310,8 +393,8 @@ fn build_plate(world: &mut PhysicsWorld, s: &Surface, r: f64, mass: f64) -> Plat
             .density(0.0)
             .friction(0.0)
             .restitution(0.0)
-            .collision_groups(only_with(PLATE_GROUP, EE_GROUP))
-            .solver_groups(only_with(PLATE_GROUP, EE_GROUP)),
+            .collision_groups(only_with(PLATE_GROUP, EE_GROUP | LINK_GROUP))
+            .solver_groups(only_with(PLATE_GROUP, EE_GROUP | LINK_GROUP)),
         body,
         &mut world.bodies,
     );

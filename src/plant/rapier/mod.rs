@@ -139,6 +139,8 @@ impl RapierConfig {
 const EE_GROUP: Group = Group::GROUP_1;
 /// Collision group of the plate.
 const PLATE_GROUP: Group = Group::GROUP_2;
+/// Collision group of the links' own shapes (`robot.link_collisions`).
+const LINK_GROUP: Group = Group::GROUP_3;
 
 /// The plate, when the scene has a surface.
 struct Plate {
@@ -190,6 +192,9 @@ pub struct RapierPlant {
     /// Multibody link id of each joint's body, n.
     links: Vec<usize>,
     ee_collider: ColliderHandle,
+    /// The links' contact shapes with their body index; empty with link
+    /// collisions off.
+    link_colliders: Vec<(ColliderHandle, usize)>,
     ee_radius: f64,
     plate: Option<Plate>,
     substeps: usize,

@@ -58,6 +58,21 @@ impl RapierPlant {
         }
     }
 
+    /// The bodies whose link shapes the contact solver pushed in the last
+    /// physics step, as a bit mask (see
+    /// [`Observation::link_contacts`](crate::plant::Observation::link_contacts)).
+    fn link_contacts(&self) -> u64 {
+        let Some(pl) = &self.plate else { return 0 };
+        let np = &self.world.narrow_phase;
+        self.link_colliders
+            .iter()
+            .filter(|(c, _)| {
+                np.contact_pair(*c, pl.collider)
+                    .is_some_and(|pair| pair.total_impulse() != Vector::ZERO)
+            })
+            .fold(0u64, |m, (_, b)| m | crate::plant::link_contact_bit(*b))
+    }
+
     /// Refresh the observation from the multibody and the plate, with the
     /// period's average contact `force` (N) and `contact` flag.
     pub(super) fn update_observation(&mut self, force: Vector, contact: bool) {
@@ -96,6 +111,7 @@ impl RapierPlant {
         self.obs.ee_velocity = to_na(lin + ang.cross(p - com));
         self.obs.force = to_na(force);
         self.obs.contact = contact;
+        self.obs.link_contacts = self.cfg.link_collisions.then(|| self.link_contacts());
         self.obs.surface_x = match self.plate_face() {
             Some(face) => face + self.ee_radius,
             None => f64::INFINITY,
