@@ -841,3 +841,76 @@ fn regression_inspect_gives_a_slide_no_angular_jacobian() {
         }
     }
 }
+
+#[test]
+fn a_link_touching_the_surface_is_reported() {
+    // arm7 holding its ready pose with the wall's face at x = 0.07 m: on
+    // the analytic plant the surface is the half-space x ≤ 0.07 m, which
+    // the first link's column (radius 6 cm about the z axis) and the links
+    // above it, up to link5 (bodies 0–4), reach into; the hand's links, out
+    // at x ≈ 0.3 m, do not.
+    let dir = tmp("elbow");
+    let out = adpsim()
+        .args([
+            "run",
+            "scenarios/arm7_hold.toml",
+            "--plant",
+            "analytic",
+            "--set",
+            "timing.duration=0.05",
+            "--set",
+            "surface.enabled=true",
+            "--set",
+            "surface.x0=0.08",
+            "--set",
+            "robot.link_collisions=true",
+            "--out",
+        ])
+        .arg(&dir)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{text}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(text.contains("LINKS TOUCHED the surface: link1"), "{text}");
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("summary.json")).unwrap()).unwrap();
+    let lc = &summary["link_contact"];
+    assert_eq!(lc["onset_s"], 0.0, "{summary}");
+    assert_eq!(lc["links"][0], "link1", "{summary}");
+    let csv = std::fs::read_to_string(dir.join("timeseries.csv")).unwrap();
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let k = header.iter().position(|c| *c == "link_contact").unwrap();
+    let first: Vec<&str> = csv.lines().nth(1).unwrap().split(',').collect();
+    assert_eq!(
+        first[k],
+        "31",
+        "bodies 0–4: {}",
+        csv.lines().nth(1).unwrap()
+    );
+    // Without link collisions: no column, no report.
+    let dir = tmp("no-links");
+    let out = adpsim()
+        .args([
+            "run",
+            "--plant",
+            "analytic",
+            "--set",
+            "timing.duration=0.05",
+            "--out",
+        ])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0));
+    let summary: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("summary.json")).unwrap()).unwrap();
+    assert!(summary.get("link_contact").is_none(), "{summary}");
+    let csv = std::fs::read_to_string(dir.join("timeseries.csv")).unwrap();
+    assert!(!csv.lines().next().unwrap().contains("link_contact"));
+}

@@ -3,7 +3,7 @@
 
 use adpsim::scenario::Scenario;
 use adpsim::setup::{self, Purpose};
-use adpsim::sim::{base_signals, column_label};
+use adpsim::sim::{base_signals, column_label, link_signals};
 
 /// `| label | unit | meaning |` for every written column of every controller.
 fn column_rows() -> Vec<String> {
@@ -14,6 +14,7 @@ fn column_rows() -> Vec<String> {
         let k = setup::optimal_gain(&s).unwrap();
         let mut ctrl = setup::build_controller(&s, &model, Purpose::Task { k }).unwrap();
         let mut cols = base_signals(model.dof());
+        cols.extend(link_signals(true));
         cols.extend(ctrl.as_controller().signals());
         let omit = setup::constant_columns(&model);
         for c in cols.iter().filter(|c| !omit.contains(&c.name)) {

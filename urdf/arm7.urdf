@@ -2,7 +2,8 @@
 <!--
   arm7: a 7-joint arm with the kinematics and identified dynamics of the
   Franka Emika Panda, a gripper (hand + two prismatic fingers) and a fixed
-  `tool` frame (the gripper's TCP). Primitive shapes only (no meshes).
+  `tool` frame (the gripper's TCP). Primitive shapes only (no meshes); each visual is also a
+  <collision> element (robot.link_collisions).
   Load it with the tip `tool` (robot.tip = "tool", or inspect's tip
   option): the fingers
   are then locked at 0 and their mass rides on joint 7's body.
@@ -67,11 +68,19 @@
       <geometry><cylinder radius="0.09" length="0.1"/></geometry>
       <material name="white"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0.05" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.09" length="0.1"/></geometry>
+    </collision>
     <visual>
       <origin xyz="-0.08 0 0.05" rpy="0 0 0"/>
       <geometry><box size="0.12 0.14 0.1"/></geometry>
       <material name="white"/>
     </visual>
+    <collision>
+      <origin xyz="-0.08 0 0.05" rpy="0 0 0"/>
+      <geometry><box size="0.12 0.14 0.1"/></geometry>
+    </collision>
   </link>
 
   <joint name="joint1" type="revolute">
@@ -92,11 +101,19 @@
       <geometry><cylinder radius="0.06" length="0.233"/></geometry>
       <material name="white"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 -0.1665" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.06" length="0.233"/></geometry>
+    </collision>
     <visual>
       <origin xyz="0 0 0" rpy="1.5707963267948966 0 0"/>
       <geometry><cylinder radius="0.06" length="0.12"/></geometry>
       <material name="grey"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="1.5707963267948966 0 0"/>
+      <geometry><cylinder radius="0.06" length="0.12"/></geometry>
+    </collision>
   </link>
 
   <joint name="joint2" type="revolute">
@@ -117,6 +134,10 @@
       <geometry><cylinder radius="0.06" length="0.2"/></geometry>
       <material name="white"/>
     </visual>
+    <collision>
+      <origin xyz="0 -0.12 0" rpy="1.5707963267948966 0 0"/>
+      <geometry><cylinder radius="0.06" length="0.2"/></geometry>
+    </collision>
   </link>
 
   <joint name="joint3" type="revolute">
@@ -137,11 +158,19 @@
       <geometry><cylinder radius="0.06" length="0.116"/></geometry>
       <material name="white"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 -0.058" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.06" length="0.116"/></geometry>
+    </collision>
     <visual>
       <origin xyz="0.04 0 0" rpy="0 0 0"/>
       <geometry><box size="0.09 0.1 0.1"/></geometry>
       <material name="white"/>
     </visual>
+    <collision>
+      <origin xyz="0.04 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.09 0.1 0.1"/></geometry>
+    </collision>
   </link>
 
   <joint name="joint4" type="revolute">
@@ -162,11 +191,19 @@
       <geometry><cylinder radius="0.06" length="0.12"/></geometry>
       <material name="grey"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.06" length="0.12"/></geometry>
+    </collision>
     <visual>
       <origin xyz="-0.04 0.07 0" rpy="0 0 0"/>
       <geometry><box size="0.1 0.14 0.1"/></geometry>
       <material name="white"/>
     </visual>
+    <collision>
+      <origin xyz="-0.04 0.07 0" rpy="0 0 0"/>
+      <geometry><box size="0.1 0.14 0.1"/></geometry>
+    </collision>
   </link>
 
   <joint name="joint5" type="revolute">
@@ -187,16 +224,28 @@
       <geometry><cylinder radius="0.06" length="0.15"/></geometry>
       <material name="white"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 -0.25" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.06" length="0.15"/></geometry>
+    </collision>
     <visual>
       <origin xyz="0 0.07 -0.12" rpy="0 0 0"/>
       <geometry><cylinder radius="0.03" length="0.18"/></geometry>
       <material name="white"/>
     </visual>
+    <collision>
+      <origin xyz="0 0.07 -0.12" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.03" length="0.18"/></geometry>
+    </collision>
     <visual>
       <origin xyz="0 0 0" rpy="1.5707963267948966 0 0"/>
       <geometry><cylinder radius="0.05" length="0.1"/></geometry>
       <material name="grey"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0" rpy="1.5707963267948966 0 0"/>
+      <geometry><cylinder radius="0.05" length="0.1"/></geometry>
+    </collision>
   </link>
 
   <joint name="joint6" type="revolute">
@@ -217,11 +266,19 @@
       <geometry><cylinder radius="0.05" length="0.08"/></geometry>
       <material name="white"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 -0.02" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.05" length="0.08"/></geometry>
+    </collision>
     <visual>
       <origin xyz="0.05 0 0" rpy="0 0 0"/>
       <geometry><box size="0.08 0.09 0.09"/></geometry>
       <material name="white"/>
     </visual>
+    <collision>
+      <origin xyz="0.05 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.08 0.09 0.09"/></geometry>
+    </collision>
   </link>
 
   <joint name="joint7" type="revolute">
@@ -242,11 +299,19 @@
       <geometry><cylinder radius="0.045" length="0.14"/></geometry>
       <material name="grey"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0.03" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.045" length="0.14"/></geometry>
+    </collision>
     <visual>
       <origin xyz="0.042 0.042 0.082" rpy="0 0 0.7853981633974483"/>
       <geometry><box size="0.05 0.04 0.04"/></geometry>
       <material name="white"/>
     </visual>
+    <collision>
+      <origin xyz="0.042 0.042 0.082" rpy="0 0 0.7853981633974483"/>
+      <geometry><box size="0.05 0.04 0.04"/></geometry>
+    </collision>
   </link>
 
   <!-- The flange: 0.107 m along joint 7's axis (the DH table's last row). -->
@@ -261,6 +326,10 @@
       <geometry><cylinder radius="0.045" length="0.008"/></geometry>
       <material name="dark"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 -0.004" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.045" length="0.008"/></geometry>
+    </collision>
   </link>
 
   <!-- The hand, on the flange turned by -pi/4 about z. -->
@@ -280,11 +349,19 @@
       <geometry><cylinder radius="0.04" length="0.012"/></geometry>
       <material name="dark"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0.006" rpy="0 0 0"/>
+      <geometry><cylinder radius="0.04" length="0.012"/></geometry>
+    </collision>
     <visual>
       <origin xyz="0 0 0.037" rpy="0 0 0"/>
       <geometry><box size="0.06 0.2 0.05"/></geometry>
       <material name="white"/>
     </visual>
+    <collision>
+      <origin xyz="0 0 0.037" rpy="0 0 0"/>
+      <geometry><box size="0.06 0.2 0.05"/></geometry>
+    </collision>
   </link>
 
   <!-- Two fingers, each sliding 0 .. 0.04 m away from the hand's centre
@@ -307,6 +384,10 @@
       <geometry><box size="0.018 0.016 0.054"/></geometry>
       <material name="dark"/>
     </visual>
+    <collision>
+      <origin xyz="0 0.009 0.027" rpy="0 0 0"/>
+      <geometry><box size="0.018 0.016 0.054"/></geometry>
+    </collision>
   </link>
 
   <joint name="finger_joint2" type="prismatic">
@@ -328,6 +409,10 @@
       <geometry><box size="0.018 0.016 0.054"/></geometry>
       <material name="dark"/>
     </visual>
+    <collision>
+      <origin xyz="0 -0.009 0.027" rpy="0 0 0"/>
+      <geometry><box size="0.018 0.016 0.054"/></geometry>
+    </collision>
   </link>
 
   <!-- The tool centre point: 0.1034 m above the flange along its z, between

@@ -19,6 +19,7 @@ mod kinematics;
 pub mod linalg;
 mod resolve;
 mod urdf;
+mod urdf_shapes;
 
 pub use collision::{link_shapes, Collision, CollisionError, Convex, LinkShape};
 pub use dynamics::{

@@ -170,7 +170,8 @@ impl AnalyticPlant {
 }
 
 /// Law (48) acting on the links' contact shapes, each at its deepest point
-/// into the surface face (its support point along −x).
+/// into the surface (its support point along −x), the surface being the
+/// half-space `x ≤ face`.
 struct LinkContact<'a> {
     model: &'a Model,
     surface: Option<&'a Surface>,
@@ -192,9 +193,9 @@ impl LinkContact<'_> {
             let pose = data.body_pose[b] * shape.origin;
             let p = shape.shape.support_point(&pose, &-Vector3::x()).coords;
             let depth = p.x - self.face;
-            // The plate's face is finite (as on Rapier); a point beside it
-            // touches nothing.
-            if depth > 0.0 || p.y.abs() > Surface::HALF_WIDTH || p.z.abs() > Surface::HALF_HEIGHT {
+            // As for the tip, the surface is the half-space behind the face
+            // (on Rapier it is a finite plate: see docs/robots.md).
+            if depth > 0.0 {
                 continue;
             }
             // Serial chain: body b is moved by joints 0..=b. Column i of the

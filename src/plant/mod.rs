@@ -53,11 +53,10 @@ impl Default for Surface {
 }
 
 impl Surface {
-    /// Half the face's extent along y, m: the plate spans `y ∈ [−1.5, 1.5]`.
-    /// The end-effector law (48) ignores it; link shapes beside the face
-    /// touch nothing.
+    /// Half the Rapier plate's extent along y, m: it spans `y ∈ [−1.5,
+    /// 1.5]`. The analytic plant's surface is the whole half-space.
     pub const HALF_WIDTH: f64 = 1.5;
-    /// Half the face's extent along z, m: the plate spans `z ∈ [−0.2, 0.2]`.
+    /// Half the Rapier plate's extent along z, m: it spans `z ∈ [−0.2, 0.2]`.
     pub const HALF_HEIGHT: f64 = 0.2;
 
     /// Range checks (keys `x0`, `stiffness`, `damping`).

@@ -1,0 +1,91 @@
+//! The adpsim side of the MuJoCo anchor (`benches/anchors/mujoco_anchor.py`
+//! runs it and MuJoCo in one process tree, on one core, and prints the
+//! ratios): the 20 s paper run's closed loop on each plant, and each
+//! plant's own stepping under the same torques replayed open loop.
+//!
+//! `cargo bench --bench anchor [-- --repeats N] [-- --torques FILE]`
+//! prints one `anchor NAME SECONDS` line per measurement (the best of N,
+//! the measurements interleaved so that a slow spell of the machine hits
+//! them alike) and, with `--torques`, writes the analytic closed loop's
+//! applied torques (one `τ0 τ1` row per control period) for MuJoCo to
+//! replay.
+//!
+//! - `closed_loop/PLANT`: `experiment::run_task` of the paper scenario
+//!   (plant, controller, sensor, the kept record, the online summary; no
+//!   files, no plots).
+//! - `plant_only/PLANT`: the same plant stepped 20 000 times with the
+//!   applied torques of that plant's closed loop, nothing else.
+
+use adpsim::experiment as task;
+use adpsim::plant::PlantKind;
+use adpsim::scenario::Scenario;
+use adpsim::sim::CancelToken;
+use std::hint::black_box;
+use std::time::Instant;
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let value = |flag: &str| {
+        args.iter()
+            .position(|a| a == flag)
+            .and_then(|i| args.get(i + 1).cloned())
+    };
+    let repeats: usize = value("--repeats").map_or(5, |v| v.parse().expect("--repeats N"));
+    let torques_out = value("--torques");
+
+    let mut s = Scenario::default();
+    s.output.plots = false;
+    let model = adpsim::setup::load_model(&s).unwrap();
+    let k = adpsim::setup::optimal_gain(&s).unwrap();
+    let kinds = [PlantKind::Analytic, PlantKind::Rapier];
+
+    // The applied torques of each plant's closed loop, n per period.
+    let applied: Vec<Vec<f64>> = kinds
+        .iter()
+        .map(|&kind| {
+            let run = task::run_task(&s, kind, &model, k, None, &CancelToken::new(), None).unwrap();
+            assert!(run.summary.completed);
+            let rec = &run.result.record;
+            let cols: Vec<Vec<f64>> = (0..model.dof())
+                .map(|i| rec.column(&format!("tau{i}")).unwrap())
+                .collect();
+            (0..rec.rows())
+                .flat_map(|r| cols.iter().map(move |c| c[r]))
+                .collect()
+        })
+        .collect();
+    if let Some(path) = &torques_out {
+        let n = model.dof();
+        let text: String = applied[0]
+            .chunks(n)
+            .map(|row| {
+                let cells: Vec<String> = row.iter().map(|v| format!("{v:e}")).collect();
+                cells.join(" ") + "\n"
+            })
+            .collect();
+        std::fs::write(path, text).expect("write the torques");
+    }
+
+    let mut best = vec![f64::INFINITY; 2 * kinds.len()];
+    for _ in 0..repeats {
+        for (j, &kind) in kinds.iter().enumerate() {
+            let t = Instant::now();
+            let run = task::run_task(&s, kind, &model, k, None, &CancelToken::new(), None).unwrap();
+            black_box(run.summary.steady_penetration_m);
+            best[2 * j] = best[2 * j].min(t.elapsed().as_secs_f64());
+
+            let mut plant = adpsim::setup::build_plant(&s, kind, &model).unwrap();
+            let n = model.dof();
+            let t = Instant::now();
+            for tau in applied[j].chunks(n) {
+                plant.step(tau).unwrap();
+            }
+            black_box(plant.observation().q[0]);
+            best[2 * j + 1] = best[2 * j + 1].min(t.elapsed().as_secs_f64());
+        }
+    }
+    for (j, kind) in kinds.iter().enumerate() {
+        println!("anchor closed_loop/{} {:.6}", kind.as_str(), best[2 * j]);
+        println!("anchor plant_only/{} {:.6}", kind.as_str(), best[2 * j + 1]);
+    }
+}
