@@ -87,7 +87,8 @@ enum Command {
         #[arg(long)]
         force: bool,
         /// Exit with 2 when the run completed but failed its task (contact not
-        /// held at the end, or torques saturated more than 5 % of the time).
+        /// held at the end, torques saturated more than 5 % of the time, or,
+        /// with `robot.link_collisions`, a link touched the surface).
         #[arg(long)]
         strict: bool,
     },
