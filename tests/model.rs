@@ -569,3 +569,27 @@ fn coriolis_of_arm7_has_symmetric_christoffel_symbols() {
         );
     }
 }
+
+/// `gravity_acts` is false exactly when `G(q) ≡ 0`: every revolute axis
+/// along gravity and every slide normal to it (the planar arms lying flat),
+/// or no gravity at all.
+#[test]
+fn gravity_acts_exactly_when_some_axis_is_not_aligned_with_it() {
+    let mut flat = two_link();
+    assert!(!model::gravity_acts(&flat));
+    for g in [[0.0, 0.0, -1.0], [0.0, 0.0, 3.0]] {
+        flat.gravity = nalgebra::Vector3::from(g);
+        assert!(!model::gravity_acts(&flat), "axes along {g:?}");
+    }
+    flat.gravity = nalgebra::Vector3::zeros();
+    assert!(!model::gravity_acts(&flat));
+    // Tilt gravity off the axes: G(q) ≠ 0 at some q.
+    flat.gravity = nalgebra::Vector3::new(0.0, -9.81, 0.0);
+    assert!(model::gravity_acts(&flat));
+    let arm7 = Model::from_urdf_file_with_tip(
+        concat!(env!("CARGO_MANIFEST_DIR"), "/urdf/arm7.urdf"),
+        Some("tool"),
+    )
+    .unwrap();
+    assert!(model::gravity_acts(&arm7));
+}
