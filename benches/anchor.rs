@@ -3,7 +3,8 @@
 //! ratios): the 20 s paper run's closed loop on each plant, and each
 //! plant's own stepping under the same torques replayed open loop.
 //!
-//! `cargo bench --bench anchor [-- --repeats N] [-- --torques FILE]`
+//! `cargo bench --bench anchor [-- --repeats N] [--torques FILE] [--only PLANT]
+//! [--rapier-iterations N]`
 //! prints one `anchor NAME SECONDS` line per measurement (the best of N,
 //! the measurements interleaved so that a slow spell of the machine hits
 //! them alike) and, with `--torques`, writes the analytic closed loop's
@@ -32,12 +33,22 @@ fn main() {
     };
     let repeats: usize = value("--repeats").map_or(5, |v| v.parse().expect("--repeats N"));
     let torques_out = value("--torques");
+    // `--only analytic|rapier` (for profiling one plant).
+    let only = value("--only");
+    // `--rapier-iterations N` (for choosing the default).
+    let iterations = value("--rapier-iterations").map(|v| v.parse().expect("--rapier-iterations N"));
 
     let mut s = Scenario::default();
     s.output.plots = false;
+    if let Some(it) = iterations {
+        s.rapier.solver_iterations = it;
+    }
     let model = adpsim::setup::load_model(&s).unwrap();
     let k = adpsim::setup::optimal_gain(&s).unwrap();
-    let kinds = [PlantKind::Analytic, PlantKind::Rapier];
+    let kinds: Vec<PlantKind> = [PlantKind::Analytic, PlantKind::Rapier]
+        .into_iter()
+        .filter(|k| only.as_deref().is_none_or(|o| o == k.as_str()))
+        .collect();
 
     // The applied torques of each plant's closed loop, n per period.
     let applied: Vec<Vec<f64>> = kinds

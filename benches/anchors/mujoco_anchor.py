@@ -99,7 +99,7 @@ def main():
     data.qpos[:2] = Q0
     mujoco.mj_forward(model, data)
     m_mj = np.zeros((model.nv, model.nv))
-    mujoco.mj_fullM(model, m_mj, data.qM)
+    mujoco.mj_fullM(model, data, m_mj)
     m, l, i = 5.0, 0.5, 0.10416666666666667
     c2 = np.cos(Q0[1])
     m11 = 2 * i + m * l * l * (0.25 + 1 + 0.25 + c2)

@@ -126,7 +126,7 @@ impl Clik {
     /// `q_r` by one period.
     pub fn step(&mut self, x_r: [f64; 2], xr_dot: [f64; 2]) -> ClikOutput<'_> {
         let n = self.model.dof();
-        model::ee_jacobian(&self.model, &mut self.data, &self.q_r);
+        model::frame_jacobian(&self.model, &mut self.data, &self.q_r);
         let p = self.data.ee_position;
         let e = [p.x - x_r[0], p.y - x_r[1]];
         let v = [
@@ -177,7 +177,7 @@ pub fn inverse_kinematics(
     let mut data = Data::new(model);
     let n = model.dof();
     let residual = |data: &mut Data, q: &[f64]| {
-        model::forward_kinematics(model, data, q);
+        model::frame_kinematics(model, data, q);
         [
             data.ee_position.x - target[0],
             data.ee_position.y - target[1],
@@ -198,7 +198,7 @@ pub fn inverse_kinematics(
         if err < 1e-12 {
             break;
         }
-        model::ee_jacobian(model, &mut data, &q);
+        model::frame_jacobian(model, &mut data, &q);
         damped_pinv_2(&data.jacobian, lambda, r, &mut step);
         let trial: Vec<f64> = q.iter().zip(&step).map(|(q, s)| q - s).collect();
         let rt = residual(&mut data, &trial);

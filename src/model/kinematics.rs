@@ -81,6 +81,21 @@ impl Data {
 /// In: `q` (n, rad). Out: `data.body_pose`, `joint_origin`, `joint_axis`,
 /// `com`, `inertia_world`, `ee_position`.
 pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64]) {
+    frame_kinematics(model, data, q);
+    for (i, joint) in model.joints.iter().enumerate() {
+        let pose = &data.body_pose[i];
+        data.com[i] = (pose * Point3::from(joint.inertia.com)).coords;
+        let r = pose.rotation.to_rotation_matrix();
+        data.inertia_world[i] = r.matrix() * joint.inertia.inertia * r.matrix().transpose();
+    }
+}
+
+/// [`forward_kinematics`] of the frames alone, for what needs no masses
+/// (the end effector's kinematics).
+///
+/// In: `q` (n, rad). Out: `data.body_pose`, `joint_origin`, `joint_axis`,
+/// `ee_position`.
+pub(crate) fn frame_kinematics(model: &Model, data: &mut Data, q: &[f64]) {
     debug_assert_eq!(q.len(), model.dof());
     let mut parent = Isometry3::identity();
     for (i, joint) in model.joints.iter().enumerate() {
@@ -93,13 +108,18 @@ pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64]) {
         };
         data.joint_origin[i] = pose.translation.vector;
         data.joint_axis[i] = axis_world;
-        data.com[i] = (pose * Point3::from(joint.inertia.com)).coords;
-        let r = pose.rotation.to_rotation_matrix();
-        data.inertia_world[i] = r.matrix() * joint.inertia.inertia * r.matrix().transpose();
         data.body_pose[i] = pose;
         parent = pose;
     }
     data.ee_position = (data.body_pose[model.ee.body] * Point3::from(model.ee.offset)).coords;
+}
+
+/// The end-effector point and its Jacobian from the frames alone
+/// ([`frame_kinematics`], then the Jacobian): what [`ee_jacobian`] gives
+/// of the end effector, without placing the masses.
+pub(crate) fn frame_jacobian(model: &Model, data: &mut Data, q: &[f64]) {
+    frame_kinematics(model, data, q);
+    jacobian_after_fk(model, data);
 }
 
 /// The end-effector point Jacobian `J = ∂x/∂q` (3 × n, world frame).

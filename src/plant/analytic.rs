@@ -64,6 +64,13 @@ pub struct AnalyticPlant {
     tau: Vec<f64>,
     /// Right-hand side / acceleration scratch, n.
     rhs: Vec<f64>,
+    /// The surface's generalised force on the arm at the current state
+    /// (tip and links), n, from [`prepare`] in `update_observation`; with
+    /// `prepared`, the next step's first stage starts from it.
+    ext: Vec<f64>,
+    /// Whether `data` holds [`prepare`]'s results at the current state
+    /// (`Some(factor ok)`), for the next step's first stage.
+    prepared: Option<bool>,
     /// Viscous damping per joint (URDF damping + joint friction), N·m·s/rad, n.
     damping: Vec<f64>,
     /// The links' contact shapes; empty with link collisions off.
@@ -109,6 +116,8 @@ impl AnalyticPlant {
             stage: z,
             tau: vec![0.0; n],
             rhs: vec![0.0; n],
+            ext: vec![0.0; n],
+            prepared: None,
             damping: (0..n).map(|i| cfg.joint_damping(&model, i)).collect(),
             obs: Observation::zeros(n),
             steps: 0,
@@ -125,10 +134,26 @@ impl AnalyticPlant {
         &self.model
     }
 
+    /// Observe the current state. This prepares the next step's first
+    /// stage too ([`prepare`]): the forward kinematics and Jacobian it
+    /// computes are the observation's, and its bias and factor of `M(q)` are
+    /// the first stage's (which evaluates the derivative at this state).
     fn update_observation(&mut self) {
         let n = self.model.dof();
+        let links = LinkContact {
+            model: &self.model,
+            surface: self.cfg.surface.as_ref(),
+            shapes: &self.shapes,
+            face: self.face(),
+        };
+        let (ok, mask) = prepare(&self.model, &mut self.data, &links, &self.state, &mut self.ext);
+        self.prepared = Some(ok);
         let (q, qd) = self.state.split_at(n);
-        let v = model::ee_velocity(&self.model, &mut self.data, q, qd);
+        // ẋ = J q̇, summed as `model::ee_velocity` does.
+        let mut v = Vector3::zeros();
+        for (j, &w) in qd.iter().enumerate() {
+            v += self.data.jacobian.column(j) * w;
+        }
         let x = self.data.ee_position;
         self.obs.t = self.steps as f64 * self.cfg.control_period;
         self.obs.q.copy_from_slice(q);
@@ -142,19 +167,7 @@ impl AnalyticPlant {
         self.obs.force = Vector3::new(f, 0.0, 0.0);
         self.obs.contact = contact;
         self.obs.surface_x = sx;
-        self.obs.link_contacts = if self.cfg.link_collisions {
-            let links = LinkContact {
-                model: &self.model,
-                surface: self.cfg.surface.as_ref(),
-                shapes: &self.shapes,
-                face: self.face(),
-            };
-            // The law needs FK at this state, which `ee_velocity` has done.
-            self.rhs.fill(0.0);
-            Some(links.add_forces(&self.data, qd, &mut self.rhs))
-        } else {
-            None
-        };
+        self.obs.link_contacts = self.cfg.link_collisions.then_some(mask);
     }
 
     /// x of the surface face the links touch: `x0 − r`, where the ball of
@@ -219,25 +232,26 @@ impl LinkContact<'_> {
     }
 }
 
-/// `dy = [q̇; q̈]` at `y = [q; q̇]` under held torque `tau`.
-#[allow(clippy::too_many_arguments)]
-fn derivative(
+/// The part of the derivative at `y = [q; q̇]` that does not depend on the
+/// torque: forward kinematics and the end-effector Jacobian; the surface's
+/// generalised force on the arm, `Jᵀ F x̂` of the tip's law (48) plus the
+/// links', into `ext` (n); the bias `C q̇ + G` (RNEA with `q̈ = 0`) in
+/// `data.tau`; the Cholesky factor of `M(q)` in `data.mass_matrix`. Returns
+/// whether `M(q)` was positive definite, and the link-contact mask.
+fn prepare(
     model: &Model,
     data: &mut Data,
     links: &LinkContact<'_>,
-    damping: &[f64],
-    tau: &[f64],
     y: &[f64],
-    rhs: &mut [f64],
-    dy: &mut [f64],
-) -> bool {
+    ext: &mut [f64],
+) -> (bool, u64) {
     let n = model.dof();
     let (q, qd) = y.split_at(n);
-    // External force along +x through the point Jacobian's first row.
     model::forward_kinematics(model, data, q);
+    model::jacobian_after_fk(model, data);
+    // External force along +x through the point Jacobian's first row.
     let fx = match links.surface {
         Some(s) => {
-            model::jacobian_after_fk(model, data);
             let xdot: f64 = (0..n).map(|i| data.jacobian[(0, i)] * qd[i]).sum();
             s.force(data.ee_position.x, xdot)
         }
@@ -245,26 +259,33 @@ fn derivative(
     };
     if fx != 0.0 {
         for i in 0..n {
-            rhs[i] = data.jacobian[(0, i)] * fx;
+            ext[i] = data.jacobian[(0, i)] * fx;
         }
     } else {
-        rhs.fill(0.0);
+        ext.fill(0.0);
     }
-    if !links.shapes.is_empty() {
-        links.add_forces(data, qd, rhs);
-    }
-    // Bias C q̇ + G by RNEA with q̈ = 0.
+    let mask = if links.shapes.is_empty() {
+        0
+    } else {
+        links.add_forces(data, qd, ext)
+    };
     model::rnea_after_fk(model, data, Some(qd), None, model.gravity);
+    model::crba_after_fk(model, data);
+    (linalg::cholesky_in_place(&mut data.mass_matrix), mask)
+}
+
+/// `dy = [q̇; q̈]` at a state [`prepare`]d in `data` (and `ext`, which this
+/// overwrites), under held torque `tau`:
+/// `q̈ = M⁻¹ (ext + τ − (C q̇ + G) − b q̇)`.
+fn finish(data: &Data, damping: &[f64], tau: &[f64], y: &[f64], rhs: &mut [f64], dy: &mut [f64]) {
+    let n = rhs.len();
+    let qd = &y[n..];
     for i in 0..n {
         rhs[i] += tau[i] - data.tau[i] - damping[i] * qd[i];
     }
-    model::crba_after_fk(model, data);
-    if !linalg::solve_spd_in_place(&mut data.mass_matrix, rhs) {
-        return false;
-    }
+    linalg::cholesky_solve(&data.mass_matrix, rhs);
     dy[..n].copy_from_slice(qd);
     dy[n..].copy_from_slice(rhs);
-    true
 }
 
 impl Plant for AnalyticPlant {
@@ -295,11 +316,29 @@ impl Plant for AnalyticPlant {
             face: self.face(),
         };
         let tableau = self.acfg.integrator.tableau();
+        // The first stage evaluates the derivative at the current state,
+        // which `update_observation` has prepared.
+        let mut prepared = self.prepared.take();
         for _ in 0..self.acfg.substeps {
-            let (data, rhs, damping, tau) =
-                (&mut self.data, &mut self.rhs, &self.damping, &self.tau);
+            let (data, rhs, ext, damping, tau) = (
+                &mut self.data,
+                &mut self.rhs,
+                &mut self.ext,
+                &self.damping,
+                &self.tau,
+            );
             let ok = tableau.step(h, &mut self.state, &mut self.k, &mut self.stage, |y, dy| {
-                derivative(m, data, &links, damping, tau, y, rhs, dy)
+                let ok = match prepared.take() {
+                    Some(ok) => {
+                        rhs.copy_from_slice(ext);
+                        ok
+                    }
+                    None => prepare(m, data, &links, y, rhs).0,
+                };
+                if ok {
+                    finish(data, damping, tau, y, rhs, dy);
+                }
+                ok
             });
             if !ok || self.state.iter().any(|v| !v.is_finite()) {
                 return Err(PlantError::Diverged {
