@@ -36,7 +36,8 @@ fn main() {
     // `--only analytic|rapier` (for profiling one plant).
     let only = value("--only");
     // `--rapier-iterations N` (for choosing the default).
-    let iterations = value("--rapier-iterations").map(|v| v.parse().expect("--rapier-iterations N"));
+    let iterations =
+        value("--rapier-iterations").map(|v| v.parse().expect("--rapier-iterations N"));
 
     let mut s = Scenario::default();
     s.output.plots = false;

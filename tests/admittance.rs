@@ -152,3 +152,22 @@ fn policy_iteration_refuses_rank_deficient_or_short_data() {
         "{err}"
     );
 }
+
+/// The residual is the ARE's left side, max-abs entry: the scalar
+/// `2 a p + q − p² b²/r` at hand-picked `p` (a = b = q = r = 1: 2p + 1 − p²).
+#[test]
+fn the_are_residual_is_the_equations_left_side() {
+    let one = DMatrix::from_element(1, 1, 1.0);
+    let at = |p: f64| residual(&one, &one, &one, &one, &DMatrix::from_element(1, 1, p));
+    assert_eq!(at(0.0), 1.0);
+    assert_eq!(at(1.0), 2.0);
+    assert_eq!(at(3.0), 2.0); // |6 + 1 − 9|
+    assert!(at(1.0 + 2f64.sqrt()) < 1e-15);
+    // A 2 × 2 with one entry off: the max-abs entry, not a norm.
+    let a = DMatrix::from_row_slice(2, 2, &[0.0, 1.0, 0.0, 0.0]);
+    let b = DMatrix::from_row_slice(2, 1, &[0.0, 1.0]);
+    let q = DMatrix::identity(2, 2);
+    let r = DMatrix::from_element(1, 1, 1.0);
+    let p = DMatrix::zeros(2, 2);
+    assert_eq!(residual(&a, &b, &q, &r, &p), 1.0);
+}

@@ -104,7 +104,7 @@ fn the_paper_run_on_the_analytic_plant_is_pinned() {
 fn the_paper_run_on_the_rapier_plant_is_pinned() {
     run_outputs_are_pinned(
         "rapier",
-        [0x4ad61e6bd3693ff9, 0x5bcf619715ebeaeb, 0x9d8918570260fff2],
+        [0x48838e36ac7ed244, 0x2b683d6db585ef2c, 0x6543ce6abbcdc9fc],
     );
 }
 
@@ -115,7 +115,7 @@ fn the_reproduction_report_is_pinned() {
     let ok = check(
         "report.md",
         report_hash(&out.join("report.md")),
-        0x9379851c2e73ca62,
+        0x49647d474c0abdbd,
     );
     let _ = std::fs::remove_dir_all(&out);
     assert!(ok, "report.md moved (see the line above)");

@@ -39,6 +39,20 @@ fn zero_torque_conserves_kinetic_energy_on_both_plants() {
     }
 }
 
+/// Rapier's integration step `h = control period / (substeps · solver
+/// iterations)`, s: its joint-angle error is first order in it
+/// (`tests/rapier_plant.rs` measures the order).
+fn rapier_step(s: &Scenario) -> f64 {
+    s.timing.control_period / (s.rapier.substeps * s.rapier.solver_iterations) as f64
+}
+
+/// The open-loop agreement bound per second of Rapier's step, rad/s: the
+/// first-order error constant of these 2 s and 0.3 s motions (measured
+/// 2.24 rad/s for the torque profile and 2.15 rad/s in free fall, the same
+/// at h = 0.5 and 0.25 ms), with 10 % to spare. At the default h = 0.5 ms
+/// it allows 1.25e−3 rad.
+const OPEN_LOOP_PER_STEP: f64 = 2.5;
+
 #[test]
 fn open_loop_profile_agrees_between_plants_at_every_step() {
     let s = scenario(&["surface.enabled=false", "timing.duration=2"]);
@@ -60,7 +74,8 @@ fn open_loop_profile_agrees_between_plants_at_every_step() {
     }
     let (max, rms) = adpsim::analysis::joint_difference(&runs[0], &runs[1], 2).unwrap();
     eprintln!("open loop 2 s: max |Δq| = {max:.3e} rad, RMS {rms:.3e} rad");
-    assert!(max < 1e-3, "{max}");
+    let bound = OPEN_LOOP_PER_STEP * rapier_step(&s);
+    assert!(max < bound, "{max} ≥ {bound}");
     // The arm moved: the test is not trivially satisfied by a still arm.
     let q0 = runs[0].record.column("q0").unwrap();
     assert!(q0.iter().fold(0.0f64, |a, v| a.max((v - q0[0]).abs())) > 0.3);
@@ -424,7 +439,11 @@ fn gravity_in_the_arms_plane_acts_on_both_plants_as_the_model_says() {
         runs.push(r);
     }
     let (max, _) = adpsim::analysis::joint_difference(&runs[0], &runs[1], 2).unwrap();
-    assert!(max < 1e-3, "plants differ by {max} rad in free fall");
+    let bound = OPEN_LOOP_PER_STEP * rapier_step(&s);
+    assert!(
+        max < bound,
+        "plants differ by {max} rad in free fall (≥ {bound})"
+    );
 }
 
 /// Regression: a run without a surface printed "law predicts 0.01075 m"

@@ -234,7 +234,11 @@ fn open_loop_converges_to_the_analytic_plant_at_first_order() {
     }
     // Iterations count as substeps: 1 substep × 4 iterations has the
     // error of h = 0.25 ms, the same first-order constant, within 20 %.
-    let d = open_loop_max_diff(RapierConfig::default());
+    let d = open_loop_max_diff(RapierConfig {
+        substeps: 1,
+        solver_iterations: 4,
+        ..RapierConfig::default()
+    });
     let expect = errs[2];
     assert!(
         (d / expect - 1.0).abs() < 0.2,
@@ -475,9 +479,12 @@ fn spatial_arm_matches_kinematics_and_dynamics() {
     for j in &mut undamped_model.joints {
         j.damping = 0.0;
     }
+    // 4 solver iterations (h = 0.25 ms with 1 substep): the bounds below
+    // are for that step.
     let run = |substeps: usize| {
         let rcfg = RapierConfig {
             substeps,
+            solver_iterations: 4,
             ..RapierConfig::default()
         };
         let mut rapier = RapierPlant::new(model.clone(), cfg.clone(), rcfg).unwrap();

@@ -146,7 +146,13 @@ impl AnalyticPlant {
             shapes: &self.shapes,
             face: self.face(),
         };
-        let (ok, mask) = prepare(&self.model, &mut self.data, &links, &self.state, &mut self.ext);
+        let (ok, mask) = prepare(
+            &self.model,
+            &mut self.data,
+            &links,
+            &self.state,
+            &mut self.ext,
+        );
         self.prepared = Some(ok);
         let (q, qd) = self.state.split_at(n);
         // ẋ = J q̇, summed as `model::ee_velocity` does.

@@ -83,7 +83,7 @@ pub struct RapierConfig {
     /// default 1.
     pub substeps: usize,
     /// Rapier solver iterations per physics step. Integer in 1..=1000,
-    /// default 4. In Rapier 0.36 each iteration is a solver substep, so the
+    /// default 2. In Rapier 0.36 each iteration is a solver substep, so the
     /// arm's integration step is `control_period / (substeps ·
     /// solver_iterations)` (see the module doc).
     pub solver_iterations: usize,
@@ -112,7 +112,7 @@ impl Default for RapierConfig {
     fn default() -> Self {
         Self {
             substeps: 1,
-            solver_iterations: 4,
+            solver_iterations: 2,
             plate_mass: 1e-4,
             contact_frequency: 10000.0,
         }
