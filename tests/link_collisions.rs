@@ -59,11 +59,7 @@ fn config(link_collisions: bool) -> PlantConfig {
     PlantConfig {
         control_period: 1e-3,
         torque_limit: vec![10.0],
-        surface: Some(Surface {
-            x0: X0,
-            stiffness: G_E,
-            damping: 0.0,
-        }),
+        surface: Some(Surface::wall(X0, G_E, 0.0)),
         q0: vec![1.0],
         qd0: vec![0.0],
         joint_friction: Vec::new(),

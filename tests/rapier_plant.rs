@@ -286,15 +286,15 @@ struct Hold {
 /// 2 s, average over the next 0.5 s.
 fn hold(surface: Surface, depth: f64, rcfg: RapierConfig) -> (Hold, RapierPlant) {
     let model = two_link();
-    let q_start = ik(surface.x0 + 0.01, 0.5);
-    let q_ref = ik(surface.x0 - depth, 0.5);
+    let q_start = ik(surface.point[0] + 0.01, 0.5);
+    let q_ref = ik(surface.point[0] - depth, 0.5);
     let mut plant = RapierPlant::new(
         model.clone(),
         config(&model, &q_start, &[0.0; 2], Some(surface)),
         rcfg,
     )
     .unwrap();
-    assert_eq!(plant.observation().surface_x, surface.x0);
+    assert_eq!(plant.observation().surface_x, surface.point[0]);
     for _ in 0..2000 {
         let tau = pd(plant.observation(), q_ref, [0.0; 2], 400.0, 40.0);
         plant.step(&tau).unwrap();
@@ -326,20 +326,16 @@ fn hold(surface: Surface, depth: f64, rcfg: RapierConfig) -> (Hold, RapierPlant)
 fn static_push_reads_the_spring_force() {
     // Also with 2 physics steps per period: the sensor averages their impulses.
     for (stiffness, substeps) in [(1.0, 1), (200.0, 1), (200.0, 2)] {
-        let surface = Surface {
-            x0: 0.0367,
-            stiffness,
-            damping: 0.1,
-        };
+        let surface = Surface::wall(0.0367, stiffness, 0.1);
         let rcfg = RapierConfig {
             substeps,
             ..RapierConfig::default()
         };
         let (h, plant) = hold(surface, 0.01, rcfg);
-        let depth = surface.x0 - h.x;
+        let depth = surface.point[0] - h.x;
         let expected = stiffness * depth;
         let ratio = h.force / expected;
-        let moved = surface.x0 - h.surface_x;
+        let moved = surface.point[0] - h.surface_x;
         eprintln!(
             "static push G_E = {stiffness}, {substeps} substep(s): depth {depth:.5} m, F = {:.6} N, F/(G_E·depth) = {ratio:.5}, \
              plate moved {moved:.6} m vs F/G_E = {:.6} m, penetration {:.2e} m, drop-outs {}",
@@ -370,11 +366,7 @@ fn static_push_reads_the_spring_force() {
 #[test]
 fn plate_rests_at_x0_until_touched() {
     let model = two_link();
-    let surface = Surface {
-        x0: 0.0367,
-        stiffness: 1.0,
-        damping: 0.1,
-    };
+    let surface = Surface::wall(0.0367, 1.0, 0.1);
     let q = ik(0.3, 0.5);
     let mut plant = RapierPlant::new(
         model.clone(),
@@ -386,7 +378,7 @@ fn plate_rests_at_x0_until_touched() {
         plant.step(&[0.0, 0.0]).unwrap();
         let o = plant.observation();
         assert!(
-            (o.surface_x - surface.x0).abs() < 1e-12,
+            (o.surface_x - surface.point[0]).abs() < 1e-12,
             "the plate moved on its own: {}",
             o.surface_x
         );
@@ -526,14 +518,10 @@ fn spatial_arm_matches_kinematics_and_dynamics() {
 // 5. Pushing in at constant speed adds C_E·v.
 #[test]
 fn pushing_in_adds_the_damping_force() {
-    let surface = Surface {
-        x0: 0.0367,
-        stiffness: 50.0,
-        damping: 5.0,
-    };
+    let surface = Surface::wall(0.0367, 50.0, 5.0);
     let v = 0.02;
     let model = two_link();
-    let x_start = surface.x0 - 0.005;
+    let x_start = surface.point[0] - 0.005;
     let q_start = ik(x_start, 0.5);
     let mut plant = RapierPlant::new(
         model.clone(),
@@ -559,7 +547,7 @@ fn pushing_in_adds_the_damping_force() {
         plant.step(&tau).unwrap();
         let o = plant.observation();
         if (1.5..2.0).contains(&t) {
-            sum_excess += o.force.x - surface.stiffness * (surface.x0 - o.ee_position.x);
+            sum_excess += o.force.x - surface.stiffness * (surface.point[0] - o.ee_position.x);
             sum_v += -o.ee_velocity.x;
             samples += 1;
         }
@@ -610,11 +598,7 @@ fn torque_is_clamped_to_the_effort_limit() {
 #[test]
 fn force_sensor_has_no_dropouts_in_contact() {
     for stiffness in [1.0, 200.0] {
-        let surface = Surface {
-            x0: 0.0367,
-            stiffness,
-            damping: 0.1,
-        };
+        let surface = Surface::wall(0.0367, stiffness, 0.1);
         let (h, plant) = hold(surface, 0.01, RapierConfig::default());
         eprintln!(
             "press and hold G_E = {stiffness}: {} drop-outs over 2.5 s, {} zero-force steps in the last 0.5 s",
@@ -629,13 +613,9 @@ fn force_sensor_has_no_dropouts_in_contact() {
     // is pushed back off (contact starts and ends once, no drop-out); a free
     // plate (G_E = C_E = 0) flies off after the impact: one true release.
     for (stiffness, damping, want_dropouts) in [(200.0, 0.1, 0), (0.0, 0.0, 1)] {
-        let surface = Surface {
-            x0: 0.0367,
-            stiffness,
-            damping,
-        };
+        let surface = Surface::wall(0.0367, stiffness, damping);
         let model = two_link();
-        let q_start = ik(surface.x0 + 0.02, 0.5);
+        let q_start = ik(surface.point[0] + 0.02, 0.5);
         let qd0 = ik_rate(q_start, -0.2, 0.0);
         let mut plant = RapierPlant::new(
             model.clone(),
@@ -686,14 +666,10 @@ fn force_sensor_has_no_dropouts_in_contact() {
 }
 
 fn contact_run() -> Vec<Observation> {
-    let surface = Surface {
-        x0: 0.0367,
-        stiffness: 50.0,
-        damping: 5.0,
-    };
+    let surface = Surface::wall(0.0367, 50.0, 5.0);
     let model = two_link();
-    let q_start = ik(surface.x0 + 0.01, 0.5);
-    let q_ref = ik(surface.x0 - 0.01, 0.5);
+    let q_start = ik(surface.point[0] + 0.01, 0.5);
+    let q_ref = ik(surface.point[0] - 0.01, 0.5);
     let mut plant = RapierPlant::new(
         model.clone(),
         config(&model, &q_start, &[0.3, -0.2], Some(surface)),

@@ -24,8 +24,11 @@ pub struct SummaryParams {
     pub joints: usize,
     /// Torque bound `A`, N·m.
     pub torque_limit: f64,
-    /// Surface face `x0`, m.
+    /// Surface face `x0`, m: its offset along its normal.
     pub surface_x0: f64,
+    /// The surface's unit normal (`[1, 0, 0]` for the paper's wall): the
+    /// penetration is `x0 − p·n`.
+    pub surface_normal: [f64; 3],
     /// Surface stiffness `G_E`, N/m.
     pub surface_stiffness: f64,
     /// Cost (9) weights `Q_E1`, `R_E`.
@@ -264,6 +267,7 @@ struct Columns {
     fx: usize,
     x: usize,
     y: usize,
+    z: usize,
     /// `x_r`, `y_r`, `x_d`: absent for a controller without a task-space
     /// reference (open loop), which tracks nothing.
     reference: Option<[usize; 3]>,
@@ -381,6 +385,7 @@ impl Summariser {
                 fx: find("fx")?,
                 x: find("x")?,
                 y: find("y")?,
+                z: find("z")?,
                 reference: if has("x_r") {
                     Some([find("x_r")?, find("y_r")?, find("x_d")?])
                 } else {
@@ -477,7 +482,9 @@ impl Summariser {
         {
             self.window.pop_front();
         }
-        self.window.push_back((t, contact, p.surface_x0 - x));
+        let [n0, n1, n2] = p.surface_normal;
+        let along = x * n0 + y * n1 + row[c.z] * n2;
+        self.window.push_back((t, contact, p.surface_x0 - along));
         if let Some(h) = &c.hold {
             let (sum, max, last) = &mut self.hold;
             for (j, &(q, qr)) in h.iter().enumerate() {

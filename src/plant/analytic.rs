@@ -167,51 +167,55 @@ impl AnalyticPlant {
         self.obs.ee_position = x;
         self.obs.ee_velocity = v;
         let (f, contact, sx) = match &self.cfg.surface {
-            Some(s) => (s.force(x.x, v.x), x.x <= s.x0, s.x0),
-            None => (0.0, false, f64::INFINITY),
+            Some(s) => {
+                let d = s.distance(&x);
+                (s.n() * s.force(d, v.dot(&s.n())), d <= 0.0, s.offset())
+            }
+            None => (Vector3::zeros(), false, f64::INFINITY),
         };
-        self.obs.force = Vector3::new(f, 0.0, 0.0);
+        self.obs.force = f;
         self.obs.contact = contact;
         self.obs.surface_x = sx;
         self.obs.link_contacts = self.cfg.link_collisions.then_some(mask);
     }
 
-    /// x of the surface face the links touch: `x0 − r`, where the ball of
-    /// radius `r` about the end-effector point touches it (law (48) begins
-    /// there), m.
+    /// Offset along the normal of the face the links touch: the surface's
+    /// less `r`, where the ball of radius `r` about the end-effector point
+    /// touches it (law (48) begins there), m.
     fn face(&self) -> f64 {
         let r = self.model.ee.sphere_radius.unwrap_or(0.0);
         self.cfg
             .surface
             .as_ref()
-            .map_or(f64::INFINITY, |s| s.x0 - r)
+            .map_or(f64::INFINITY, |s| s.offset() - r)
     }
 }
 
 /// Law (48) acting on the links' contact shapes, each at its deepest point
-/// into the surface (its support point along −x), the surface being the
-/// half-space `x ≤ face`.
+/// into the surface (its support point along −n), the surface being the
+/// half-space `p·n ≤ face`.
 struct LinkContact<'a> {
     model: &'a Model,
     surface: Option<&'a Surface>,
     shapes: &'a [LinkShape],
-    /// x of the face, m.
+    /// Offset of the face along the normal, m.
     face: f64,
 }
 
 impl LinkContact<'_> {
-    /// Add each touching shape's generalised force `J_pᵀ F x̂` to `rhs` (n)
+    /// Add each touching shape's generalised force `J_pᵀ F n` to `rhs` (n)
     /// at the state whose forward kinematics `data` holds, with rates `qd`;
     /// return the touching bodies as a bit mask (see
     /// [`Observation::link_contacts`]).
     fn add_forces(&self, data: &Data, qd: &[f64], rhs: &mut [f64]) -> u64 {
         let Some(s) = self.surface else { return 0 };
+        let n = s.n();
         let mut mask = 0u64;
         for shape in self.shapes {
             let b = shape.body;
             let pose = data.body_pose[b] * shape.origin;
-            let p = shape.shape.support_point(&pose, &-Vector3::x()).coords;
-            let depth = p.x - self.face;
+            let p = shape.shape.support_point(&pose, &-n).coords;
+            let depth = p.dot(&n) - self.face;
             // As for the tip, the surface is the half-space behind the face
             // (on Rapier it is a finite plate: see docs/robots.md).
             if depth > 0.0 {
@@ -227,10 +231,10 @@ impl LinkContact<'_> {
                     z.cross(&(p - data.joint_origin[i]))
                 }
             };
-            let xdot: f64 = (0..=b).map(|i| column(i).x * qd[i]).sum();
-            let f = (-s.damping * xdot - s.stiffness * depth).max(0.0);
+            let ddot: f64 = (0..=b).map(|i| column(i).dot(&n) * qd[i]).sum();
+            let f = s.force(depth, ddot);
             for (i, r) in rhs.iter_mut().enumerate().take(b + 1) {
-                *r += column(i).x * f;
+                *r += column(i).dot(&n) * f;
             }
             mask |= super::link_contact_bit(b);
         }
@@ -255,17 +259,21 @@ fn prepare(
     let (q, qd) = y.split_at(n);
     model::forward_kinematics(model, data, q);
     model::jacobian_after_fk(model, data);
-    // External force along +x through the point Jacobian's first row.
-    let fx = match links.surface {
+    // The tip's force along the normal, through the point Jacobian's
+    // projection on it.
+    let (normal, f) = match links.surface {
         Some(s) => {
-            let xdot: f64 = (0..n).map(|i| data.jacobian[(0, i)] * qd[i]).sum();
-            s.force(data.ee_position.x, xdot)
+            let nv = s.n();
+            let ddot: f64 = (0..n)
+                .map(|i| data.jacobian.column(i).dot(&nv) * qd[i])
+                .sum();
+            (nv, s.force(s.distance(&data.ee_position), ddot))
         }
-        None => 0.0,
+        None => (Vector3::zeros(), 0.0),
     };
-    if fx != 0.0 {
+    if f != 0.0 {
         for i in 0..n {
-            ext[i] = data.jacobian[(0, i)] * fx;
+            ext[i] = data.jacobian.column(i).dot(&normal) * f;
         }
     } else {
         ext.fill(0.0);

@@ -29,13 +29,20 @@ use crate::config::InvalidSetting;
 use crate::model::ModelError;
 use nalgebra::Vector3;
 
-/// The environment's surface law, paper eq. (48) with `F = max(0, ·)`:
-/// `F = max(0, −C_E ẋ − G_E (x − x0))` when `x ≤ x0`, else 0, along +x.
+/// The environment's surface: a plane face through `point` with unit
+/// `normal` (out of the material, toward the robot), and law (48) along the
+/// normal. With `d = (p − point)·n` the signed distance of a point `p` from
+/// the face, the surface pushes with `F = max(0, −C_E ḋ − G_E d) n` when
+/// `d ≤ 0`, else not at all. The paper's wall is `point = [x0, 0, 0]`,
+/// `normal = [1, 0, 0]` ([`Surface::wall`]): `F = max(0, −C_E ẋ − G_E (x −
+/// x0))` along +x for `x ≤ x0`.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Surface {
-    /// Position of the surface face `x0`, m (default 0.0367).
-    pub x0: f64,
+    /// A point of the face, world frame, m (default `[0.0367, 0, 0]`).
+    pub point: [f64; 3],
+    /// Unit normal of the face, out of the material (default `[1, 0, 0]`).
+    pub normal: [f64; 3],
     /// Stiffness `G_E`, N/m (default 1.0).
     pub stiffness: f64,
     /// Damping `C_E`, N·s/m (default 0.1).
@@ -44,33 +51,69 @@ pub struct Surface {
 
 impl Default for Surface {
     fn default() -> Self {
-        Self {
-            x0: 0.0367,
-            stiffness: 1.0,
-            damping: 0.1,
-        }
+        Surface::wall(0.0367, 1.0, 0.1)
     }
 }
 
 impl Surface {
-    /// Half the Rapier plate's extent along y, m: it spans `y ∈ [−1.5,
-    /// 1.5]`. The analytic plant's surface is the whole half-space.
+    /// Half the Rapier plate's extent along its first tangent (y for the
+    /// paper's wall), m: it spans `[−1.5, 1.5]`. The analytic plant's
+    /// surface is the whole half-space.
     pub const HALF_WIDTH: f64 = 1.5;
-    /// Half the Rapier plate's extent along z, m: it spans `z ∈ [−0.2, 0.2]`.
+    /// Half the Rapier plate's extent along its second tangent (z for the
+    /// paper's wall), m: it spans `[−0.2, 0.2]`.
     pub const HALF_HEIGHT: f64 = 0.2;
 
-    /// Range checks (keys `x0`, `stiffness`, `damping`).
+    /// The paper's wall: the face `x = x0`, normal +x, the material at
+    /// `x ≤ x0`.
+    pub fn wall(x0: f64, stiffness: f64, damping: f64) -> Surface {
+        Surface {
+            point: [x0, 0.0, 0.0],
+            normal: [1.0, 0.0, 0.0],
+            stiffness,
+            damping,
+        }
+    }
+
+    /// The unit normal `n`.
+    pub fn n(&self) -> Vector3<f64> {
+        Vector3::from(self.normal)
+    }
+
+    /// The face's offset along the normal, `point·n`, m (`x0` for the
+    /// paper's wall).
+    pub fn offset(&self) -> f64 {
+        Vector3::from(self.point).dot(&self.n())
+    }
+
+    /// Signed distance `d = p·n − point·n` of a point from the face, m
+    /// (negative inside the material).
+    pub fn distance(&self, p: &Vector3<f64>) -> f64 {
+        p.dot(&self.n()) - self.offset()
+    }
+
+    /// Range checks (keys `point`, `normal`, `stiffness`, `damping`).
     pub fn validate(&self) -> Result<(), crate::config::InvalidSetting> {
-        use crate::config::check;
-        check("x0", self.x0, |_| true, "a finite position, m")?;
+        use crate::config::{check, check_each};
+        check_each("point", &self.point, |_| true, "a finite point, m")?;
+        check_each("normal", &self.normal, |_| true, "finite")?;
+        let len = self.n().norm();
+        if (len - 1.0).abs() > 1e-9 {
+            return Err(crate::config::InvalidSetting::new(
+                "normal",
+                format!("{:?}", self.normal),
+                "a unit vector (any nonzero vector in a scenario, which normalises it)",
+            ));
+        }
         check("stiffness", self.stiffness, |v| v >= 0.0, "≥ 0 N/m")?;
         check("damping", self.damping, |v| v >= 0.0, "≥ 0 N·s/m")
     }
 
-    /// Force the surface exerts along +x on a point at `x` moving at `xdot`, N.
-    pub fn force(&self, x: f64, xdot: f64) -> f64 {
-        if x <= self.x0 {
-            (-self.damping * xdot - self.stiffness * (x - self.x0)).max(0.0)
+    /// Law (48) along the normal: the force's size, N, on a point at
+    /// signed distance `d` (m) moving away from the face at `ḋ` (m/s).
+    pub fn force(&self, d: f64, ddot: f64) -> f64 {
+        if d <= 0.0 {
+            (-self.damping * ddot - self.stiffness * d).max(0.0)
         } else {
             0.0
         }
@@ -256,14 +299,8 @@ impl PlantConfig {
             );
         }
         if let Some(s) = &self.surface {
-            if !s.x0.is_finite() {
-                return bad("surface.x0", s.x0.to_string(), "a finite position, m");
-            }
-            if !(s.stiffness.is_finite() && s.stiffness >= 0.0) {
-                return bad("surface.stiffness", s.stiffness.to_string(), "≥ 0 N/m");
-            }
-            if !(s.damping.is_finite() && s.damping >= 0.0) {
-                return bad("surface.damping", s.damping.to_string(), "≥ 0 N·s/m");
+            if let Err(e) = s.validate() {
+                return Err(PlantError::Setting(e.in_section("surface")));
             }
         }
         Ok(())

@@ -3,6 +3,7 @@
 
 use crate::config::{check, check_count, check_each, InvalidSetting};
 use crate::plant::Surface;
+use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
 /// `[robot]`: which arm, where it starts, its actuator bound.
@@ -137,6 +138,14 @@ pub struct SurfaceSection {
     pub stiffness: f64,
     /// Damping `C_E` of law (48), N·s/m, ≥ 0. Default 0.1 (paper).
     pub damping: f64,
+    /// A point of the face, world frame, m, finite. Default unset: `[x0, 0,
+    /// 0]`. When set, `x0` is not read.
+    pub point: Option<[f64; 3]>,
+    /// The face's normal, out of the material toward the robot, finite and
+    /// nonzero (normalised). Default `[1, 0, 0]`, the paper's wall. The
+    /// paper's task (`controller.target = "task"`) needs the default: its
+    /// outer loop and CLIK work along x.
+    pub normal: [f64; 3],
 }
 
 impl Default for SurfaceSection {
@@ -144,9 +153,11 @@ impl Default for SurfaceSection {
         let s = Surface::default();
         Self {
             enabled: true,
-            x0: s.x0,
+            x0: s.point[0],
             stiffness: s.stiffness,
             damping: s.damping,
+            point: None,
+            normal: s.normal,
         }
     }
 }
@@ -157,14 +168,42 @@ impl SurfaceSection {
         self.enabled.then_some(self.law())
     }
 
-    /// Range checks (the law's own).
+    /// Range checks (the law's own; `normal` must be nonzero).
     pub fn validate(&self) -> Result<(), InvalidSetting> {
+        check("x0", self.x0, |_| true, "a finite position, m")?;
+        check_each("normal", &self.normal, |_| true, "finite")?;
+        if Vector3::from(self.normal).norm() == 0.0 {
+            return Err(InvalidSetting::new(
+                "normal",
+                format!("{:?}", self.normal),
+                "a nonzero vector (out of the material, toward the robot)",
+            ));
+        }
         self.law().validate()
     }
 
+    /// The face's offset along its normal, m: `x0` for the paper's wall.
+    pub fn offset(&self) -> f64 {
+        self.law().offset()
+    }
+
+    /// Whether the face is the paper's wall orientation, normal +x.
+    pub fn is_x_wall(&self) -> bool {
+        let n = Vector3::from(self.normal);
+        n.y == 0.0 && n.z == 0.0 && n.x > 0.0
+    }
+
     fn law(&self) -> Surface {
+        let n = Vector3::from(self.normal);
+        let len = n.norm();
+        let normal = if len > 0.0 && len != 1.0 {
+            (n / len).into()
+        } else {
+            self.normal
+        };
         Surface {
-            x0: self.x0,
+            point: self.point.unwrap_or([self.x0, 0.0, 0.0]),
+            normal,
             stiffness: self.stiffness,
             damping: self.damping,
         }

@@ -202,7 +202,10 @@ impl Critic {
         let k = self.cfg.centres.len();
         let inv = 1.0 / (self.cfg.eta * self.cfg.eta);
         for (d, &sd) in s.iter().enumerate() {
-            for (e, &c) in self.axis[d * k..(d + 1) * k].iter_mut().zip(&self.cfg.centres) {
+            for (e, &c) in self.axis[d * k..(d + 1) * k]
+                .iter_mut()
+                .zip(&self.cfg.centres)
+            {
                 *e = (-(sd - c) * (sd - c) * inv).exp();
             }
         }

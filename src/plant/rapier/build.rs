@@ -351,13 +351,21 @@ fn link_collider(shape: &LinkShape) -> Result<ColliderBuilder, PlantError> {
     })
 }
 
-/// The plate: a box of mass `mass` whose +x face rests at `x0 − r`, on a
-/// prismatic joint along x to a fixed ground body, held at rest by a
-/// force-based position motor with stiffness `G_E` and damping `C_E` (none
-/// when both are 0); frictionless, no bounce, meeting only the ball.
+/// The plate: a box of mass `mass` turned so that its local +x is the
+/// surface normal `n`, whose +x face rests `r` behind the surface's face
+/// (on the plane through `point − r n`), on a prismatic joint along `n` to
+/// a fixed ground body, held at rest by a force-based position motor with
+/// stiffness `G_E` and damping `C_E` (none when both are 0); frictionless,
+/// no bounce, meeting only the ball (and the links' shapes).
 fn build_plate(world: &mut PhysicsWorld, s: &Surface, r: f64, mass: f64) -> Plate {
-    let face_rest = s.x0 - r;
-    let centre_rest = face_rest - 0.5 * PLATE_THICKNESS;
+    let n = to_vec(&s.n());
+    let point = Vector::new(s.point[0], s.point[1], s.point[2]);
+    // Componentwise, so that the paper's wall (n = x) is placed exactly as
+    // `x0 − r − thickness/2`.
+    let face_point = point - n * r;
+    let centre_rest = face_point - n * (0.5 * PLATE_THICKNESS);
+    let face_rest = s.offset() - r;
+    let turn = Rotation::from_rotation_arc(Vector::X, n);
     let ground = world.bodies.insert(RigidBodyBuilder::fixed());
     let (hx, hy, hz) = (
         0.5 * PLATE_THICKNESS,
@@ -371,12 +379,12 @@ fn build_plate(world: &mut PhysicsWorld, s: &Surface, r: f64, mass: f64) -> Plat
     );
     let body = world.bodies.insert(
         RigidBodyBuilder::dynamic()
-            .translation(Vector::new(centre_rest, 0.0, 0.0))
+            .pose(Pose::from_parts(centre_rest, turn))
             .additional_mass_properties(MassProperties::new(Vector::ZERO, mass, box_inertia))
             .can_sleep(false),
     );
     let mut joint = GenericJointBuilder::new(JointAxesMask::LOCKED_PRISMATIC_AXES)
-        .local_frame1(Pose::from_translation(Vector::new(centre_rest, 0.0, 0.0)))
+        .local_frame1(Pose::from_parts(centre_rest, turn))
         .local_frame2(Pose::IDENTITY)
         .contacts_enabled(false);
     if s.stiffness > 0.0 || s.damping > 0.0 {
@@ -401,6 +409,7 @@ fn build_plate(world: &mut PhysicsWorld, s: &Surface, r: f64, mass: f64) -> Plat
     Plate {
         body,
         collider,
+        normal: n,
         face_rest,
         centre_rest,
     }

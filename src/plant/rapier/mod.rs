@@ -146,10 +146,13 @@ const LINK_GROUP: Group = Group::GROUP_3;
 struct Plate {
     body: RigidBodyHandle,
     collider: ColliderHandle,
-    /// x of the plate's +x face at rest, m (= `x0 − r`).
+    /// The surface normal, unit, world frame.
+    normal: Vector,
+    /// Offset along the normal of the plate's face at rest, m (the
+    /// surface's less `r`; `x0 − r` for the paper's wall).
     face_rest: f64,
-    /// Rest x of the plate body's origin (its centre), m.
-    centre_rest: f64,
+    /// Rest position of the plate body's origin (its centre), world, m.
+    centre_rest: Vector,
 }
 
 /// The arm as a Rapier multibody pressing on a real plate. See the module doc.

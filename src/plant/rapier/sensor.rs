@@ -18,19 +18,22 @@ impl RapierPlant {
         }
         if imp == Vector::ZERO && self.last_impulse != Vector::ZERO {
             let overlap = self
-                .plate_face()
-                .is_some_and(|face| self.ee_point().x - face < self.ee_radius);
+                .plate
+                .as_ref()
+                .zip(self.plate_face())
+                .is_some_and(|(pl, face)| self.ee_point().dot(pl.normal) - face < self.ee_radius);
             self.dropouts += overlap as u64;
         }
         self.last_impulse = imp;
         Ok(imp)
     }
 
-    /// x of the plate's +x face now, m; `None` with no surface.
+    /// Offset along the normal of the plate's face now, m (its x for the
+    /// paper's wall); `None` with no surface.
     fn plate_face(&self) -> Option<f64> {
         self.plate.as_ref().map(|pl| {
-            let x = self.world.bodies[pl.body].translation().x;
-            pl.face_rest + (x - pl.centre_rest)
+            let c = self.world.bodies[pl.body].translation();
+            pl.face_rest + (c - pl.centre_rest).dot(pl.normal)
         })
     }
 
