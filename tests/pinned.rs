@@ -96,7 +96,7 @@ fn run_outputs_are_pinned(plant: &str, pins: [u64; 3]) {
 fn the_paper_run_on_the_analytic_plant_is_pinned() {
     run_outputs_are_pinned(
         "analytic",
-        [0xd13de60012b8fbec, 0x78e196a96493948d, 0xffe481877a61bd05],
+        [0x32a7e4490752a17f, 0xf680a99296dfa941, 0xc34255660d25b0ea],
     );
 }
 
@@ -104,7 +104,7 @@ fn the_paper_run_on_the_analytic_plant_is_pinned() {
 fn the_paper_run_on_the_rapier_plant_is_pinned() {
     run_outputs_are_pinned(
         "rapier",
-        [0x1609db25b2597504, 0xdd342e80123f5c8b, 0xfccc4c1e8bce1949],
+        [0x48838e36ac7ed244, 0x2b683d6db585ef2c, 0x6543ce6abbcdc9fc],
     );
 }
 
@@ -115,7 +115,7 @@ fn the_reproduction_report_is_pinned() {
     let ok = check(
         "report.md",
         report_hash(&out.join("report.md")),
-        0x67376e162cdb9a38,
+        0x49647d474c0abdbd,
     );
     let _ = std::fs::remove_dir_all(&out);
     assert!(ok, "report.md moved (see the line above)");

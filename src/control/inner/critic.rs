@@ -130,10 +130,6 @@ pub struct Critic {
     wdot: Vec<f64>,
     tmp: Vec<f64>,
     tmp2: Vec<f64>,
-    /// Per-axis factors `exp(−(s_d − c_i)²/η²)`, n × k; the grid digits of
-    /// the node being evaluated, n.
-    axis: Vec<f64>,
-    digits: Vec<usize>,
 }
 
 impl Critic {
@@ -165,8 +161,6 @@ impl Critic {
             wdot: vec![0.0; l],
             tmp: vec![0.0; n],
             tmp2: vec![0.0; n],
-            axis: vec![0.0; n * k],
-            digits: vec![0; n],
             cfg,
         }
     }
@@ -192,46 +186,20 @@ impl Critic {
     }
 
     /// Evaluate `S(s)` and `∇S(s)` into the scratch buffers.
-    ///
-    /// On the product grid each Gaussian factors by axis,
-    /// `S_j = Π_d exp(−(s_d − c_{j,d})² / η²)`: `k·n` exponentials (`k`
-    /// values per axis) instead of `kⁿ`, then one product per node and
-    /// axis. `∇S_{j,d} = −2 (s_d − c_{j,d}) S_j / η²`.
     fn basis(&mut self, s: &[f64]) {
         let n = self.n;
-        let k = self.cfg.centres.len();
         let inv = 1.0 / (self.cfg.eta * self.cfg.eta);
-        for (d, &sd) in s.iter().enumerate() {
-            for (e, &c) in self.axis[d * k..(d + 1) * k]
-                .iter_mut()
-                .zip(&self.cfg.centres)
-            {
-                *e = (-(sd - c) * (sd - c) * inv).exp();
-            }
-        }
-        // Node j's digit on axis d (the last axis fastest, as `new` lays
-        // out the centres), advanced as an odometer.
-        self.digits.fill(0);
         for ((c, sv), grad_row) in self
             .centres
             .chunks_exact(n)
             .zip(self.s_val.iter_mut())
             .zip(self.grad.chunks_exact_mut(n))
         {
-            let mut sj = self.axis[self.digits[0]];
-            for d in 1..n {
-                sj *= self.axis[d * k + self.digits[d]];
-            }
+            let d2: f64 = s.iter().zip(c).map(|(a, b)| (a - b) * (a - b)).sum();
+            let sj = (-d2 * inv).exp();
             *sv = sj;
             for ((g, si), ci) in grad_row.iter_mut().zip(s).zip(c) {
                 *g = -2.0 * (si - ci) * inv * sj;
-            }
-            for d in (0..n).rev() {
-                self.digits[d] += 1;
-                if self.digits[d] < k {
-                    break;
-                }
-                self.digits[d] = 0;
             }
         }
     }
