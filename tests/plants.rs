@@ -100,11 +100,21 @@ fn a_huge_command_moves_the_arm_exactly_as_the_bound_does() {
 
 /// PD holding the end effector at `(x, 0.5)`; returns the final observation.
 fn hold(kind: PlantKind, sets: &[&str], x: f64, seconds: f64) -> adpsim::plant::Observation {
+    hold_at(kind, sets, [x, 0.5], seconds)
+}
+
+/// PD holding the end effector at `p`; returns the final observation.
+fn hold_at(
+    kind: PlantKind,
+    sets: &[&str],
+    p: [f64; 2],
+    seconds: f64,
+) -> adpsim::plant::Observation {
     let mut all = vec!["timing.max_joint_speed=1000"];
     all.extend_from_slice(sets);
     let s = scenario(&all);
     let model = adpsim::setup::load_model(&s).unwrap();
-    let q_ref = inverse_kinematics(&model, [x, 0.5], &s.robot.q0).unwrap();
+    let q_ref = inverse_kinematics(&model, p, &s.robot.q0).unwrap();
     let mut sets_q0: Vec<String> = all.iter().map(|v| v.to_string()).collect();
     sets_q0.push(format!("robot.q0=[{}, {}]", q_ref[0], q_ref[1]));
     let s = Scenario::from_toml_str("", &sets_q0).unwrap();
@@ -151,6 +161,66 @@ fn holding_inside_the_surface_reads_the_spring_force() {
             }
         }
     }
+}
+
+/// A face turned 30° about z, through `(x0, 0.5, 0)`: held 10 mm inside it
+/// along its normal, both plants sense `G_E d n`, the force along the
+/// normal (law (48) along `n`, the Rapier plate turned and sliding on it).
+#[test]
+fn a_turned_surface_pushes_along_its_normal() {
+    let (x0, g) = (0.0367, 200.0);
+    let th = 30f64.to_radians();
+    let n = nalgebra::Vector3::new(th.cos(), th.sin(), 0.0);
+    let sets = [
+        format!("surface.stiffness={g}"),
+        format!("surface.normal=[{}, {}, 0.0]", n.x, n.y),
+        format!("surface.point=[{x0}, 0.5, 0.0]"),
+        "controller.target=\"hold\"".to_string(),
+    ];
+    let sets: Vec<&str> = sets.iter().map(String::as_str).collect();
+    let inside = nalgebra::Vector3::new(x0, 0.5, 0.0) - n * 0.01;
+    let mut held = Vec::new();
+    for kind in KINDS {
+        let o = hold_at(kind, &sets, [inside.x, inside.y], 2.0);
+        held.push(o.ee_position);
+        let depth = (nalgebra::Vector3::new(x0, 0.5, 0.0) - o.ee_position).dot(&n);
+        assert!(
+            o.contact && depth > 0.005,
+            "{}: depth {depth}",
+            kind.as_str()
+        );
+        let want = n * (g * depth);
+        let err = (o.force - want).norm() / want.norm();
+        eprintln!(
+            "{}: depth {depth:.5} m, F = {:?}, |F − G_E d n| / |G_E d| = {err:.2e}",
+            kind.as_str(),
+            o.force.as_slice()
+        );
+        // As the wall's: exact on the analytic plant, 2 % on Rapier.
+        let tol = match kind {
+            PlantKind::Analytic => 1e-6,
+            PlantKind::Rapier => 0.02,
+        };
+        assert!(err < tol, "{}: {err:e}", kind.as_str());
+        // The face's offset along the normal: fixed on the analytic plant;
+        // on Rapier the plate, pushed in by the tip, has given way by d.
+        let offset = nalgebra::Vector3::new(x0, 0.5, 0.0).dot(&n);
+        let (face, tol) = match kind {
+            PlantKind::Analytic => (offset, 1e-15),
+            PlantKind::Rapier => (offset - depth, 0.02 * depth),
+        };
+        assert!(
+            (o.surface_x - face).abs() < tol,
+            "{}: face at {} along n, expected {face}",
+            kind.as_str(),
+            o.surface_x
+        );
+    }
+    // The force acts on the arm along n: the PD yields to it the same way
+    // on both plants (Rapier's contact pushes along the face's normal).
+    let (give, apart) = ((held[0] - inside).norm(), (held[0] - held[1]).norm());
+    eprintln!("the PD gives {give:.3e} m; the plants' tips {apart:.3e} m apart");
+    assert!(give > 1e-4 && apart < 0.05 * give, "{give:e}, {apart:e}");
 }
 
 #[test]

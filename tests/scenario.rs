@@ -443,3 +443,44 @@ fn every_enumerated_setting_refuses_a_wrong_value_naming_the_choices() {
         }
     }
 }
+
+#[test]
+fn a_surface_of_another_pose_is_read_and_checked() {
+    let set = |sets: &[&str]| {
+        let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+        Scenario::from_toml_str("", &sets)
+    };
+    // The point replaces x0; the normal is normalised.
+    let s = set(&[
+        "surface.point=[0.1, 0.2, 0.3]",
+        "surface.normal=[0.0, 0.0, 2.0]",
+        "controller.target=\"hold\"",
+    ])
+    .unwrap();
+    let f = s.surface.surface().unwrap();
+    assert_eq!(f.point, [0.1, 0.2, 0.3]);
+    assert_eq!(f.normal, [0.0, 0.0, 1.0]);
+    assert_eq!(s.surface.offset(), 0.3);
+    // The default is the paper's wall.
+    let f = set(&[]).unwrap().surface.surface().unwrap();
+    assert_eq!((f.point, f.normal), ([0.0367, 0.0, 0.0], [1.0, 0.0, 0.0]));
+    // A zero or non-finite normal names the key.
+    for bad in ["[0.0, 0.0, 0.0]", "[1.0, nan, 0.0]"] {
+        let e = set(&[&format!("surface.normal={bad}")])
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("surface.normal"), "{bad}: {e}");
+    }
+    // The paper's task works along x: another orientation is refused by
+    // name, with what would be accepted.
+    let e = set(&["surface.normal=[0.0, 0.0, 1.0]"])
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("surface.normal") && e.contains("hold"), "{e}");
+    // Open loop takes any surface.
+    assert!(set(&[
+        "surface.normal=[0.0, 0.0, 1.0]",
+        "controller.kind=\"open_loop\""
+    ])
+    .is_ok());
+}

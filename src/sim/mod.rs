@@ -131,7 +131,7 @@ pub fn base_signals(n: usize) -> Vec<Signal> {
         Signal::new(
             "surface_x",
             "m",
-            "position of the surface face x0 (moves on Rapier's plate)",
+            "offset of the surface face along its normal, x0 for the paper's wall (moves on Rapier's plate)",
         ),
     ]);
     v
