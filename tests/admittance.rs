@@ -171,3 +171,25 @@ fn the_are_residual_is_the_equations_left_side() {
     let p = DMatrix::zeros(2, 2);
     assert_eq!(residual(&a, &b, &q, &r, &p), 1.0);
 }
+
+/// An input that is a linear function of the state adds no rank: with
+/// `u = x_1` the columns `∫ x u` repeat columns of `∫ x xᵀ`, and the data
+/// has the three quadratic monomials' rank only, short of the five that
+/// (13) needs.
+#[test]
+fn an_input_fed_back_from_the_state_adds_no_rank() {
+    let mut data = IntervalData::new(2, 1);
+    let h = 0.01;
+    for k in 0..20 {
+        let mut xs = Vec::new();
+        let mut us = Vec::new();
+        for s in 0..=10 {
+            let t = (k * 10 + s) as f64 * h;
+            let x = [t.sin(), (2.0 * t).cos()];
+            xs.extend_from_slice(&x);
+            us.push(x[0]);
+        }
+        data.push_interval(&xs, &us, h);
+    }
+    assert_eq!(data.rank(), (3, 5));
+}
