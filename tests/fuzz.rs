@@ -189,10 +189,12 @@ fn exercise_scenario(text: &str, sets: &[String]) -> Result<(), String> {
     }
 }
 
-/// Build both plants from an accepted URDF and step them with zero torque.
+/// Build both plants from an accepted URDF and step them with zero torque:
+/// in free space, and with the links' collision shapes against a turned
+/// surface.
 fn exercise_urdf(text: &str) -> Result<(), String> {
     use adpsim::plant::{
-        AnalyticConfig, AnalyticPlant, Plant, PlantConfig, RapierConfig, RapierPlant,
+        AnalyticConfig, AnalyticPlant, Plant, PlantConfig, RapierConfig, RapierPlant, Surface,
     };
     use std::sync::Arc;
     let outcome = catch_unwind(AssertUnwindSafe(|| -> Result<(), String> {
@@ -204,34 +206,42 @@ fn exercise_urdf(text: &str) -> Result<(), String> {
         };
         let model = Arc::new(model);
         let n = model.dof();
-        let cfg = PlantConfig {
-            control_period: 1e-3,
-            torque_limit: vec![6.0; n],
-            surface: None,
-            q0: vec![0.0; n],
-            qd0: vec![0.0; n],
-            joint_friction: Vec::new(),
-            link_collisions: false,
+        let turned = Surface {
+            point: [0.2, 0.1, 0.0],
+            normal: [0.6, 0.0, 0.8],
+            stiffness: 50.0,
+            damping: 1.0,
         };
-        let plants: Vec<Box<dyn Plant>> = [
-            AnalyticPlant::new(model.clone(), cfg.clone(), AnalyticConfig::default())
-                .ok()
-                .map(|p| Box::new(p) as Box<dyn Plant>),
-            RapierPlant::new(model.clone(), cfg, RapierConfig::default())
-                .ok()
-                .map(|p| Box::new(p) as Box<dyn Plant>),
-        ]
-        .into_iter()
-        .flatten()
-        .collect();
-        for mut p in plants {
-            for _ in 0..STEPS as usize {
-                if p.step(&vec![0.0; n]).is_err() {
-                    break;
-                }
-                let o = p.observation();
-                if o.q.iter().chain(&o.qd).any(|v| v.is_nan()) {
-                    return Err(format!("{}: NaN state accepted", p.name()));
+        for (surface, link_collisions) in [(None, false), (Some(turned), true)] {
+            let cfg = PlantConfig {
+                control_period: 1e-3,
+                torque_limit: vec![6.0; n],
+                surface,
+                q0: vec![0.0; n],
+                qd0: vec![0.0; n],
+                joint_friction: Vec::new(),
+                link_collisions,
+            };
+            let plants: Vec<Box<dyn Plant>> = [
+                AnalyticPlant::new(model.clone(), cfg.clone(), AnalyticConfig::default())
+                    .ok()
+                    .map(|p| Box::new(p) as Box<dyn Plant>),
+                RapierPlant::new(model.clone(), cfg, RapierConfig::default())
+                    .ok()
+                    .map(|p| Box::new(p) as Box<dyn Plant>),
+            ]
+            .into_iter()
+            .flatten()
+            .collect();
+            for mut p in plants {
+                for _ in 0..STEPS as usize {
+                    if p.step(&vec![0.0; n]).is_err() {
+                        break;
+                    }
+                    let o = p.observation();
+                    if o.q.iter().chain(&o.qd).any(|v| v.is_nan()) {
+                        return Err(format!("{}: NaN state accepted", p.name()));
+                    }
                 }
             }
         }
