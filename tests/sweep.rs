@@ -282,3 +282,30 @@ fn the_commented_example_is_a_valid_sweep() {
             > 10
     );
 }
+
+/// A sweep file's defaults and its `base`: a relative base is looked for
+/// from the working directory first, then beside the sweep file.
+#[test]
+fn a_sweep_files_base_is_found_from_the_working_directory_then_beside_it() {
+    let dir = tmp("base");
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("s.toml");
+    let write = |base: &str| {
+        std::fs::write(
+            &file,
+            format!("base = \"{base}\"\n[grid]\n\"surface.stiffness\" = [1.0]\n"),
+        )
+        .unwrap();
+        SweepFile::load(&file).unwrap()
+    };
+    // `cargo test` runs in the package root, where this path exists.
+    let f = write("scenarios/paper.toml");
+    assert_eq!(f.base, Some(PathBuf::from("scenarios/paper.toml")));
+    // Unnamed, it is called `sweep` (its output folder `runs/sweep-sweep`).
+    assert_eq!(f.name, "sweep");
+    // Not there: beside the sweep file.
+    std::fs::write(dir.join("mine.toml"), "").unwrap();
+    let f = write("mine.toml");
+    assert_eq!(f.base, Some(dir.join("mine.toml")));
+    let _ = std::fs::remove_dir_all(&dir);
+}

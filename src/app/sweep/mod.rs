@@ -123,7 +123,8 @@ impl SweepFile {
             .map_err(|e| SweepError::File(format!("{}: {e}", path.display())))?;
         let mut f: SweepFile = toml::from_str(&text)
             .map_err(|e| SweepError::File(format!("{}: {e}", path.display())))?;
-        // A relative base is relative to the sweep file's folder, then the working directory.
+        // A relative base is looked for from the working directory, then
+        // beside the sweep file.
         if let Some(b) = &f.base {
             if b.is_relative() && !b.exists() {
                 if let Some(dir) = path.parent() {
