@@ -183,6 +183,16 @@ fn a_bad_value_is_a_row_and_the_sweep_goes_on() {
         o.rows[0].message
     );
     assert_eq!(o.rows[1].status, RunStatus::Ok);
+    // `sweep.csv` spells the statuses out.
+    let csv = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let k = header.iter().position(|h| *h == "status").unwrap();
+    let statuses: Vec<&str> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(k).unwrap())
+        .collect();
+    assert_eq!(statuses, ["error", "ok"], "{csv}");
 }
 
 #[test]
