@@ -319,3 +319,32 @@ fn a_sweep_files_base_is_found_from_the_working_directory_then_beside_it() {
     assert_eq!(f.base, Some(dir.join("mine.toml")));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The library refuses a shard outside the sweep, as the command line does;
+/// and runs interrupted by a cancelled token are not rows (a resumed sweep
+/// reruns them), not "diverged".
+#[test]
+fn a_bad_shard_is_refused_and_interrupted_runs_are_not_rows() {
+    let stop = AtomicBool::new(false);
+    let live = adpsim::sim::CancelToken::new();
+    for shard in [(3, 2), (2, 2), (0, 0)] {
+        let e = run_sweep(
+            &sweep_file(),
+            &tmp("shard-bad"),
+            opts(1, shard),
+            &stop,
+            &live,
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("--shard"), "{shard:?}: {e}");
+    }
+    let cancelled = adpsim::sim::CancelToken::new();
+    cancelled.cancel();
+    let out = tmp("cancelled");
+    let o = run_sweep(&sweep_file(), &out, opts(1, (0, 1)), &stop, &cancelled).unwrap();
+    assert!(o.rows.is_empty(), "{} rows", o.rows.len());
+    let csv = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1, "header only: {csv}");
+    let _ = std::fs::remove_dir_all(&out);
+}
