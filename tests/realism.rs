@@ -528,11 +528,12 @@ fn seeded_noisy_runs_are_byte_identical_alone_and_in_a_parallel_sweep() {
         .arg(sweep_dir.join("out"))
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{err}");
+    // Without a terminal each finished run is a line counting them.
+    for i in [1, 2] {
+        assert!(err.contains(&format!("({i}/2) ok")), "{err}");
+    }
     let mut found = Vec::new();
     for e in std::fs::read_dir(sweep_dir.join("out").join("runs")).unwrap() {
         let p = e.unwrap().path().join("timeseries.csv");
