@@ -469,6 +469,64 @@ fn out_of_range_plant_settings_are_refused_with_their_key() {
         ..d
     };
     assert!(edge.validate().is_ok());
+    // The plant's own settings, as the library takes them (a scenario
+    // checks them before): a control period that is not positive and
+    // finite, the surface's law.
+    for period in [0.0, -1e-3, f64::INFINITY, f64::NAN] {
+        let bad = PlantConfig {
+            control_period: period,
+            ..cfg.clone()
+        };
+        for e in [
+            AnalyticPlant::new(model.clone(), bad.clone(), AnalyticConfig::default()).err(),
+            RapierPlant::new(model.clone(), bad.clone(), d).err(),
+        ] {
+            assert!(
+                matches!(
+                    e,
+                    Some(PlantError::BadConfig {
+                        key: "control_period",
+                        ..
+                    })
+                ),
+                "{period}: {e:?}"
+            );
+        }
+    }
+    for limit in [
+        vec![0.0, 6.0],
+        vec![f64::NAN, 6.0],
+        vec![-6.0, 6.0],
+        vec![6.0],
+    ] {
+        let bad = PlantConfig {
+            torque_limit: limit.clone(),
+            ..cfg.clone()
+        };
+        for e in [
+            AnalyticPlant::new(model.clone(), bad.clone(), AnalyticConfig::default()).err(),
+            RapierPlant::new(model.clone(), bad.clone(), d).err(),
+        ] {
+            assert!(
+                matches!(
+                    e,
+                    Some(PlantError::BadConfig {
+                        key: "torque_limit",
+                        ..
+                    })
+                ),
+                "{limit:?}: {e:?}"
+            );
+        }
+    }
+    let mut turned = adpsim::plant::Surface::wall(0.0367, 1.0, 0.1);
+    turned.normal = [0.0, 2.0, 0.0];
+    let bad = PlantConfig {
+        surface: Some(turned),
+        ..cfg.clone()
+    };
+    let e = AnalyticPlant::new(model.clone(), bad, AnalyticConfig::default()).err();
+    assert_eq!(key(e.unwrap()), "surface.normal");
 }
 
 #[test]
