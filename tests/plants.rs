@@ -519,6 +519,32 @@ fn out_of_range_plant_settings_are_refused_with_their_key() {
             );
         }
     }
+    for (friction, ok) in [
+        (vec![0.1, 0.0], true),
+        (vec![-0.1, 0.0], false),
+        (vec![f64::NAN, 0.0], false),
+        (vec![0.1], false),
+    ] {
+        let c = PlantConfig {
+            joint_friction: friction.clone(),
+            ..cfg.clone()
+        };
+        let e = AnalyticPlant::new(model.clone(), c, AnalyticConfig::default()).err();
+        if ok {
+            assert!(e.is_none(), "{friction:?}: {e:?}");
+        } else {
+            assert!(
+                matches!(
+                    e,
+                    Some(PlantError::BadConfig {
+                        key: "joint_friction",
+                        ..
+                    })
+                ),
+                "{friction:?}: {e:?}"
+            );
+        }
+    }
     let mut turned = adpsim::plant::Surface::wall(0.0367, 1.0, 0.1);
     turned.normal = [0.0, 2.0, 0.0];
     let bad = PlantConfig {
