@@ -793,3 +793,50 @@ fn holding_a_pose_against_gravity_stays_put_on_both_plants() {
         }
     }
 }
+
+/// The summary measures the sensed force along the surface's normal: a face
+/// with normal +y, 10 mm into which the paper's arm holds its start pose,
+/// peaks near `G_E · 10 mm` (less what the held pose yields), not at the
+/// `F_x` of the paper's wall, which is 0 here.
+#[test]
+fn the_summary_takes_the_force_along_the_normal() {
+    let s = scenario(&[
+        "controller.kind=\"computed_torque\"",
+        "controller.target=\"hold\"",
+        "surface.stiffness=100.0",
+        "surface.normal=[0.0, 1.0, 0.0]",
+        "timing.duration=0.5",
+    ]);
+    let model = adpsim::setup::load_model(&s).unwrap();
+    let mut d = Data::new(&model);
+    model::forward_kinematics(&model, &mut d, &s.robot.q0);
+    let tip = d.ee_position;
+    let sets = [
+        "controller.kind=\"computed_torque\"".to_string(),
+        "controller.target=\"hold\"".to_string(),
+        "surface.stiffness=100.0".to_string(),
+        "surface.normal=[0.0, 1.0, 0.0]".to_string(),
+        format!("surface.point=[{}, {}, 0.0]", tip.x, tip.y + 0.01),
+        "timing.duration=0.5".to_string(),
+    ];
+    let s = Scenario::from_toml_str("", &sets).unwrap();
+    let k = adpsim::setup::optimal_gain(&s).unwrap();
+    for kind in KINDS {
+        let run = adpsim::experiment::run_task(
+            &s,
+            kind,
+            &model,
+            k,
+            None,
+            &adpsim::sim::CancelToken::new(),
+            None,
+        )
+        .unwrap();
+        let peak = run.summary.peak_force_n;
+        eprintln!(
+            "{}: peak force along n {peak:.4} N (G_E d = 1 N)",
+            kind.as_str()
+        );
+        assert!(peak > 0.9 && peak < 1.1, "{}: {peak}", kind.as_str());
+    }
+}

@@ -128,7 +128,8 @@ pub struct Summary {
     pub contact_onset_s: Option<f64>,
     /// Number of contact ↔ no-contact changes.
     pub contact_transitions: u64,
-    /// Largest sensed force along x, N.
+    /// Largest sensed force along the surface normal (x for the paper's
+    /// wall), N.
     pub peak_force_n: f64,
     /// What happened to the task (contact held, lost, never made).
     pub task: TaskOutcome,
@@ -265,6 +266,8 @@ struct Columns {
     tau: Vec<usize>,
     contact: usize,
     fx: usize,
+    fy: usize,
+    fz: usize,
     x: usize,
     y: usize,
     z: usize,
@@ -383,6 +386,8 @@ impl Summariser {
                     .collect::<Result<_, _>>()?,
                 contact: find("contact")?,
                 fx: find("fx")?,
+                fy: find("fy")?,
+                fz: find("fz")?,
                 x: find("x")?,
                 y: find("y")?,
                 z: find("z")?,
@@ -442,7 +447,11 @@ impl Summariser {
             }
         }
         self.last_contact = Some(contact);
-        let (x, y, fx) = (row[c.x], row[c.y], row[c.fx]);
+        // The sensed force along the surface's normal (F_x on the paper's
+        // wall, where the other terms are exact zeros).
+        let [n0, n1, n2] = p.surface_normal;
+        let (x, y) = (row[c.x], row[c.y]);
+        let fx = row[c.fx] * n0 + row[c.fy] * n1 + row[c.fz] * n2;
         self.peak_force = self.peak_force.max(fx);
         let (xr, yr, xd) = match c.reference {
             Some([xr, yr, xd]) => (row[xr], row[yr], row[xd]),
