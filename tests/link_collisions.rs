@@ -73,7 +73,12 @@ fn config(link_collisions: bool) -> PlantConfig {
 /// Found by bisection (the moment grows with θ over the bracket).
 fn rest_angle() -> f64 {
     let face = X0 - R_TIP;
-    let g = |th: f64| ARM * th.sin() * G_E * (face - (ARM * th.cos() - R_LINK)) - TAU;
+    rest_where(|th| ARM * th.sin() * G_E * (face - (ARM * th.cos() - R_LINK)) - TAU)
+}
+
+/// The angle in [1, 1.5] rad where the moment excess `g` (rising with θ)
+/// crosses zero, by bisection.
+fn rest_where(g: impl Fn(f64) -> f64) -> f64 {
     let (mut lo, mut hi) = (1.0f64, 1.5f64);
     assert!(g(lo) < 0.0 && g(hi) > 0.0);
     for _ in 0..200 {
@@ -203,20 +208,10 @@ fn a_mesh_collides_as_its_convex_hull() {
         let (s, c) = th.sin_cos();
         (ARM * c - h * (c + s), ARM * s + h * (c - s))
     };
-    let g = |th: f64| {
+    let th = rest_where(|th| {
         let (x, y) = corner(th);
         y * G_E * (face - x) - TAU
-    };
-    let (mut lo, mut hi) = (1.0f64, 1.5f64);
-    for _ in 0..200 {
-        let mid = 0.5 * (lo + hi);
-        if g(mid) < 0.0 {
-            lo = mid
-        } else {
-            hi = mid
-        }
-    }
-    let th = 0.5 * (lo + hi);
+    });
     assert!(
         (box_analytic - th).abs() < 1e-9,
         "{box_analytic} vs the law's {th}"

@@ -472,26 +472,24 @@ fn out_of_range_plant_settings_are_refused_with_their_key() {
     // The plant's own settings, as the library takes them (a scenario
     // checks them before): a control period that is not positive and
     // finite, the surface's law.
-    for period in [0.0, -1e-3, f64::INFINITY, f64::NAN] {
-        let bad = PlantConfig {
-            control_period: period,
-            ..cfg.clone()
-        };
+    // Both plants refuse `bad`, naming `want`.
+    let refused = |bad: PlantConfig, want: &str| {
         for e in [
             AnalyticPlant::new(model.clone(), bad.clone(), AnalyticConfig::default()).err(),
             RapierPlant::new(model.clone(), bad.clone(), d).err(),
         ] {
             assert!(
-                matches!(
-                    e,
-                    Some(PlantError::BadConfig {
-                        key: "control_period",
-                        ..
-                    })
-                ),
-                "{period}: {e:?}"
+                matches!(&e, Some(PlantError::BadConfig { key, .. }) if *key == want),
+                "{want}: {e:?}"
             );
         }
+    };
+    for period in [0.0, -1e-3, f64::INFINITY, f64::NAN] {
+        let bad = PlantConfig {
+            control_period: period,
+            ..cfg.clone()
+        };
+        refused(bad, "control_period");
     }
     for limit in [
         vec![0.0, 6.0],
@@ -500,24 +498,10 @@ fn out_of_range_plant_settings_are_refused_with_their_key() {
         vec![6.0],
     ] {
         let bad = PlantConfig {
-            torque_limit: limit.clone(),
+            torque_limit: limit,
             ..cfg.clone()
         };
-        for e in [
-            AnalyticPlant::new(model.clone(), bad.clone(), AnalyticConfig::default()).err(),
-            RapierPlant::new(model.clone(), bad.clone(), d).err(),
-        ] {
-            assert!(
-                matches!(
-                    e,
-                    Some(PlantError::BadConfig {
-                        key: "torque_limit",
-                        ..
-                    })
-                ),
-                "{limit:?}: {e:?}"
-            );
-        }
+        refused(bad, "torque_limit");
     }
     for (friction, ok) in [
         (vec![0.1, 0.0], true),
@@ -800,13 +784,8 @@ fn holding_a_pose_against_gravity_stays_put_on_both_plants() {
 /// `F_x` of the paper's wall, which is 0 here.
 #[test]
 fn the_summary_takes_the_force_along_the_normal() {
-    let s = scenario(&[
-        "controller.kind=\"computed_torque\"",
-        "controller.target=\"hold\"",
-        "surface.stiffness=100.0",
-        "surface.normal=[0.0, 1.0, 0.0]",
-        "timing.duration=0.5",
-    ]);
+    // The tip at the default start pose, which the hold keeps.
+    let s = scenario(&[]);
     let model = adpsim::setup::load_model(&s).unwrap();
     let mut d = Data::new(&model);
     model::forward_kinematics(&model, &mut d, &s.robot.q0);

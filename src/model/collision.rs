@@ -162,13 +162,7 @@ pub fn link_shapes(model: &Model) -> Result<Vec<LinkShape>, CollisionError> {
 /// units. Errors (as text): unreadable file, unknown format, malformed
 /// content, no vertex. Never panics.
 fn mesh_vertices(path: &std::path::Path) -> Result<Vec<Point3<f64>>, String> {
-    let bytes = std::fs::read(path).map_err(|e| e.to_string())?;
-    let loader = mesh_loader::Loader::default();
-    // The reader indexes its arrays directly in places; a hostile file must
-    // not take the program down.
-    let scene = std::panic::catch_unwind(|| loader.load_from_slice(&bytes, path))
-        .map_err(|_| "the mesh reader failed on this file (malformed content)".to_string())?
-        .map_err(|e| e.to_string())?;
+    let scene = read_mesh_scene(path)?;
     let points: Vec<Point3<f64>> = scene
         .meshes
         .iter()
@@ -180,6 +174,18 @@ fn mesh_vertices(path: &std::path::Path) -> Result<Vec<Point3<f64>>, String> {
         return Err("the file holds no vertex".into());
     }
     Ok(points)
+}
+
+/// Read a mesh file (STL, OBJ, COLLADA) with `mesh-loader`. Errors (as
+/// text): unreadable file, unknown format, malformed content. Never panics.
+pub(crate) fn read_mesh_scene(path: &std::path::Path) -> Result<mesh_loader::Scene, String> {
+    let bytes = std::fs::read(path).map_err(|e| e.to_string())?;
+    let loader = mesh_loader::Loader::default();
+    // The reader indexes its arrays directly in places; a hostile file must
+    // not take the program down.
+    std::panic::catch_unwind(|| loader.load_from_slice(&bytes, path))
+        .map_err(|_| "the mesh reader failed on this file (malformed content)".to_string())?
+        .map_err(|e| e.to_string())
 }
 
 impl Convex {

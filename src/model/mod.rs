@@ -21,6 +21,8 @@ mod resolve;
 mod urdf;
 mod urdf_shapes;
 
+#[cfg(feature = "render")]
+pub(crate) use collision::read_mesh_scene;
 pub use collision::{link_shapes, Collision, CollisionError, Convex, LinkShape};
 pub use dynamics::{
     bias_torques, coriolis_matrix, crba, gravity_acts, gravity_torques, kinetic_energy,

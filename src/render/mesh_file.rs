@@ -25,13 +25,7 @@ pub(crate) struct MeshPart {
 /// (as text): unreadable file, unknown format, malformed content, no
 /// triangles. Never panics, whatever the file holds.
 pub(crate) fn load_mesh_file(path: &Path) -> Result<Vec<MeshPart>, String> {
-    let bytes = std::fs::read(path).map_err(|e| e.to_string())?;
-    let loader = mesh_loader::Loader::default();
-    // The loader indexes its arrays directly in places; a hostile file must
-    // not take the program down.
-    let scene = std::panic::catch_unwind(|| loader.load_from_slice(&bytes, path))
-        .map_err(|_| "the mesh reader failed on this file (malformed content)".to_string())?
-        .map_err(|e| e.to_string())?;
+    let scene = crate::model::read_mesh_scene(path)?;
     // STL facet normals are often zero or stale: STL is shaded from winding.
     let stl = path
         .extension()
