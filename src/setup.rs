@@ -7,15 +7,16 @@ use crate::control::admittance::{AdmittanceDesign, Coordinates};
 use crate::control::clik::{inverse_kinematics, Clik};
 use crate::control::inner::{AdpCritic, ComputedTorque, InnerLoop};
 use crate::control::outer::{
-    FixedAdmittance, ModifierSettings, OptimalModifier, OuterLoop, Passthrough,
+    FixedAdmittance, ModifierSettings, OptimalModifier, OuterLoop, Passthrough, Workspace,
 };
-use crate::control::{ControlError, Controller, HoldPose, SinusoidTorque, Stack};
+use crate::control::{ControlError, Controller, HoldPose, SinusoidTorque, Stack, TaskFrame};
 use crate::model::{Model, ModelError, PackagePaths};
 use crate::plant::{
     AnalyticPlant, Imperfect, Plant, PlantConfig, PlantError, PlantKind, RapierPlant,
 };
 use crate::scenario::{ControllerKind, Scenario, TargetKind};
 use crate::sim::{CancelToken, RunOptions};
+use nalgebra::Vector3;
 use std::path::PathBuf;
 use std::sync::Arc;
 
@@ -136,19 +137,36 @@ pub fn load_model(s: &Scenario) -> Result<Arc<Model>, SetupError> {
             }
         }
     }
-    // The desired trajectory runs from (x_start, y) to (0, y): both ends
-    // (and so the segment, the annulus being convex outward) in reach.
-    let (inner, reach) = model.reach_radii();
-    let base = model.joints[0].origin.translation.vector;
+    // The desired trajectory runs along the normal from c_n = x_start to
+    // c_n = 0 at the held tangential point: both ends (and so the segment,
+    // the reachable shell being convex outward) in reach.
+    let frame = task_frame(s);
+    let space = workspace(&model, 0.0);
+    let task =
+        s.controller.target == TargetKind::Task && s.controller.kind != ControllerKind::OpenLoop;
+    if space.planar && frame.normal.z != 0.0 && task && s.surface.enabled {
+        return bad(
+            "surface.normal".into(),
+            format!("{:?}", s.surface.normal),
+            "a normal in the plane of the planar arm (z = 0): its tip moves in x–y only".into(),
+        );
+    }
     for (key, x) in [
         ("reference.y", 0.0),
         ("reference.x_start", s.reference.x_start),
     ] {
-        let r = (x - base.x).hypot(s.reference.y - base.y);
+        let p = frame.point([x, s.reference.y, s.reference.z]);
+        let d = p - space.centre;
+        let r = if space.planar {
+            d.x.hypot(d.y)
+        } else {
+            d.x.hypot(d.y).hypot(d.z)
+        };
+        let (inner, reach) = space.radii;
         if s.controller.kind != ControllerKind::OpenLoop && !(inner..=reach).contains(&r) {
             return bad(
                 key.into(),
-                format!("x_d = ({x}, {}) m, {r:.4} m from the base", s.reference.y),
+                format!("x_d = ({}, {}, {}) m, {r:.4} m from the base", p.x, p.y, p.z),
                 format!(
                     "a desired trajectory within the arm's reach, {inner:.4}–{reach:.4} m from the base"
                 ),
@@ -165,6 +183,29 @@ pub fn load_model(s: &Scenario) -> Result<Arc<Model>, SetupError> {
         }
     }
     Ok(Arc::new(model))
+}
+
+/// The task frame of the scenario: about `reference.origin`, normal
+/// `surface.normal`, first tangent along `reference.tangent` (the world's
+/// frame on the paper's wall).
+pub fn task_frame(s: &Scenario) -> TaskFrame {
+    TaskFrame::new(
+        Vector3::from(s.reference.origin),
+        Vector3::from(s.surface.normal),
+        s.reference.tangent.map(Vector3::from),
+    )
+    .unwrap_or_else(TaskFrame::world)
+}
+
+/// The arm's reachable region about its first joint, less `margin` (m)
+/// at both radii: in the `x–y` plane for a planar arm.
+pub fn workspace(model: &Model, margin: f64) -> Workspace {
+    let (inner_r, reach) = model.reach_radii();
+    Workspace {
+        centre: model.joints[0].origin.translation.vector,
+        radii: (inner_r + margin, (reach - margin).max(inner_r + margin)),
+        planar: crate::model::is_planar(model),
+    }
 }
 
 /// Where the scenario's `package://` meshes are looked for:
@@ -309,7 +350,7 @@ impl TaskController {
     /// Steps at which the outer loop clamped `x_r` to the workspace.
     pub fn clamped_steps(&self) -> u64 {
         match self {
-            TaskController::Stack(c) => c.outer().clamped_steps(),
+            TaskController::Stack(c) => c.clamped_steps(),
             TaskController::Hold(_) | TaskController::OpenLoop(_) => 0,
         }
     }
@@ -352,30 +393,33 @@ pub fn build_controller(
             inner,
         ))));
     }
-    let (inner_r, reach) = model.reach_radii();
-    let margin = s.admittance.workspace_margin;
-    let workspace = (inner_r + margin, (reach - margin).max(inner_r + margin));
+    let space = workspace(model, s.admittance.workspace_margin);
     let outer: Box<dyn OuterLoop> = match (purpose, s.controller.kind) {
-        (Purpose::Probing, _) => Box::new(Passthrough::new(workspace)),
+        (Purpose::Probing, _) => Box::new(Passthrough),
         (Purpose::Task { .. }, ControllerKind::FixedAdmittance) => {
-            Box::new(FixedAdmittance::new(s.fixed_admittance, dt, workspace)?)
+            Box::new(FixedAdmittance::new(s.fixed_admittance, dt)?)
         }
         (Purpose::Task { k }, _) => Box::new(OptimalModifier::new(
             k,
-            ModifierSettings::from_config(&s.admittance, dt, workspace),
+            ModifierSettings::from_config(&s.admittance, dt),
         )?),
     };
     // q_r(0) from inverse kinematics of x_r(0) = x_d(0), from the plant's start.
-    let (xd0, _) = s.reference.at(0.0);
-    let q_r0 = inverse_kinematics(model, xd0, &s.robot.q0)?;
+    let frame = task_frame(s);
+    let (cd0, _) = s.reference.at(0.0);
+    let pd0 = frame.point(cd0);
+    let q_r0 = inverse_kinematics(model, [pd0.x, pd0.y], &s.robot.q0)?;
     let clik = Clik::new(model.clone(), s.clik, dt, q_r0)?;
     let probe = match purpose {
         Purpose::Probing => s.learning.probe.clone(),
         Purpose::Task { .. } => Vec::new(),
     };
     Ok(TaskController::Stack(Box::new(Stack::new(
-        s.reference,
+        s.reference.clone(),
         probe,
+        frame,
+        space,
+        !space.planar,
         outer,
         clik,
         inner,
@@ -421,7 +465,7 @@ impl Setup {
         // Steady contact with x_d → 0: K1 x = −F = −G_E (x0 − x) ⇒ x = G_E x0 / (G_E − K1).
         // With the fixed admittance: K_a x = G_E (x0 − x) ⇒ x = G_E x0 / (G_E + K_a).
         let k1 = if s.controller.kind == ControllerKind::FixedAdmittance {
-            -s.fixed_admittance.stiffness
+            -s.fixed_admittance.stiffness.axis(0)
         } else {
             k[0]
         };
@@ -434,7 +478,11 @@ impl Setup {
             control_period_s: s.timing.control_period,
             joints: model.dof(),
             torque_limit: s.robot.torque_limit,
-            surface_x0: s.surface.offset(),
+            surface_x0: task_frame(s).coords(&Vector3::from(
+                s.surface
+                    .surface()
+                    .map_or([s.surface.x0, 0.0, 0.0], |f| f.point),
+            ))[0],
             surface_normal: s.surface.surface().map_or([1.0, 0.0, 0.0], |f| f.normal),
             surface_stiffness: s.surface.stiffness,
             q_e1: s.admittance.q_e1,
@@ -489,17 +537,7 @@ pub fn learnt_coordinates(s: &Scenario) -> Option<Coordinates> {
 /// height and the surface (normal along `x`) pushes in the plane, so `z`,
 /// `vz` and `fz` are constant.
 pub fn constant_columns(model: &Model) -> Vec<String> {
-    let mut data = crate::model::Data::new(model);
-    crate::model::forward_kinematics(model, &mut data, &vec![0.0; model.dof()]);
-    // Rotations about z and slides in the x–y plane keep the arm in it.
-    let planar = model.joints.iter().zip(&data.joint_axis).all(|(j, a)| {
-        if j.kind.slides() {
-            a.z.abs() < 1e-12
-        } else {
-            a.x.abs() < 1e-12 && a.y.abs() < 1e-12
-        }
-    });
-    if planar {
+    if crate::model::is_planar(model) {
         ["z", "vz", "fz"].map(String::from).to_vec()
     } else {
         Vec::new()

@@ -634,16 +634,15 @@ fn settings(tau: f64, feedforward: bool) -> ModifierSettings {
         filter_time_constant: tau,
         feedforward,
         dt: DT,
-        workspace: (0.01, 0.99),
     }
 }
 
 fn input(t: f64, x: f64, force: f64, contact: bool) -> OuterInput {
     OuterInput {
         t,
-        x_d: [x, 0.5],
-        xd_dot: [-0.5 * x, 0.0],
-        force,
+        x_d: [x, 0.5, 0.0],
+        xd_dot: [-0.5 * x, 0.0, 0.0],
+        force: [force, 0.0, 0.0],
         contact,
     }
 }
@@ -661,7 +660,7 @@ fn modifier_latches_at_first_contact_and_holds_after_contact_is_lost() {
     let o = m.step(&input(0.0, x, 0.3, false));
     assert_eq!(
         (o.x_r, o.xr_dot, o.active),
-        ([x, 0.5], [-0.5 * x, 0.0], false)
+        ([x, 0.5, 0.0], [-0.5 * x, 0.0, 0.0], false)
     );
     // Contact: the law, unfiltered (τ = 0).
     let o = m.step(&input(DT, x, 0.02, true));
@@ -721,7 +720,7 @@ fn modifier_filter_is_exactly_first_order_with_alpha_one_minus_exp() {
     // Without feed-forward the rate is ẋ_d alone.
     let mut m = OptimalModifier::new(K, settings(tau, false)).unwrap();
     let o = m.step(&input(0.0, x, f, true));
-    assert_eq!(o.xr_dot, [-0.5 * x, 0.0]);
+    assert_eq!(o.xr_dot, [-0.5 * x, 0.0, 0.0]);
 }
 
 // --------------------------------------------------------------- stack ----
@@ -772,25 +771,18 @@ fn stack_matches_its_blocks(purpose: Purpose) {
     let m = model();
     let dt = s.timing.control_period;
     let mut ctrl = stack_of(&s, &m, purpose);
-    let (inner_r, reach) = m.reach_radii();
-    let margin = s.admittance.workspace_margin;
-    let workspace = (inner_r + margin, (reach - margin).max(inner_r + margin));
     let mut outer: Box<dyn OuterLoop> = match purpose {
         Purpose::Task { k } => Box::new(
-            OptimalModifier::new(
-                k,
-                ModifierSettings::from_config(&s.admittance, dt, workspace),
-            )
-            .unwrap(),
+            OptimalModifier::new(k, ModifierSettings::from_config(&s.admittance, dt)).unwrap(),
         ),
-        Purpose::Probing => Box::new(adpsim::control::outer::Passthrough::new(workspace)),
+        Purpose::Probing => Box::new(adpsim::control::outer::Passthrough),
     };
     let probe = match purpose {
         Purpose::Task { .. } => Vec::new(),
         Purpose::Probing => s.learning.probe.clone(),
     };
     let (xd0, _) = s.reference.at(0.0);
-    let q_r0 = inverse_kinematics(&m, xd0, &s.robot.q0).unwrap();
+    let q_r0 = inverse_kinematics(&m, [xd0[0], xd0[1]], &s.robot.q0).unwrap();
     let mut clik = Clik::new(m.clone(), s.clik, dt, q_r0).unwrap();
     let mut o = obs_at(&s.robot.q0, &[0.0, 0.0]);
     let mut tau = [0.0; 2];
@@ -806,7 +798,7 @@ fn stack_matches_its_blocks(purpose: Purpose) {
             t: o.t,
             x_d,
             xd_dot,
-            force: o.force.x,
+            force: [o.force.x, 0.0, 0.0],
             contact: o.contact,
         });
         let (p, pdot) = probe_at(&probe, o.t);

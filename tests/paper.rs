@@ -75,7 +75,9 @@ fn check_paper_facts(kind: PlantKind, sum: &Summary) {
     // reference by millimetres for tens of milliseconds, which alone is a
     // few tenths of a millimetre RMS over the 16 s in contact. Less than
     // 0.25 mm means the modification never reached the arm.
-    let [ex, ey] = sum.tracking_rms_m.unwrap();
+    let [ex, ey, ez] = sum.tracking_rms_m.unwrap();
+    // The planar arm tracks no z: its error is exactly 0.
+    assert_eq!(ez, 0.0);
     assert!(
         (2.5e-4..2.5e-3).contains(&ex),
         "{kind:?}: tracking RMS x in contact {ex} m"
@@ -185,13 +187,20 @@ fn the_online_summary_equals_a_direct_computation_over_the_stored_rows() {
             }
         }
         let n = (to - from) as f64;
-        ([(s2[0] / n).sqrt(), (s2[1] / n).sqrt()], mx)
+        (
+            [(s2[0] / n).sqrt(), (s2[1] / n).sqrt(), 0.0],
+            [mx[0], mx[1], 0.0],
+        )
     };
     let (rms, max) = stats(onset, rows);
     assert_eq!(sum.tracking_rms_m, Some(rms));
     assert_eq!(sum.tracking_max_m, Some(max));
     let before = stats(onset - (1.0 / dt) as usize, onset).0;
     assert_eq!(sum.tracking_rms_before_contact_m, Some(before));
+    // On the paper's wall the normal is x and the face's tangents y and z.
+    assert_eq!(sum.tracking_rms_normal_m, Some(rms[0]));
+    assert_eq!(sum.tracking_rms_tangential_m, Some(rms[1]));
+    assert_eq!(sum.orientation_error_max_rad, None);
     // Cost (9) and the critic's cost (19), by the rectangle rule.
     let (q, r) = (s.admittance.q_e1, s.admittance.r_e);
     let mut cost = 0.0;

@@ -359,7 +359,7 @@ fn baselines_complete_and_settle_where_their_laws_say() {
         let x0 = s.surface.x0;
         let expect = match kind {
             ControllerKind::FixedAdmittance => {
-                let (ka, ge) = (s.fixed_admittance.stiffness, s.surface.stiffness);
+                let (ka, ge) = (s.fixed_admittance.stiffness.axis(0), s.surface.stiffness);
                 x0 * ka / (ka + ge)
             }
             _ => x0 * (1.0 - 0.5f64.sqrt()),
@@ -403,8 +403,9 @@ fn computed_torque_alone_cancels_the_dynamics_on_the_reference() {
     s.controller.kind = ControllerKind::ComputedTorque;
     let m = model();
     let k = adpsim::setup::optimal_gain(&s).unwrap();
+    let xd0 = s.reference.at(0.0).0;
     let q_r0 =
-        adpsim::control::clik::inverse_kinematics(&m, s.reference.at(0.0).0, &s.robot.q0).unwrap();
+        adpsim::control::clik::inverse_kinematics(&m, [xd0[0], xd0[1]], &s.robot.q0).unwrap();
     let first = |obs: &Observation| {
         let mut built =
             adpsim::setup::build_controller(&s, &m, adpsim::setup::Purpose::Task { k }).unwrap();

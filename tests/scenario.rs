@@ -471,16 +471,24 @@ fn a_surface_of_another_pose_is_read_and_checked() {
             .to_string();
         assert!(e.contains("surface.normal"), "{bad}: {e}");
     }
-    // The paper's task works along x: another orientation is refused by
-    // name, with what would be accepted.
-    let e = set(&["surface.normal=[0.0, 0.0, 1.0]"])
-        .unwrap_err()
-        .to_string();
-    assert!(e.contains("surface.normal") && e.contains("hold"), "{e}");
-    // Open loop takes any surface.
-    assert!(set(&[
-        "surface.normal=[0.0, 0.0, 1.0]",
-        "controller.kind=\"open_loop\""
+    // The paper's planar arm moves its tip in x–y: a face whose normal leaves
+    // the plane is refused by name when the model is loaded, with the reason.
+    let s = set(&["surface.normal=[0.0, 0.0, 1.0]"]).unwrap();
+    let e = adpsim::setup::load_model(&s).unwrap_err().to_string();
+    assert!(e.contains("surface.normal") && e.contains("plane"), "{e}");
+    // A turned face in the plane is a task for the planar arm.
+    let s = set(&[
+        "surface.normal=[1.0, 0.2, 0.0]",
+        "surface.point=[0.0367, 0.0, 0.0]",
     ])
-    .is_ok());
+    .unwrap();
+    assert!(adpsim::setup::load_model(&s).is_ok());
+    // Open loop and holding take any surface.
+    for other in [
+        "controller.kind=\"open_loop\"",
+        "controller.target=\"hold\"",
+    ] {
+        let s = set(&["surface.normal=[0.0, 0.0, 1.0]", other]).unwrap();
+        assert!(adpsim::setup::load_model(&s).is_ok(), "{other}");
+    }
 }

@@ -9,13 +9,15 @@
 pub mod compare;
 mod envelope;
 pub mod learning;
+mod summariser;
 mod summary;
 
 pub use compare::{joint_difference, JointDifference};
 pub use envelope::{plot_envelope, COST9, FORCE_NORM};
 pub use learning::{interval_data, LearnedGain};
+pub use summariser::Summariser;
 pub use summary::{
-    cost9, cost9_running, summarise, LinkContact, Summariser, Summary, SummaryParams, TaskOutcome,
+    cost9, cost9_running, summarise, LinkContact, Summary, SummaryParams, TaskOutcome,
     SATURATION_WARNING, STEADY_WINDOW_S,
 };
 

@@ -274,7 +274,7 @@ impl crate::sim::RowSink for ClaimStats {
 fn claims(s: &Scenario, runs: &[(String, FolderRun)], stats: &[Stats]) -> Vec<Claim> {
     let sum = &runs[0].1.run.summary;
     let early = stats[0].early;
-    let before = sum.tracking_rms_before_contact_m.unwrap_or([f64::NAN; 2]);
+    let before = sum.tracking_rms_before_contact_m.unwrap_or([f64::NAN; 3]);
     let before_norm = before[0].hypot(before[1]);
     let mod_onset = stats[0].mod_onset;
     let pen_pred = s.surface.x0 * (1.0 - 1.0 / 2f64.sqrt());
@@ -489,7 +489,7 @@ fn report_markdown(s: &Scenario, r: &Reproduction) -> String {
             completed_cell(sm),
             onset_cell(sm),
             num(sm.steady_penetration_m, 1e3, 3),
-            pair(sm.tracking_rms_m, 1e3, 3),
+            pair(sm.tracking_rms_m.map(|v| [v[0], v[1]]), 1e3, 3),
             sm.cost_admittance,
             sm.cost_critic
                 .map(|c| format!("{c:.4e}"))
@@ -527,7 +527,7 @@ fn report_markdown(s: &Scenario, r: &Reproduction) -> String {
                     onset_cell(&sm),
                     num(sm.steady_penetration_m, 1e3, 3),
                     num(sm.predicted_penetration_m, 1e3, 3),
-                    pair(sm.tracking_rms_m, 1e3, 3),
+                    pair(sm.tracking_rms_m.map(|v| [v[0], v[1]]), 1e3, 3),
                     sm.peak_force_n,
                     sm.cost_admittance,
                     sm.max_abs_torque

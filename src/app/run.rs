@@ -209,7 +209,13 @@ pub fn describe(s: &Summary) -> String {
     };
     let tracking = s
         .tracking_rms_m
-        .map(|[x, y]| format!("tracking RMS in contact x {x:.2e} m, y {y:.2e} m"))
+        .map(|[x, y, z]| {
+            let nt = match (s.tracking_rms_normal_m, s.tracking_rms_tangential_m) {
+                (Some(n), Some(t)) => format!(" (normal {n:.2e} m, along the face {t:.2e} m)"),
+                _ => String::new(),
+            };
+            format!("tracking RMS in contact x {x:.2e} m, y {y:.2e} m, z {z:.2e} m{nt}")
+        })
         .unwrap_or_else(|| "no tracking in contact (no contact)".into());
     o += &format!(
         "  {tracking}; max |tau| {:?} N·m; saturated {:.1} %; x_r clamped to the workspace at {} steps\n",

@@ -1,6 +1,9 @@
 //! Controller blocks. Each is a type with stated inputs and outputs that can
 //! be exercised alone with fixed inputs, no plant needed.
 //!
+//! The task runs in the surface's [`TaskFrame`] (normal and tangents): the
+//! paper's x is the normal coordinate.
+//!
 //! A [`Controller`] maps an [`Observation`] to a joint-torque command once per
 //! control period. The paper's controller is a [`Stack`] of three blocks:
 //! an outer loop ([`outer`]: the optimal modifier (16), a fixed admittance,
@@ -18,12 +21,14 @@ pub mod joint;
 pub mod outer;
 pub mod reference;
 pub mod stack;
+pub mod task;
 
 pub use error::ControlError;
 pub use hold::HoldPose;
 pub use joint::{JointPd, OpenLoopConfig, SineTerm, SinusoidTorque};
-pub use reference::{ProbeTerm, ReferenceConfig};
+pub use reference::{PathConfig, ProbeTerm, ReferenceConfig};
 pub use stack::Stack;
+pub use task::TaskFrame;
 
 use crate::plant::Observation;
 

@@ -3,62 +3,86 @@
 
 use super::clik::Clik;
 use super::inner::{InnerLoop, JointTarget};
-use super::outer::{OuterInput, OuterLoop, OuterOutput};
+use super::outer::{clamp_to_workspace, OuterInput, OuterLoop, OuterOutput, Workspace};
 use super::reference::{probe_at, ProbeTerm, ReferenceConfig};
+use super::task::TaskFrame;
 use super::{Controller, Signal};
 use crate::plant::Observation;
+use nalgebra::Vector3;
 
-/// A task-space interaction controller: an [`OuterLoop`] turns the desired
-/// trajectory and the sensed force into `x_r`, [`Clik`] turns `x_r` into the
-/// joint reference, an [`InnerLoop`] turns that into torques.
+/// A task-space interaction controller: the desired trajectory in the
+/// [`TaskFrame`] of the surface, an [`OuterLoop`] that turns it and the
+/// sensed force into `x_r` (task frame), the workspace clamp, [`Clik`]
+/// turning `x_r` (world) into the joint reference, and an [`InnerLoop`]
+/// turning that into torques.
 ///
 /// In: the observation (`q`, `q̇`, sensed `F`, contact). Out: `τ` (n, N·m).
 /// Its [`Controller::name`] lists the blocks, e.g.
-/// `optimal_modifier+clik+adp_critic`. Signals: `x_d, y_d, x_r, y_r,
-/// x_r_law`, `q_r{i}`, `qd_r{i}`, the inner loop's, then `modified`,
-/// `clamped`.
+/// `optimal_modifier+clik+adp_critic`. Signals (world frame): `x_d, y_d,
+/// x_r, y_r`, with `z_d, z_r` when the task is spatial, `x_r_law` (the
+/// normal coordinate of the law), `q_r{i}`, `qd_r{i}`, the inner loop's,
+/// then `modified`, `clamped`.
 pub struct Stack {
     name: String,
     reference: ReferenceConfig,
     probe: Vec<ProbeTerm>,
+    frame: TaskFrame,
+    workspace: Workspace,
     outer: Box<dyn OuterLoop>,
     clik: Clik,
     inner: Box<dyn InnerLoop>,
     n: usize,
+    /// Whether the task tracks z (the `z_d`, `z_r` signals).
+    spatial: bool,
     /// Number of the inner loop's signals.
     inner_signals: usize,
     // The last step's values, for the signals (n each for q_r, qd_r).
     q_r: Vec<f64>,
     qd_r: Vec<f64>,
-    last_xd: [f64; 2],
+    last_pd: Vector3<f64>,
+    last_pr: Vector3<f64>,
     last_outer: OuterOutput,
+    last_clamped: bool,
+    clamped_steps: u64,
 }
 
 impl Stack {
-    /// Compose the blocks; `probe` (empty for a task run) is added to the x
-    /// component of `x_r` after the outer loop.
+    /// Compose the blocks; the task runs in `frame`, keeps `x_r` in
+    /// `workspace` and tracks z when `spatial`; `probe` (empty for a task
+    /// run) is added to the normal coordinate of `x_r` after the outer loop.
+    #[allow(clippy::too_many_arguments)]
     pub fn new(
         reference: ReferenceConfig,
         probe: Vec<ProbeTerm>,
+        frame: TaskFrame,
+        workspace: Workspace,
+        spatial: bool,
         outer: Box<dyn OuterLoop>,
         clik: Clik,
         inner: Box<dyn InnerLoop>,
     ) -> Self {
         let n = clik.dof();
-        let (xd0, _) = reference.at(0.0);
+        let (cd0, _) = reference.at(0.0);
+        let pd0 = frame.point(cd0);
         Self {
             name: format!("{}+clik+{}", outer.name(), inner.name()),
             inner_signals: inner.signals().len(),
             reference,
             probe,
+            frame,
+            workspace,
+            spatial,
             outer,
             clik,
             inner,
             n,
             q_r: vec![0.0; n],
             qd_r: vec![0.0; n],
-            last_xd: xd0,
+            last_pd: pd0,
+            last_pr: pd0,
             last_outer: OuterOutput::default(),
+            last_clamped: false,
+            clamped_steps: 0,
         }
     }
 
@@ -76,6 +100,11 @@ impl Stack {
     pub fn inner_mut(&mut self) -> &mut dyn InnerLoop {
         self.inner.as_mut()
     }
+
+    /// Steps at which `x_r` had to be pulled back into the workspace so far.
+    pub fn clamped_steps(&self) -> u64 {
+        self.clamped_steps
+    }
 }
 
 impl Controller for Stack {
@@ -85,20 +114,26 @@ impl Controller for Stack {
 
     fn compute(&mut self, obs: &Observation, tau: &mut [f64]) {
         let t = obs.t;
-        let (x_d, xd_dot) = self.reference.at(t);
-        self.last_xd = x_d;
+        let f = &self.frame;
+        let (c_d, cd_dot) = self.reference.at(t);
+        self.last_pd = f.point(c_d);
         let mo = self.outer.step(&OuterInput {
             t,
-            x_d,
-            xd_dot,
-            force: obs.force.x,
+            x_d: c_d,
+            xd_dot: cd_dot,
+            force: f.components(&obs.force),
             contact: obs.contact,
         });
         let (p, pdot) = probe_at(&self.probe, t);
-        let x_r = [mo.x_r[0] + p, mo.x_r[1]];
-        let xr_dot = [mo.xr_dot[0] + pdot, mo.xr_dot[1]];
-        self.last_outer = OuterOutput { x_r, xr_dot, ..mo };
-        let out = self.clik.step(x_r, xr_dot);
+        let c_r = [mo.x_r[0] + p, mo.x_r[1], mo.x_r[2]];
+        let cr_dot = [mo.xr_dot[0] + pdot, mo.xr_dot[1], mo.xr_dot[2]];
+        let (p_r, v_r, clamped) =
+            clamp_to_workspace(f.point(c_r), f.vector(cr_dot), &self.workspace);
+        self.last_pr = p_r;
+        self.last_outer = mo;
+        self.last_clamped = clamped;
+        self.clamped_steps += u64::from(clamped);
+        let out = self.clik.step([p_r.x, p_r.y], [v_r.x, v_r.y]);
         self.q_r.copy_from_slice(out.q_r);
         self.qd_r.copy_from_slice(out.qd_r);
         let target = JointTarget {
@@ -119,7 +154,7 @@ impl Controller for Stack {
 
     fn signals(&self) -> Vec<Signal> {
         let mut v = vec![
-            Signal::new("x_d", "m", "desired x, eq. (6)"),
+            Signal::new("x_d", "m", "desired x, eq. (6) in the task frame"),
             Signal::new("y_d", "m", "desired y"),
             Signal::new(
                 "x_r",
@@ -127,12 +162,16 @@ impl Controller for Stack {
                 "modified reference x (outer loop, plus the probe)",
             ),
             Signal::new("y_r", "m", "modified reference y"),
-            Signal::new(
-                "x_r_law",
-                "m",
-                "the outer loop's law before its filter (x_d while it is off)",
-            ),
         ];
+        if self.spatial {
+            v.push(Signal::new("z_d", "m", "desired z"));
+            v.push(Signal::new("z_r", "m", "modified reference z"));
+        }
+        v.push(Signal::new(
+            "x_r_law",
+            "m",
+            "the outer loop's law before its filter, normal coordinate (x_d's while it is off)",
+        ));
         for i in 0..self.n {
             v.push(Signal::new(
                 format!("q_r{i}"),
@@ -163,17 +202,22 @@ impl Controller for Stack {
 
     fn write_signals(&self, out: &mut [f64]) {
         let n = self.n;
-        out[0] = self.last_xd[0];
-        out[1] = self.last_xd[1];
-        out[2] = self.last_outer.x_r[0];
-        out[3] = self.last_outer.x_r[1];
-        out[4] = self.last_outer.x_r_law;
-        out[5..5 + n].copy_from_slice(&self.q_r);
-        out[5 + n..5 + 2 * n].copy_from_slice(&self.qd_r);
-        let o = 5 + 2 * n;
+        let (d, r) = (self.last_pd, self.last_pr);
+        out[..4].copy_from_slice(&[d.x, d.y, r.x, r.y]);
+        let mut o = 4;
+        if self.spatial {
+            out[4] = d.z;
+            out[5] = r.z;
+            o = 6;
+        }
+        out[o] = self.last_outer.x_r_law;
+        o += 1;
+        out[o..o + n].copy_from_slice(&self.q_r);
+        out[o + n..o + 2 * n].copy_from_slice(&self.qd_r);
+        o += 2 * n;
         let k = self.inner_signals;
         self.inner.write_signals(&mut out[o..o + k]);
         out[o + k] = if self.last_outer.active { 1.0 } else { 0.0 };
-        out[o + k + 1] = if self.last_outer.clamped { 1.0 } else { 0.0 };
+        out[o + k + 1] = if self.last_clamped { 1.0 } else { 0.0 };
     }
 }

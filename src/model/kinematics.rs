@@ -181,3 +181,18 @@ pub(crate) fn velocities(model: &Model, data: &mut Data, qd: &[f64]) {
         o_prev = o;
     }
 }
+
+/// Whether the arm moves its tip in the world `x–y` plane only: every
+/// revolute axis along world `z` and every slide in the plane (checked at
+/// `q = 0`, which for such a chain holds at every `q`). The paper's arm is.
+pub fn is_planar(model: &Model) -> bool {
+    let mut data = Data::new(model);
+    frame_kinematics(model, &mut data, &vec![0.0; model.dof()]);
+    model.joints.iter().zip(&data.joint_axis).all(|(j, a)| {
+        if j.kind.slides() {
+            a.z.abs() < 1e-12
+        } else {
+            a.x.abs() < 1e-12 && a.y.abs() < 1e-12
+        }
+    })
+}

@@ -29,7 +29,7 @@ pub use dynamics::{
     mass_matrix_from_jacobians, potential_energy, rnea,
 };
 pub(crate) use dynamics::{crba_after_fk, rnea_after_fk};
-pub use kinematics::{ee_jacobian, ee_velocity, forward_kinematics, Data};
+pub use kinematics::{ee_jacobian, ee_velocity, forward_kinematics, is_planar, Data};
 pub(crate) use kinematics::{frame_jacobian, frame_kinematics, jacobian_after_fk};
 pub use resolve::{Looked, PackagePaths, Unresolved, Via};
 pub use urdf::ModelError;

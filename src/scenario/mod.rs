@@ -248,22 +248,6 @@ impl Scenario {
         for (name, result) in sections {
             result.map_err(|e| ScenarioError::from(e.in_section(name)))?;
         }
-        // The paper's task works along x: its outer loop reads F_x and CLIK
-        // tracks (x, y). Another face orientation needs the task frame.
-        let task = self.controller.target == TargetKind::Task
-            && self.controller.kind != ControllerKind::OpenLoop;
-        if self.surface.enabled && task && !self.surface.is_x_wall() {
-            return Err(ScenarioError::from(
-                InvalidSetting::new(
-                    "normal",
-                    format!("{:?}", self.surface.normal),
-                    "[1, 0, 0] for the paper's task (controller.target = \"task\"); \
-                     a face of another orientation takes controller.target = \"hold\" \
-                     or controller.kind = \"open_loop\"",
-                )
-                .in_section("surface"),
-            ));
-        }
         Ok(())
     }
 

@@ -2,32 +2,84 @@
 //! the reference yields to the sensed force like a mass–damper–spring, as in
 //! ROS 2's `admittance_controller`.
 
-use super::{clamp_to_workspace, OuterInput, OuterLoop, OuterOutput};
-use crate::config::{check, InvalidSetting};
+use super::{OuterInput, OuterLoop, OuterOutput};
+use crate::config::{check, check_each, InvalidSetting};
 use crate::control::ControlError;
 
-/// Parameters of the admittance `M_a ë + D_a ė + K_a e = F`. Scenario
-/// section `[fixed_admittance]`.
+/// One value for the normal axis, or one per task-frame axis `[normal,
+/// t_1, t_2]`.
+#[derive(
+    Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize, schemars::JsonSchema,
+)]
+#[serde(untagged)]
+pub enum PerAxis {
+    /// The normal axis's value (the tangential axes take the same, if selected).
+    One(f64),
+    /// `[normal, t_1, t_2]`.
+    Three([f64; 3]),
+}
+
+impl std::fmt::Display for PerAxis {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            PerAxis::One(v) => write!(f, "{v}"),
+            PerAxis::Three([a, b, c]) => write!(f, "[{a}, {b}, {c}]"),
+        }
+    }
+}
+
+impl PerAxis {
+    /// The value for axis `k` (0 normal, 1 and 2 the tangents).
+    pub fn axis(&self, k: usize) -> f64 {
+        match self {
+            PerAxis::One(v) => *v,
+            PerAxis::Three(v) => v[k],
+        }
+    }
+
+    /// [`check`] of the one value (key `key`) or each (`key[k]`).
+    fn check(
+        &self,
+        key: &str,
+        ok: impl Fn(f64) -> bool,
+        expected: &str,
+    ) -> Result<(), InvalidSetting> {
+        match self {
+            PerAxis::One(v) => check(key, *v, ok, expected),
+            PerAxis::Three(v) => check_each(key, v, ok, expected),
+        }
+    }
+}
+
+/// Parameters of the admittance `M_a ë + D_a ė + K_a e = F`, per axis of
+/// the task frame as in ROS 2's `admittance_controller`. Scenario section
+/// `[fixed_admittance]`.
 #[derive(
     Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize, schemars::JsonSchema,
 )]
 #[serde(deny_unknown_fields, default)]
 pub struct FixedAdmittanceConfig {
-    /// Virtual mass `M_a`, kg, > 0. Default 0.1.
-    pub mass: f64,
-    /// Virtual damping `D_a`, N·s/m, ≥ 0. Default 0.7 (damping ratio about
-    /// 1.1 with the default mass and stiffness).
-    pub damping: f64,
-    /// Virtual stiffness `K_a`, N/m, ≥ 0. Default 1.
-    pub stiffness: f64,
+    /// Virtual mass `M_a`, kg, > 0: a number (every axis) or `[normal, t_1,
+    /// t_2]`. Default 0.1.
+    pub mass: PerAxis,
+    /// Virtual damping `D_a`, N·s/m, ≥ 0, likewise. Default 0.7 (damping
+    /// ratio about 1.1 with the default mass and stiffness).
+    pub damping: PerAxis,
+    /// Virtual stiffness `K_a`, N/m, ≥ 0, likewise. Default 1.
+    pub stiffness: PerAxis,
+    /// Which axes yield to the force, `[normal, t_1, t_2]`; an axis not
+    /// selected passes `x_d`. Default `[true, false, false]` (the paper's
+    /// baseline: the normal only).
+    pub selected_axes: [bool; 3],
 }
 
 impl Default for FixedAdmittanceConfig {
     fn default() -> Self {
         Self {
-            mass: 0.1,
-            damping: 0.7,
-            stiffness: 1.0,
+            mass: PerAxis::One(0.1),
+            damping: PerAxis::One(0.7),
+            stiffness: PerAxis::One(1.0),
+            selected_axes: [true, false, false],
         }
     }
 }
@@ -35,57 +87,50 @@ impl Default for FixedAdmittanceConfig {
 impl FixedAdmittanceConfig {
     /// Range checks (keys `mass`, `damping`, `stiffness`).
     pub fn validate(&self) -> Result<(), InvalidSetting> {
-        check("mass", self.mass, |v| v > 0.0, "> 0 kg")?;
-        check("damping", self.damping, |v| v >= 0.0, "≥ 0 N·s/m")?;
-        check("stiffness", self.stiffness, |v| v >= 0.0, "≥ 0 N/m")
+        self.mass.check("mass", |v| v > 0.0, "> 0 kg")?;
+        self.damping.check("damping", |v| v >= 0.0, "≥ 0 N·s/m")?;
+        self.stiffness.check("stiffness", |v| v >= 0.0, "≥ 0 N/m")
     }
 }
 
 /// The fixed admittance trajectory modifier.
 ///
-/// In: desired `x_d, ẋ_d` (m, m/s, task space), sensed force `F` along x
-/// (N, + pushes the end effector back) and the contact flag. Out:
-/// [`OuterOutput`] with `x_r = x_d + [e, 0]`, `ẋ_r = ẋ_d + [ė, 0]`,
-/// where `M_a ë + D_a ė + K_a e = F` is integrated by semi-implicit Euler at
-/// the control period from `e = ė = 0`. It acts from the first step (with no
-/// force it leaves `x_r = x_d`); `active` reports that contact has been seen.
-/// In steady contact with `x_d → 0` it settles where `K_a x = G_E (x0 − x)`.
+/// In: desired `x_d, ẋ_d` (m, m/s, task frame), the sensed force `F` (N,
+/// task frame; along the normal + pushes the end effector back) and the
+/// contact flag. Out: [`OuterOutput`] with `x_r = x_d + e`, `ẋ_r = ẋ_d + ė`,
+/// where on each selected axis `M_a ë + D_a ė + K_a e = F` is integrated by
+/// semi-implicit Euler at the control period from `e = ė = 0` (`e = 0` on
+/// the others). It acts from the first step (with no force it leaves `x_r =
+/// x_d`); `active` reports that contact has been seen. In steady contact
+/// with `x_d → 0` the normal axis settles where `K_a x = G_E (x0 − x)`.
 #[derive(Debug, Clone)]
 pub struct FixedAdmittance {
     cfg: FixedAdmittanceConfig,
     dt: f64,
-    workspace: (f64, f64),
-    /// Displacement `e`, m.
-    e: f64,
+    /// Displacement `e` per axis, m.
+    e: [f64; 3],
     /// Its rate `ė`, m/s.
-    edot: f64,
+    edot: [f64; 3],
     contact_seen: bool,
-    clamped_steps: u64,
 }
 
 impl FixedAdmittance {
-    /// A fixed admittance at control period `dt` (s) keeping `x_r` in the
-    /// annulus `workspace = (r_min, r_max)` (m); settings out of range are refused.
-    pub fn new(
-        cfg: FixedAdmittanceConfig,
-        dt: f64,
-        workspace: (f64, f64),
-    ) -> Result<Self, ControlError> {
+    /// A fixed admittance at control period `dt` (s); settings out of range
+    /// are refused.
+    pub fn new(cfg: FixedAdmittanceConfig, dt: f64) -> Result<Self, ControlError> {
         cfg.validate()?;
         Ok(Self {
             cfg,
             dt,
-            workspace,
-            e: 0.0,
-            edot: 0.0,
+            e: [0.0; 3],
+            edot: [0.0; 3],
             contact_seen: false,
-            clamped_steps: 0,
         })
     }
 
-    /// The displacement `e` (m) and its rate `ė` (m/s).
+    /// The displacement `e` (m) and its rate `ė` (m/s) along the normal.
     pub fn state(&self) -> (f64, f64) {
-        (self.e, self.edot)
+        (self.e[0], self.edot[0])
     }
 }
 
@@ -94,32 +139,27 @@ impl OuterLoop for FixedAdmittance {
         "fixed_admittance"
     }
 
-    fn clamped_steps(&self) -> u64 {
-        self.clamped_steps
-    }
-
     fn step(&mut self, i: &OuterInput) -> OuterOutput {
-        let (x_d, xd_dot, force) = (i.x_d, i.xd_dot, i.force);
         let c = &self.cfg;
         self.contact_seen |= i.contact;
-        let edd = (force - c.damping * self.edot - c.stiffness * self.e) / c.mass;
-        self.edot += self.dt * edd;
-        self.e += self.dt * self.edot;
-        let law = x_d[0] + self.e;
-        let (x_r, xr_dot, clamped) = clamp_to_workspace(
-            [law, x_d[1]],
-            [xd_dot[0] + self.edot, xd_dot[1]],
-            self.workspace,
-        );
-        if clamped {
-            self.clamped_steps += 1;
+        let mut x_r = i.x_d;
+        let mut xr_dot = i.xd_dot;
+        for k in 0..3 {
+            if !c.selected_axes[k] {
+                continue;
+            }
+            let (m, d, s) = (c.mass.axis(k), c.damping.axis(k), c.stiffness.axis(k));
+            let edd = (i.force[k] - d * self.edot[k] - s * self.e[k]) / m;
+            self.edot[k] += self.dt * edd;
+            self.e[k] += self.dt * self.edot[k];
+            x_r[k] = i.x_d[k] + self.e[k];
+            xr_dot[k] = i.xd_dot[k] + self.edot[k];
         }
         OuterOutput {
             x_r,
             xr_dot,
-            x_r_law: law,
+            x_r_law: x_r[0],
             active: self.contact_seen,
-            clamped,
         }
     }
 }
@@ -133,7 +173,7 @@ mod tests {
     }
 
     fn new(c: FixedAdmittanceConfig) -> Result<FixedAdmittance, ControlError> {
-        FixedAdmittance::new(c, 1e-3, (0.01, 0.99))
+        FixedAdmittance::new(c, 1e-3)
     }
 
     fn step(
@@ -143,13 +183,16 @@ mod tests {
         force: f64,
         contact: bool,
     ) -> OuterOutput {
-        a.step(&OuterInput {
+        let o = a.step(&OuterInput {
             t: 0.0,
-            x_d,
-            xd_dot,
-            force,
+            x_d: [x_d[0], x_d[1], 0.0],
+            xd_dot: [xd_dot[0], xd_dot[1], 0.0],
+            // Unselected tangents ignore their forces.
+            force: [force, 2.0, -2.0],
             contact,
-        })
+        });
+        assert_eq!((o.x_r[1], o.xr_dot[1]), (x_d[1], xd_dot[1]));
+        o
     }
 
     #[test]
@@ -157,8 +200,8 @@ mod tests {
         let mut a = new(cfg()).unwrap();
         for _ in 0..100 {
             let o = step(&mut a, [0.3, 0.5], [-0.1, 0.0], 0.0, false);
-            assert_eq!(o.x_r, [0.3, 0.5]);
-            assert_eq!(o.xr_dot, [-0.1, 0.0]);
+            assert_eq!(o.x_r, [0.3, 0.5, 0.0]);
+            assert_eq!(o.xr_dot, [-0.1, 0.0, 0.0]);
             assert!(!o.active);
         }
     }
@@ -179,7 +222,7 @@ mod tests {
         assert!(peak <= f / 1.0 * (1.0 + 1e-6), "peak {peak}");
         // Underdamped (D_a = 0.1, ζ = 0.158): overshoot e^(−πζ/√(1−ζ²)) ≈ 60 %.
         let mut a = new(FixedAdmittanceConfig {
-            damping: 0.1,
+            damping: PerAxis::One(0.1),
             ..cfg()
         })
         .unwrap();
@@ -193,23 +236,45 @@ mod tests {
     }
 
     #[test]
-    fn bad_parameters_and_runaway_references() {
+    fn bad_parameters_are_refused() {
         for (m, d, k) in [(0.0, 1.0, 1.0), (1.0, -1.0, 1.0), (1.0, 1.0, f64::NAN)] {
             let c = FixedAdmittanceConfig {
-                mass: m,
-                damping: d,
-                stiffness: k,
+                mass: PerAxis::One(m),
+                damping: PerAxis::One(d),
+                stiffness: PerAxis::One(k),
+                ..cfg()
             };
             assert!(new(c).is_err(), "{m} {d} {k}");
         }
-        // A huge force pushes x_r out of reach: clamped, finite, counted.
-        let mut a = new(cfg()).unwrap();
+        let c = FixedAdmittanceConfig {
+            mass: PerAxis::Three([0.1, 0.1, -1.0]),
+            ..cfg()
+        };
+        assert!(new(c).is_err());
+    }
+
+    #[test]
+    fn a_selected_tangent_yields_to_its_own_force_with_its_own_stiffness() {
+        let mut a = new(FixedAdmittanceConfig {
+            mass: PerAxis::Three([0.1, 0.2, 0.1]),
+            damping: PerAxis::Three([0.7, 2.0, 0.7]),
+            stiffness: PerAxis::Three([1.0, 4.0, 1.0]),
+            selected_axes: [true, true, false],
+        })
+        .unwrap();
         let mut o = OuterOutput::default();
-        for _ in 0..5_000 {
-            o = step(&mut a, [0.3, 0.5], [0.0, 0.0], 1e6, true);
+        for _ in 0..20_000 {
+            o = a.step(&OuterInput {
+                t: 0.0,
+                x_d: [0.03, 0.5, 0.1],
+                xd_dot: [0.0; 3],
+                force: [0.02, 0.2, 5.0],
+                contact: true,
+            });
         }
-        assert!(o.clamped && o.x_r.iter().all(|v| v.is_finite()));
-        assert!((o.x_r[0].hypot(o.x_r[1]) - 0.99).abs() < 1e-9);
-        assert!(a.clamped_steps() > 0);
+        // e = F / K_a on each selected axis; the third passes x_d.
+        assert!((o.x_r[0] - 0.03 - 0.02).abs() < 1e-9, "{:?}", o.x_r);
+        assert!((o.x_r[1] - 0.5 - 0.05).abs() < 1e-9, "{:?}", o.x_r);
+        assert_eq!(o.x_r[2], 0.1);
     }
 }

@@ -1,12 +1,11 @@
 //! The paper's trajectory modifier, eq. (16): `x_r = −K_e1⁻¹ F − K_e1⁻¹ K_e2 x_d`.
 
-use super::{clamp_to_workspace, OuterInput, OuterLoop, OuterOutput};
+use super::{OuterInput, OuterLoop, OuterOutput};
 use crate::control::admittance::AdmittanceConfig;
 use crate::control::ControlError;
 
 /// What the optimal modifier needs beyond its gain: the filter and
-/// feed-forward choices of `[admittance]`, the control period and the
-/// workspace.
+/// feed-forward choices of `[admittance]` and the control period.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ModifierSettings {
     /// Time constant of the low-pass filter on `x_r − x_d`, s (0: no filter).
@@ -15,24 +14,22 @@ pub struct ModifierSettings {
     pub feedforward: bool,
     /// Control period, s.
     pub dt: f64,
-    /// Reachable annulus about the base: `(r_min, r_max)`, m. A modified
-    /// reference outside it is pulled back onto it and counted.
-    pub workspace: (f64, f64),
 }
 
 impl ModifierSettings {
-    /// The settings of `[admittance]` at control period `dt` in `workspace`.
-    pub fn from_config(cfg: &AdmittanceConfig, dt: f64, workspace: (f64, f64)) -> Self {
+    /// The settings of `[admittance]` at control period `dt`.
+    pub fn from_config(cfg: &AdmittanceConfig, dt: f64) -> Self {
         Self {
             filter_time_constant: cfg.filter_time_constant,
             feedforward: cfg.modification_feedforward,
             dt,
-            workspace,
         }
     }
 }
 
-/// The trajectory modifier (16).
+/// The trajectory modifier (16), along the task frame's normal: `x` is the
+/// normal coordinate `c_n` and `F` the sensed force along the normal; the
+/// tangential coordinates pass unchanged.
 ///
 /// In: [`OuterInput`]. Out: [`OuterOutput`]. Before the first contact
 /// `x_r = x_d`; from the first step with contact the law holds for the rest
@@ -46,7 +43,6 @@ pub struct OptimalModifier {
     cfg: ModifierSettings,
     latched: bool,
     filtered: f64,
-    clamped_steps: u64,
     latched_at: Option<f64>,
 }
 
@@ -61,7 +57,6 @@ impl OptimalModifier {
             cfg,
             latched: false,
             filtered: 0.0,
-            clamped_steps: 0,
             latched_at: None,
         })
     }
@@ -77,10 +72,6 @@ impl OuterLoop for OptimalModifier {
         "optimal_modifier"
     }
 
-    fn clamped_steps(&self) -> u64 {
-        self.clamped_steps
-    }
-
     fn step(&mut self, i: &OuterInput) -> OuterOutput {
         let (x_d, xd_dot) = (i.x_d, i.xd_dot);
         let [k1, k2] = self.k;
@@ -89,7 +80,7 @@ impl OuterLoop for OptimalModifier {
             self.latched_at = Some(i.t);
         }
         let law = if self.latched {
-            -i.force / k1 - k2 / k1 * x_d[0]
+            -i.force[0] / k1 - k2 / k1 * x_d[0]
         } else {
             x_d[0]
         };
@@ -107,18 +98,11 @@ impl OuterLoop for OptimalModifier {
         } else {
             0.0
         };
-        let x_r = [x_d[0] + self.filtered, x_d[1]];
-        let xr_dot = [xd_dot[0] + rate, xd_dot[1]];
-        let (x_r, xr_dot, clamped) = clamp_to_workspace(x_r, xr_dot, self.cfg.workspace);
-        if clamped {
-            self.clamped_steps += 1;
-        }
         OuterOutput {
-            x_r,
-            xr_dot,
+            x_r: [x_d[0] + self.filtered, x_d[1], x_d[2]],
+            xr_dot: [xd_dot[0] + rate, xd_dot[1], xd_dot[2]],
             x_r_law: law,
             active: self.latched,
-            clamped,
         }
     }
 }
@@ -134,16 +118,16 @@ mod tests {
             filter_time_constant: 0.05,
             feedforward: true,
             dt: 1e-3,
-            workspace: (0.01, 0.99),
         }
     }
 
     fn input(t: f64, x_d: [f64; 2], force: f64, contact: bool) -> OuterInput {
         OuterInput {
             t,
-            x_d,
-            xd_dot: [0.0, 0.0],
-            force,
+            x_d: [x_d[0], x_d[1], 0.25],
+            xd_dot: [0.0, 0.0, 0.0],
+            // The tangential forces do not enter the law.
+            force: [force, 3.0, -4.0],
             contact,
         }
     }
@@ -152,11 +136,11 @@ mod tests {
     fn modifier_passes_x_d_until_contact_then_follows_law_16() {
         let mut m = OptimalModifier::new(K, cfg()).unwrap();
         let out = m.step(&OuterInput {
-            xd_dot: [-0.1, 0.0],
+            xd_dot: [-0.1, 0.0, 0.0],
             ..input(0.0, [0.2, 0.5], 0.0, false)
         });
-        assert_eq!(out.x_r, [0.2, 0.5]);
-        assert_eq!(out.xr_dot, [-0.1, 0.0]);
+        assert_eq!(out.x_r, [0.2, 0.5, 0.25]);
+        assert_eq!(out.xr_dot, [-0.1, 0.0, 0.0]);
         assert!(!out.active);
         // Contact: the law's target is −F/K1 − K2/K1 x_d; filtered, it converges there.
         let (f, xd) = (0.02, 0.03);
@@ -167,6 +151,7 @@ mod tests {
         }
         assert!(last.active, "latched even after contact is lost");
         assert!((last.x_r[0] - law).abs() < 1e-9, "{} vs {law}", last.x_r[0]);
+        assert_eq!([last.x_r[1], last.x_r[2]], [0.5, 0.25]);
         assert_eq!(m.latched_at(), Some(1.0));
         // One filter time constant after latching, 63.2 % of the step (the
         // discrete filter at dt/τ = 0.02 is within 0.3 % of the continuous one).
@@ -194,25 +179,14 @@ mod tests {
             },
         )
         .unwrap();
-        assert_eq!(m.step(&input(0.0, [xd, 0.5], f, true)).xr_dot, [0.0, 0.0]);
+        assert_eq!(
+            m.step(&input(0.0, [xd, 0.5], f, true)).xr_dot,
+            [0.0, 0.0, 0.0]
+        );
     }
 
     #[test]
-    fn modifier_clamps_to_the_workspace_and_counts() {
-        let mut m = OptimalModifier::new(
-            K,
-            ModifierSettings {
-                filter_time_constant: 0.0,
-                ..cfg()
-            },
-        )
-        .unwrap();
-        // A huge force drives the law far outside the reach.
-        let out = m.step(&input(0.0, [0.3, 0.5], 100.0, true));
-        assert!(out.clamped);
-        let r = out.x_r[0].hypot(out.x_r[1]);
-        assert!((r - 0.99).abs() < 1e-12 && out.x_r.iter().all(|v| v.is_finite()));
-        assert_eq!(m.clamped_steps(), 1);
+    fn an_unusable_gain_is_refused() {
         assert!(OptimalModifier::new([0.0, 1.0], cfg()).is_err());
         assert!(OptimalModifier::new([f64::NAN, 1.0], cfg()).is_err());
     }
