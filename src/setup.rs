@@ -5,6 +5,7 @@
 use crate::analysis::SummaryParams;
 use crate::control::admittance::{AdmittanceDesign, Coordinates};
 use crate::control::clik::{inverse_kinematics, Clik};
+use crate::control::inner::CriticConfig;
 use crate::control::inner::{AdpCritic, ComputedTorque, InnerLoop};
 use crate::control::outer::{
     FixedAdmittance, ModifierSettings, OptimalModifier, OuterLoop, Passthrough, Workspace,
@@ -14,7 +15,7 @@ use crate::model::{Model, ModelError, PackagePaths};
 use crate::plant::{
     AnalyticPlant, Imperfect, Plant, PlantConfig, PlantError, PlantKind, RapierPlant,
 };
-use crate::scenario::{ControllerKind, Scenario, TargetKind};
+use crate::scenario::{ControllerKind, Scenario, TargetKind, TorqueLimit};
 use crate::sim::{CancelToken, RunOptions};
 use nalgebra::Vector3;
 use std::path::PathBuf;
@@ -126,6 +127,36 @@ pub fn load_model(s: &Scenario) -> Result<Arc<Model>, SetupError> {
             format!("{n} rates (the URDF has {n} joints)"),
         );
     }
+    // The actuator bounds load straight into the model: `robot.torque_limit`
+    // overrides the URDF's effort limits.
+    let limits: Vec<Option<f64>> = match &s.robot.torque_limit {
+        None => model.joints.iter().map(|j| j.effort_limit).collect(),
+        Some(TorqueLimit::All(a)) => vec![Some(*a); n],
+        Some(TorqueLimit::PerJoint(a)) if a.len() == n => a.iter().map(|v| Some(*v)).collect(),
+        Some(TorqueLimit::PerJoint(a)) => {
+            return bad(
+                "robot.torque_limit".into(),
+                format!("{a:?}"),
+                format!("one number, or {n} (the URDF has {n} joints)"),
+            )
+        }
+    };
+    for (j, a) in model.joints.iter_mut().zip(limits) {
+        match a {
+            Some(a) => j.effort_limit = Some(a),
+            None => {
+                return bad(
+                    "robot.torque_limit".into(),
+                    "unset".into(),
+                    format!(
+                        "a bound for joint `{}`, which has no <limit effort> in the URDF \
+                         (a number for every joint, or one per joint)",
+                        j.name
+                    ),
+                )
+            }
+        }
+    }
     for (i, (j, q)) in model.joints.iter().zip(&s.robot.q0).enumerate() {
         if let Some((lo, hi)) = j.limits {
             if *q < lo || *q > hi {
@@ -208,6 +239,23 @@ pub fn workspace(model: &Model, margin: f64) -> Workspace {
     }
 }
 
+/// `[critic]` with the torque bound `A` set to the model's actuator bounds
+/// (the actuator's bound is the critic's).
+pub fn critic_config(s: &Scenario, model: &Model) -> CriticConfig {
+    CriticConfig {
+        torque_bound: uniform_bound(model),
+        ..s.critic.clone()
+    }
+}
+
+/// The smallest of the joints' actuator bounds, N·m.
+fn uniform_bound(model: &Model) -> f64 {
+    model
+        .effort_limits()
+        .into_iter()
+        .fold(f64::INFINITY, f64::min)
+}
+
 /// Where the scenario's `package://` meshes are looked for:
 /// `ROS_PACKAGE_PATH`, then `robot.package_paths`.
 pub fn package_paths(s: &Scenario) -> PackagePaths {
@@ -218,7 +266,7 @@ pub fn package_paths(s: &Scenario) -> PackagePaths {
 pub fn plant_config(s: &Scenario, model: &Model) -> PlantConfig {
     PlantConfig {
         control_period: s.timing.control_period,
-        torque_limit: vec![s.robot.torque_limit; model.dof()],
+        torque_limit: model.effort_limits(),
         surface: s.surface.surface(),
         q0: s.robot.q0.clone(),
         qd0: s.robot.qd0.clone(),
@@ -372,14 +420,14 @@ pub fn build_controller(
         ControllerKind::ComputedTorque => Box::new(ComputedTorque::new(
             model.clone(),
             s.computed_torque,
-            s.robot.torque_limit,
+            uniform_bound(model),
         )?),
         // Where gravity acts, G(q) is fed forward (the paper's arm moves in
         // the horizontal plane: none there, its results unchanged).
         _ => Box::new(
             AdpCritic::new(
                 model.clone(),
-                s.critic_config(),
+                critic_config(s, model),
                 s.controller.lambda,
                 dt,
                 s.output.weight_log_every,
@@ -477,7 +525,7 @@ impl Setup {
             duration_s: s.timing.duration,
             control_period_s: s.timing.control_period,
             joints: model.dof(),
-            torque_limit: s.robot.torque_limit,
+            torque_limit: model.effort_limits(),
             surface_x0: task_frame(s).coords(&Vector3::from(
                 s.surface
                     .surface()

@@ -86,8 +86,9 @@ fn check_paper_facts(kind: PlantKind, sum: &Summary) {
         (2e-5..2.5e-3).contains(&ey),
         "{kind:?}: tracking RMS y in contact {ey} m"
     );
-    // The critic's command stays within ±A (the actuator never had to clamp it).
-    let a = s.robot.torque_limit;
+    // The critic's command stays within ±A (the actuator never had to clamp
+    // it): the URDF's effort limit, 6 N·m (Table 1).
+    let a = 6.0;
     assert!(
         sum.max_abs_torque_command.iter().all(|&t| t <= a),
         "{kind:?}: {:?}",
@@ -214,7 +215,7 @@ fn the_online_summary_equals_a_direct_computation_over_the_stored_rows() {
     assert_eq!(sum.cost_critic, Some(critic));
     assert_eq!(sum.peak_force_n, fx.iter().cloned().fold(0.0, f64::max));
     // Torques: the largest and the samples at the bound.
-    let a = s.robot.torque_limit;
+    let a = 6.0; // the URDF's effort limit, Table 1
     let mut saturated = 0;
     for i in 0..2 {
         let tau = c(&format!("tau{i}"));

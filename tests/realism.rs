@@ -369,7 +369,10 @@ fn baselines_complete_and_settle_where_their_laws_say() {
             ((pen - expect) / expect).abs() < 0.05,
             "{kind:?}: {pen} vs {expect}"
         );
-        assert!(sm.max_abs_torque.iter().all(|t| *t <= s.robot.torque_limit));
+        assert!(
+            sm.max_abs_torque.iter().all(|t| *t <= 6.0),
+            "the URDF bound"
+        );
         assert!(
             sm.tracking_rms_m.unwrap()[0] < 2e-3,
             "{kind:?}: {:?}",
@@ -448,7 +451,7 @@ fn computed_torque_alone_cancels_the_dynamics_on_the_reference() {
     obs.qd = vec![0.0; 2];
     let (tau, _, _) = first(&obs);
     assert!(
-        tau.iter().all(|t| t.abs() == s.robot.torque_limit),
+        tau.iter().all(|t| t.abs() == 6.0), // the URDF bound
         "{tau:?}"
     );
 }

@@ -22,7 +22,10 @@ fn shipped_paper_toml_equals_the_builtin_default() {
 fn defaults_are_the_papers_values() {
     let s = Scenario::default();
     assert_eq!(s.robot.q0, [0.08211, 1.897]);
-    assert_eq!(s.robot.torque_limit, 6.0);
+    // The bound comes from the URDF's effort limits: 6 N·m (Table 1).
+    assert_eq!(s.robot.torque_limit, None);
+    let m = adpsim::setup::load_model(&s).unwrap();
+    assert_eq!(m.effort_limits(), [6.0, 6.0]);
     assert_eq!(
         (s.surface.x0, s.surface.stiffness, s.surface.damping),
         (0.0367, 1.0, 0.1)
@@ -491,4 +494,68 @@ fn a_surface_of_another_pose_is_read_and_checked() {
         let s = set(&["surface.normal=[0.0, 0.0, 1.0]", other]).unwrap();
         assert!(adpsim::setup::load_model(&s).is_ok(), "{other}");
     }
+}
+
+#[test]
+fn the_torque_limit_is_one_number_a_list_or_the_urdf_effort() {
+    let load = |sets: &[&str]| {
+        let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+        adpsim::setup::load_model(&Scenario::from_toml_str("", &sets).unwrap())
+    };
+    assert_eq!(
+        load(&["robot.torque_limit=2.5"]).unwrap().effort_limits(),
+        [2.5, 2.5]
+    );
+    assert_eq!(
+        load(&["robot.torque_limit=[1.0, 4.0]"])
+            .unwrap()
+            .effort_limits(),
+        [1.0, 4.0]
+    );
+    // The wrong count, or a bad entry, names the key.
+    let e = load(&["robot.torque_limit=[1.0, 4.0, 5.0]"])
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("robot.torque_limit") && e.contains('2'), "{e}");
+    let e = Scenario::from_toml_str("", &["robot.torque_limit=[1.0, -4.0]".into()])
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("robot.torque_limit[1]"), "{e}");
+    // arm7's URDF has its own: 87 N·m on the shoulder, 12 on the wrist.
+    let m = load(&[
+        "robot.urdf=\"arm7\"",
+        "robot.tip=\"tool\"",
+        "robot.q0=[0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]",
+        "robot.qd0=[0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]",
+        "controller.kind=\"open_loop\"",
+    ])
+    .unwrap();
+    assert_eq!(
+        m.effort_limits(),
+        [87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0]
+    );
+    // A URDF joint without an effort limit, and no override: named.
+    let dir = std::env::temp_dir().join(format!("adpsim-effort-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/urdf/two_link_planar.urdf"
+    ))
+    .unwrap()
+    .replacen("effort=\"6\"", "", 1);
+    let path = dir.join("no_effort.urdf");
+    std::fs::write(&path, text).unwrap();
+    let urdf = format!("robot.urdf={:?}", path.display().to_string());
+    let e = load(&[&urdf]).unwrap_err().to_string();
+    assert!(
+        e.contains("robot.torque_limit") && e.contains("`joint1`"),
+        "{e}"
+    );
+    assert_eq!(
+        load(&[&urdf, "robot.torque_limit=6.0"])
+            .unwrap()
+            .effort_limits(),
+        [6.0, 6.0]
+    );
+    let _ = std::fs::remove_dir_all(&dir);
 }

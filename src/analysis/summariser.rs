@@ -186,7 +186,6 @@ impl Summariser {
 
     fn row(&mut self, c: &Columns, row: &[f64]) {
         let p = &self.p;
-        let a = p.torque_limit;
         let dt = p.control_period_s;
         let i = self.rows;
         let t = row[c.t];
@@ -198,7 +197,12 @@ impl Summariser {
                 *m = m.max(v.abs());
             }
         }
-        for (m, &k) in self.max_abs_torque.iter_mut().zip(&c.tau) {
+        for ((m, &k), &a) in self
+            .max_abs_torque
+            .iter_mut()
+            .zip(&c.tau)
+            .zip(&p.torque_limit)
+        {
             let v = row[k];
             if v.is_finite() {
                 *m = m.max(v.abs());

@@ -22,8 +22,8 @@ pub struct SummaryParams {
     pub control_period_s: f64,
     /// Joints `n`.
     pub joints: usize,
-    /// Torque bound `A`, N·m.
-    pub torque_limit: f64,
+    /// Actuator bound `A` per joint, N·m, n.
+    pub torque_limit: Vec<f64>,
     /// Surface face `x0`, m: its offset along its normal.
     pub surface_x0: f64,
     /// The surface's unit normal (`[1, 0, 0]` for the paper's wall): the

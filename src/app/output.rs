@@ -195,7 +195,7 @@ pub fn run_into_folder(
             &out.join("fig5_control.png"),
             &plot,
             &weight_envelope.0.record(),
-            s.robot.torque_limit,
+            &model.effort_limits(),
             model.dof(),
         )?;
     }

@@ -49,8 +49,18 @@ pub struct Reproduction {
     pub baselines: Vec<(String, Result<Summary, String>)>,
     /// The video of the K_e^opt run (or why there is none).
     pub render: Option<serde_json::Value>,
+    /// The actuator bound `A` per joint, N·m.
+    pub torque_limit: Vec<f64>,
     /// Wall time of the whole job, s.
     pub wall_time_s: f64,
+}
+
+/// A per-joint bound as one number when every joint has it.
+fn bound_text(a: &[f64]) -> String {
+    match a.first() {
+        Some(first) if a.iter().all(|v| v == first) => first.to_string(),
+        _ => format!("{a:?}"),
+    }
 }
 
 /// A metric scaled and formatted, or `—` where it does not apply.
@@ -136,7 +146,7 @@ pub fn reproduce(
             s.timing.control_period,
         )?;
     }
-    let claims = claims(s, &runs, &stats);
+    let claims = claims(s, &model.effort_limits(), &runs, &stats);
     // 4. The baselines a reviewer asks for, on the same plant and task.
     let mut baselines = Vec::new();
     for kind_b in [
@@ -177,6 +187,7 @@ pub fn reproduce(
         claims,
         baselines,
         render,
+        torque_limit: model.effort_limits(),
         wall_time_s: start.elapsed().as_secs_f64(),
     };
     write_json(&out.join("reproduce.json"), &rep)?;
@@ -271,7 +282,12 @@ impl crate::sim::RowSink for ClaimStats {
     }
 }
 
-fn claims(s: &Scenario, runs: &[(String, FolderRun)], stats: &[Stats]) -> Vec<Claim> {
+fn claims(
+    s: &Scenario,
+    bound: &[f64],
+    runs: &[(String, FolderRun)],
+    stats: &[Stats],
+) -> Vec<Claim> {
     let sum = &runs[0].1.run.summary;
     let early = stats[0].early;
     let before = sum.tracking_rms_before_contact_m.unwrap_or([f64::NAN; 3]);
@@ -320,7 +336,7 @@ fn claims(s: &Scenario, runs: &[(String, FolderRun)], stats: &[Stats]) -> Vec<Cl
         },
         Claim {
             source: "Fig. 5".into(),
-            claim: format!("the torques stay inside ±{} N·m", s.robot.torque_limit),
+            claim: format!("the torques stay inside ±{} N·m", bound_text(bound)),
             measured: format!(
                 "max |τ_cmd| = {:?} N·m (the controller's command, before the actuator's clamp), {:.2} % of samples within 1 % of the bound",
                 sum.max_abs_torque_command
@@ -333,7 +349,8 @@ fn claims(s: &Scenario, runs: &[(String, FolderRun)], stats: &[Stats]) -> Vec<Cl
             holds: sum
                 .max_abs_torque_command
                 .iter()
-                .all(|v| *v <= s.robot.torque_limit),
+                .zip(bound)
+                .all(|(v, a)| v <= a),
         },
         Claim {
             source: "Fig. 5".into(),
@@ -425,7 +442,7 @@ fn report_markdown(s: &Scenario, r: &Reproduction) -> String {
         r.plant,
         s.timing.control_period * 1e3,
         s.timing.duration,
-        s.robot.torque_limit,
+        bound_text(&r.torque_limit),
         s.surface.x0,
         s.surface.stiffness,
         s.surface.damping,

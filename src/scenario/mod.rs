@@ -18,7 +18,7 @@ pub use doc::commented_toml;
 pub use error::ScenarioError;
 pub use sections::{
     ControllerKind, ControllerSection, OutputSection, RobotSection, SurfaceSection, TargetKind,
-    TimeseriesFormat, TimingSection,
+    TimeseriesFormat, TimingSection, TorqueLimit,
 };
 
 use crate::config::InvalidSetting;
@@ -235,7 +235,7 @@ impl Scenario {
                 self.learning.validate(self.timing.control_period),
             ),
             ("clik", self.clik.validate()),
-            ("critic", self.critic_config().validate()),
+            ("critic", self.critic.validate()),
             ("controller", self.controller.validate()),
             ("computed_torque", self.computed_torque.validate()),
             ("fixed_admittance", self.fixed_admittance.validate()),
@@ -249,14 +249,5 @@ impl Scenario {
             result.map_err(|e| ScenarioError::from(e.in_section(name)))?;
         }
         Ok(())
-    }
-
-    /// `[critic]` with the torque bound `A` set to `robot.torque_limit`
-    /// (the actuator's bound is the critic's).
-    pub fn critic_config(&self) -> CriticConfig {
-        CriticConfig {
-            torque_bound: self.robot.torque_limit,
-            ..self.critic.clone()
-        }
     }
 }

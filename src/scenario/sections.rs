@@ -20,8 +20,11 @@ pub struct RobotSection {
     pub q0: Vec<f64>,
     /// Initial joint rates, rad/s, one per moving joint, finite. Default zeros.
     pub qd0: Vec<f64>,
-    /// Actuator torque bound `A`, N·m, every joint, > 0. Default 6 (paper).
-    pub torque_limit: f64,
+    /// Actuator bound `A`, N·m (N for a slide), > 0: one number for every
+    /// joint, or a list with one per joint. Default unset: each joint's URDF
+    /// `<limit effort>` (6 N·m on the paper's arm); a joint with none is an
+    /// error that names it.
+    pub torque_limit: Option<TorqueLimit>,
     /// The link that ends the chain, any link of the URDF. Default unset:
     /// the description's one end with a moving joint above it (an error
     /// lists the candidates when there are several). Joints off the path
@@ -51,7 +54,7 @@ impl Default for RobotSection {
             urdf: "two_link_planar".into(),
             q0: vec![0.08211, 1.897],
             qd0: vec![0.0, 0.0],
-            torque_limit: 6.0,
+            torque_limit: None,
             tip: None,
             gravity: [0.0, 0.0, -9.81],
             package_paths: Vec::new(),
@@ -64,7 +67,13 @@ impl RobotSection {
     /// Range checks that need no URDF (keys `torque_limit`, `q0[i]`, `qd0[i]`);
     /// the sizes are checked against the model when it is loaded.
     pub fn validate(&self) -> Result<(), InvalidSetting> {
-        check("torque_limit", self.torque_limit, |v| v > 0.0, "> 0 N·m")?;
+        match &self.torque_limit {
+            Some(TorqueLimit::All(a)) => check("torque_limit", *a, |v| v > 0.0, "> 0 N·m")?,
+            Some(TorqueLimit::PerJoint(a)) => {
+                check_each("torque_limit", a, |v| v > 0.0, "> 0 N·m")?
+            }
+            None => {}
+        }
         check_each("q0", &self.q0, |_| true, "a finite angle, rad")?;
         check_each("qd0", &self.qd0, |_| true, "a finite rate, rad/s")?;
         check_each("gravity", &self.gravity, |_| true, "finite, m/s²")?;
@@ -77,6 +86,16 @@ impl RobotSection {
             None => Ok(()),
         }
     }
+}
+
+/// `robot.torque_limit`: one bound for every joint, or one per joint.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(untagged)]
+pub enum TorqueLimit {
+    /// The same bound on every joint, N·m.
+    All(f64),
+    /// One bound per joint, in joint order, N·m (N for a slide).
+    PerJoint(Vec<f64>),
 }
 
 /// `[timing]`.

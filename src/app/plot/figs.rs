@@ -114,7 +114,7 @@ pub fn fig5_control(
     path: &Path,
     rec: &Record,
     weights: &Record,
-    a: f64,
+    a: &[f64],
     n: usize,
 ) -> Result<(), PlotError> {
     let p = "fig5_control.png";
@@ -128,8 +128,23 @@ pub fn fig5_control(
             COLORS[i % 10],
         ));
     }
-    torque.push(Series::line(format!("±A = ±{a} N·m"), &t, vec![a; t.len()], BLACK).dashed());
-    torque.push(Series::line("", &t, vec![-a; t.len()], BLACK).dashed());
+    // One dashed pair per distinct bound, naming its joints when they differ.
+    let mut bounds: Vec<f64> = a.to_vec();
+    bounds.sort_by(f64::total_cmp);
+    bounds.dedup();
+    for &b in &bounds {
+        let label = if bounds.len() == 1 {
+            format!("±A = ±{b} N·m")
+        } else {
+            let joints: Vec<String> = (0..a.len())
+                .filter(|&i| a[i] == b)
+                .map(|i| (i + 1).to_string())
+                .collect();
+            format!("±A = ±{b} N·m (joint {})", joints.join(", "))
+        };
+        torque.push(Series::line(label, &t, vec![b; t.len()], BLACK).dashed());
+        torque.push(Series::line("", &t, vec![-b; t.len()], BLACK).dashed());
+    }
     let nodes = weights.names.len().saturating_sub(1);
     let wt: Vec<f64> = if nodes > 0 {
         weights.column_at(0)
