@@ -331,7 +331,7 @@ pub fn build_controller(
         ControllerKind::ComputedTorque => Box::new(ComputedTorque::new(
             model.clone(),
             s.computed_torque,
-            s.robot.torque_limit,
+            &[s.robot.torque_limit],
         )?),
         // Where gravity acts, G(q) is fed forward (the paper's arm moves in
         // the horizontal plane: none there, its results unchanged).

@@ -6,7 +6,7 @@
 
 use adpsim::control::clik::{inverse_kinematics, Clik, ClikConfig};
 use adpsim::control::inner::{
-    ComputedTorque, ComputedTorqueConfig, Critic, CriticConfig, InnerLoop, JointTarget,
+    ComputedTorque, ComputedTorqueConfig, Critic, CriticBasis, CriticConfig, InnerLoop, JointTarget,
 };
 use adpsim::control::outer::{ModifierSettings, OptimalModifier, OuterInput, OuterLoop};
 use adpsim::control::reference::probe_at;
@@ -229,7 +229,7 @@ impl HandCritic {
             }
         }
         Self {
-            a: c.torque_bound,
+            a: c.torque_bound[0],
             eta: c.eta,
             alpha: c.alpha_h,
             q: c.q,
@@ -390,7 +390,8 @@ fn compare_one_step(cfg: CriticConfig, s: [f64; 2], f: [f64; 2], g: Matrix2<f64>
 /// the update (α_H, F1, F2 of order 1; B2 of order 1).
 fn visible_config() -> CriticConfig {
     CriticConfig {
-        torque_bound: 4.0,
+        torque_bound: vec![4.0],
+        basis: CriticBasis::Auto,
         centres: vec![-0.5, 0.5],
         eta: 0.8,
         alpha_h: 2.5,
@@ -483,7 +484,7 @@ proptest! {
         a in 0.1..50.0f64,
     ) {
         let s = [sv[0] * 10f64.powf(se[0]), sv[1] * 10f64.powf(se[1])];
-        let cfg = CriticConfig { torque_bound: a, ..CriticConfig::default() };
+        let cfg = CriticConfig { torque_bound: vec![a], ..CriticConfig::default() };
         let hand = HandCritic::from_config(&cfg);
         let mut critic = Critic::new(cfg, 2);
         // |w| ≤ 10^exponent ≤ 1e6: small weights (|B2| < 18) and huge ones.
@@ -539,7 +540,7 @@ fn computed_torque_on_and_off_the_reference() {
         damping_ratio: z,
     };
     // A bound far above every command here: no clamping in this test.
-    let mut ct = ComputedTorque::new(m.clone(), cfg, 1e6).unwrap();
+    let mut ct = ComputedTorque::new(m.clone(), cfg, &[1e6]).unwrap();
     let mut rng = Rng(5);
     for _ in 0..100 {
         let q_r = [rng.uniform(-3.0, 3.0), rng.uniform(-2.8, 2.8)];
@@ -589,7 +590,7 @@ fn computed_torque_on_and_off_the_reference() {
 fn computed_torque_saturates_at_exactly_a() {
     let m = model();
     let a = 6.0;
-    let mut ct = ComputedTorque::new(m.clone(), ComputedTorqueConfig::default(), a).unwrap();
+    let mut ct = ComputedTorque::new(m.clone(), ComputedTorqueConfig::default(), &[a]).unwrap();
     let (kp, kd) = (900.0, 60.0);
     let mut rng = Rng(8);
     let mut saturated = 0;

@@ -484,3 +484,21 @@ fn a_surface_of_another_pose_is_read_and_checked() {
     ])
     .is_ok());
 }
+
+#[test]
+fn the_critic_basis_is_named_and_checked() {
+    use adpsim::control::inner::CriticBasis;
+    assert_eq!(Scenario::default().critic.basis, CriticBasis::Auto);
+    for (v, want) in [
+        ("auto", CriticBasis::Auto),
+        ("grid", CriticBasis::Grid),
+        ("additive", CriticBasis::Additive),
+    ] {
+        let s = Scenario::from_toml_str("", &[format!("critic.basis=\"{v}\"")]).unwrap();
+        assert_eq!(s.critic.basis, want);
+    }
+    let e = Scenario::from_toml_str("[critic]\nbasis = \"sparse\"\n", &[]).unwrap_err();
+    let text = e.to_string();
+    assert!(text.contains("basis") && text.contains("sparse"), "{text}");
+    assert!(text.contains("additive"), "the choices are listed: {text}");
+}

@@ -267,11 +267,12 @@ impl Scenario {
         Ok(())
     }
 
-    /// `[critic]` with the torque bound `A` set to `robot.torque_limit`
-    /// (the actuator's bound is the critic's).
+    /// `[critic]` with the torque bounds `A_i` set to `robot.torque_limit`
+    /// (the actuator's bound is the critic's): one entry, which the critic
+    /// takes for every joint.
     pub fn critic_config(&self) -> CriticConfig {
         CriticConfig {
-            torque_bound: self.robot.torque_limit,
+            torque_bound: vec![self.robot.torque_limit],
             ..self.critic.clone()
         }
     }

@@ -13,9 +13,22 @@ use std::sync::Arc;
 /// With `q_e = q − q_r`: the sliding variable `s = q̇_e + Λ q_e` (Λ = λI),
 /// its drift `f = −M⁻¹(C q̇ + G) − q̈_r + Λ q̇_e` and input matrix `g = M⁻¹`
 /// from the model, then the [`Critic`]'s torque (39) and weight update
-/// (45)–(46). In: observation and joint target. Out: `τ`, `|τ_i| < A` by
-/// construction. Signals: `s{i}`, `w_norm`, `h`, `hamiltonian`, `psi`,
-/// `control_cost`.
+/// (45)–(46). In: observation and joint target. Out: `τ`, `|τ_i| ≤ A_i`
+/// by construction (`A_i` the critic's `torque_bound`), with or without the
+/// gravity feed-forward. Signals: `s{i}`, `w_norm`, `h`, `hamiltonian`,
+/// `psi`, `control_cost`.
+///
+/// # With the gravity feed-forward
+///
+/// The command is `τ = G̃(q) + τ_c`, where `G̃_i` is `G_i(q)` limited to
+/// `±(1 − ρ) A_i` (`ρ` = [`AdpCritic::GRAVITY_RESERVE`]), and every step the
+/// critic's bound is set to the residual `A_i − |G̃_i| ≥ ρ A_i`, so
+/// `|τ_i| ≤ A_i` whatever the weights: the actuator never clamps. The drift
+/// the critic sees is `f = −M⁻¹(C q̇ + G − G̃) − q̈_r + Λ q̇_e`. The critic then
+/// learns the value of the error dynamics with gravity cancelled (all of it
+/// while `|G_i| ≤ (1 − ρ) A_i`), under a saturated law whose bound moves with
+/// the pose: its cost (19)–(21) is that of the residual torque `τ_c`, not of
+/// `τ`, and its `U(τ_c)` is measured against the residual bounds.
 pub struct AdpCritic {
     model: Arc<Model>,
     data: Data,
@@ -35,8 +48,12 @@ pub struct AdpCritic {
     /// Add the model's `G(q)` to the critic's torque (and leave it out of
     /// the drift the critic sees).
     gravity_feedforward: bool,
-    /// `G(q)` of the last step, n (zero without the feed-forward).
+    /// The feed-forward `G̃(q)` of the last step, n (zero without it).
     gravity: Vec<f64>,
+    /// The bounds `A_i` (n): the critic's `torque_bound`, one per joint.
+    limit: Vec<f64>,
+    /// The critic's residual bounds `A_i − |G̃_i|` (n, scratch).
+    residual: Vec<f64>,
 }
 
 impl AdpCritic {
@@ -50,12 +67,15 @@ impl AdpCritic {
         dt: f64,
         weight_log_every: usize,
     ) -> Result<Self, ControlError> {
-        critic.validate()?;
-        crate::config::check("lambda", lambda, |v| v > 0.0, "> 0 1/s")?;
         let n = model.dof();
+        critic.validate_for(n)?;
+        crate::config::check("lambda", lambda, |v| v > 0.0, "> 0 1/s")?;
+        let critic = Critic::new(critic, n);
         Ok(Self {
             data: Data::new(&model),
-            critic: Critic::new(critic, n),
+            limit: critic.bound().to_vec(),
+            residual: vec![0.0; n],
+            critic,
             lambda,
             dt,
             weight_log_every,
@@ -77,12 +97,23 @@ impl AdpCritic {
     /// `on`: the command is `τ = G(q) + τ_critic`, and the critic sees the
     /// drift without gravity, `f = −M⁻¹ C q̇ − q̈_r + Λ q̇_e` (what is left
     /// once `G` is cancelled). Off (the default), `τ = τ_critic`, as in the
-    /// paper, whose arm moves in the horizontal plane. The actuator clamps
-    /// the sum to its bound.
+    /// paper, whose arm moves in the horizontal plane. On, the critic's
+    /// bound follows the pose so that the sum stays within `±A_i` (see the
+    /// type's docs).
     pub fn with_gravity_feedforward(mut self, on: bool) -> Self {
         self.gravity_feedforward = on;
         self
     }
+
+    /// The share `ρ` of each bound `A_i` kept for the critic under the
+    /// gravity feed-forward: the feed-forward is limited to `±(1 − ρ) A_i`,
+    /// so the critic's bound never falls below `ρ A_i`. Some authority must
+    /// stay: at a bound of 0 the law (39) has no torque to correct an error
+    /// with (and `B2 = …/(2 A_i r)` divides by it), while the feed-forward
+    /// alone cannot hold a pose the bound cannot hold anyway. 5 % leaves the
+    /// critic a small feedback share at a cost of leaving gravity uncancelled
+    /// only in poses that need over 95 % of a joint's torque to hold.
+    pub const GRAVITY_RESERVE: f64 = 0.05;
 
     /// The critic (weights, centres); mutable to set trained weights.
     pub fn critic_mut(&mut self) -> &mut Critic {
@@ -107,11 +138,18 @@ impl InnerLoop for AdpCritic {
         }
         if self.gravity_feedforward {
             let g = model::gravity_torques(&self.model, &mut self.data, &obs.q);
-            self.gravity.copy_from_slice(g.as_slice());
+            for i in 0..n {
+                // G̃_i within ±(1 − ρ) A_i; the critic gets the rest of A_i.
+                let a = self.limit[i];
+                let top = a - Self::GRAVITY_RESERVE * a;
+                self.gravity[i] = g[i].clamp(-top, top);
+                self.residual[i] = a - self.gravity[i].abs();
+            }
+            self.critic.set_bound(&self.residual);
         }
         model::bias_torques(&self.model, &mut self.data, &obs.q, &obs.qd);
         if self.gravity_feedforward {
-            // C q̇ + G less the G the feed-forward cancels.
+            // C q̇ + G less the G̃ the feed-forward cancels.
             for i in 0..n {
                 self.data.tau[i] -= self.gravity[i];
             }
@@ -137,7 +175,10 @@ impl InnerLoop for AdpCritic {
         self.last = self.critic.step(&self.s, &self.f, &self.g, self.dt, tau);
         if self.gravity_feedforward {
             for i in 0..n {
-                tau[i] += self.gravity[i];
+                // |τ_c| ≤ A_i − |G̃_i|, so the clamp only catches the last
+                // ulp that rounding the two terms may add.
+                let a = self.limit[i];
+                tau[i] = (tau[i] + self.gravity[i]).clamp(-a, a);
             }
         }
         let every = self.weight_log_every as u64;

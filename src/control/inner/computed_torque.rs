@@ -1,7 +1,7 @@
 //! Computed torque, the model-based baseline for the critic.
 
 use super::{InnerLoop, JointTarget};
-use crate::config::{check, InvalidSetting};
+use crate::config::{check, check_each, InvalidSetting};
 use crate::control::ControlError;
 use crate::model::{self, Data, Model};
 use crate::plant::Observation;
@@ -42,28 +42,44 @@ impl ComputedTorqueConfig {
     }
 }
 
-/// `τ = sat_A(M(q)(q̈_r − K_d q̇_e − K_p q_e) + C(q, q̇) q̇ + G(q))`, `q_e = q − q_r`.
+/// `τ = sat_A(M(q)(q̈_r − K_d q̇_e − K_p q_e) + C(q, q̇) q̇ + G(q))`, `q_e = q − q_r`,
+/// each joint clamped to its own bound `A_i`.
 ///
-/// In: observation and joint target. Out: `τ`, `|τ_i| ≤ A` (the command may
-/// sit on the bound). No signals.
+/// In: observation and joint target. Out: `τ`, `|τ_i| ≤ A_i` (the command
+/// may sit on the bound). No signals.
 pub struct ComputedTorque {
     model: Arc<Model>,
     data: Data,
     kp: f64,
     kd: f64,
-    torque_bound: f64,
+    /// `A_i` (n).
+    torque_bound: Vec<f64>,
     col: Vec<f64>,
 }
 
 impl ComputedTorque {
-    /// Computed torque for `model`, saturated at `±torque_bound` (N·m, > 0).
+    /// Computed torque for `model`, joint `i` saturated at `±torque_bound[i]`
+    /// (N·m, each > 0): one entry per joint, or one for every joint.
     pub fn new(
         model: Arc<Model>,
         cfg: ComputedTorqueConfig,
-        torque_bound: f64,
+        torque_bound: &[f64],
     ) -> Result<Self, ControlError> {
         cfg.validate()?;
-        check("torque_bound", torque_bound, |v| v > 0.0, "> 0 N·m")?;
+        let n = model.dof();
+        let torque_bound = match torque_bound.len() {
+            1 => vec![torque_bound[0]; n],
+            m if m == n => torque_bound.to_vec(),
+            m => {
+                return Err(InvalidSetting::new(
+                    "torque_bound",
+                    format!("{m} entries"),
+                    format!("1 entry or {n} (one per joint)"),
+                )
+                .into())
+            }
+        };
+        check_each("torque_bound", &torque_bound, |v| v > 0.0, "> 0 N·m")?;
         let (w, z) = (cfg.natural_frequency, cfg.damping_ratio);
         Ok(Self {
             data: Data::new(&model),
@@ -90,13 +106,13 @@ impl InnerLoop for ComputedTorque {
             let qde = obs.qd[i] - target.qd_r[i];
             self.col[i] = target.qdd_r[i] - self.kd * qde - self.kp * qe;
         }
-        let a = self.torque_bound;
         let m = &self.data.mass_matrix;
         for i in 0..n {
             let mut v = self.data.tau[i];
             for j in 0..n {
                 v += m[(i, j)] * self.col[j];
             }
+            let a = self.torque_bound[i];
             tau[i] = v.clamp(-a, a);
         }
     }
@@ -112,14 +128,15 @@ mod tests {
             Model::from_urdf_str(include_str!("../../../urdf/two_link_planar.urdf"), None).unwrap(),
         );
         let ok = ComputedTorqueConfig::default();
-        assert!(ComputedTorque::new(model.clone(), ok, 6.0).is_ok());
+        assert!(ComputedTorque::new(model.clone(), ok, &[6.0]).is_ok());
+        assert!(ComputedTorque::new(model.clone(), ok, &[6.0, 2.0]).is_ok());
         for (cfg, a, key) in [
             (
                 ComputedTorqueConfig {
                     natural_frequency: 0.0,
                     ..ok
                 },
-                6.0,
+                vec![6.0],
                 "natural_frequency",
             ),
             (
@@ -127,7 +144,7 @@ mod tests {
                     damping_ratio: f64::NAN,
                     ..ok
                 },
-                6.0,
+                vec![6.0],
                 "damping_ratio",
             ),
             (
@@ -135,13 +152,16 @@ mod tests {
                     damping_ratio: 0.0,
                     ..ok
                 },
-                6.0,
+                vec![6.0],
                 "damping_ratio",
             ),
-            (ok, -1.0, "torque_bound"),
-            (ok, 0.0, "torque_bound"),
+            (ok, vec![-1.0], "torque_bound[0]"),
+            (ok, vec![6.0, 0.0], "torque_bound[1]"),
+            (ok, vec![6.0, f64::NAN], "torque_bound[1]"),
+            (ok, vec![6.0; 3], "torque_bound"),
+            (ok, vec![], "torque_bound"),
         ] {
-            let e = ComputedTorque::new(model.clone(), cfg, a)
+            let e = ComputedTorque::new(model.clone(), cfg, &a)
                 .err()
                 .expect("refused");
             assert!(

@@ -1,21 +1,93 @@
-//! The saturated ADP critic controller, paper eq. (19)–(46).
+//! The saturated ADP critic controller, paper eq. (19)–(46), with a torque
+//! bound `A_i` per joint.
 //!
-//! Critic `Ĵ(s) = ŵᵀ S(s)` with Gaussian radial basis nodes
-//! `S_j(s) = exp(−‖s − c_j‖² / η²)`; control (39)
-//! `τ = −A tanh(B2)`, `B2 = (1/(2A)) R⁻¹ gᵀ ∇Sᵀ ŵ`, bounded by `±A` by
-//! construction; weights by the update law (45)–(46).
+//! Critic `Ĵ(s) = ŵᵀ S(s)` with Gaussian radial basis nodes (a product grid
+//! `S_j(s) = exp(−‖s − c_j‖² / η²)`, or one-dimensional nodes
+//! `S_{i,c}(s) = exp(−(s_i − c)² / η²)` per joint: [`CriticBasis`]);
+//! control (39) `τ_i = −A_i tanh(B2_i)`,
+//! `B2_i = (gᵀ ∇Sᵀ ŵ)_i / (2 A_i r)`, bounded by `±A_i` by construction;
+//! weights by the update law (45)–(46).
+//!
+//! # Per-joint bounds, from the paper's structure
+//!
+//! With `A = diag(A_i)` the control cost (21) becomes
+//! `U(τ) = 2 Σ_i ∫₀^{τ_i} A_i r tanh⁻¹(v/A_i) dv`. The stationary point of
+//! the Hamiltonian `ŵᵀ∇S (f + g τ) + ψ + U(τ)` in `τ_i` is
+//! `(gᵀ∇Sᵀŵ)_i + 2 A_i r tanh⁻¹(τ_i/A_i) = 0`, i.e. (39) with `B2_i` above.
+//! In closed form `U = Σ_i A_i² r [2 u_i tanh⁻¹ u_i + ln(1 − u_i²)]`,
+//! `u_i = τ_i/A_i`; at the optimum `ŵᵀ∇S g τ = −Σ_i 2 A_i² r B2_i tanh B2_i`
+//! cancels the first part of `U`, which leaves (40) as
+//! `Ĥ = ŵᵀ∇S f + ψ + Σ_i A_i² r ln(1 − tanh² B2_i)`. The closed-loop drift
+//! is `f + g τ = f − g A tanh(B2)` and the robustifying term of (45) reads
+//! `∇S g A (tanh B2 − sgn B2)`. The stabilising term keeps its form:
+//! `∂τ_i/∂ŵ = −A_i (1 − tanh² B2_i) ∂B2_i/∂ŵ` and `∂B2_i/∂ŵ` carries
+//! `1/A_i`, so `A_i` cancels there. With every `A_i` equal the critic runs
+//! the scalar arithmetic of the paper's law (`A` factored out of the sums),
+//! so the paper's results are unchanged to the bit.
 
-use crate::config::{check, InvalidSetting};
+use crate::config::{check, check_each, InvalidSetting};
+
+/// The layout of the critic's radial basis (`critic.basis`).
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    Default,
+    serde::Serialize,
+    serde::Deserialize,
+    schemars::JsonSchema,
+)]
+#[serde(rename_all = "snake_case")]
+pub enum CriticBasis {
+    /// `grid` for n ≤ 2 joints (the paper's), `additive` for more (a first
+    /// rule, to be tuned by measurement).
+    #[default]
+    Auto,
+    /// The n-fold product grid of `centres` (k values per axis): kⁿ nodes
+    /// `S_j(s) = exp(−‖s − c_j‖²/η²)`.
+    Grid,
+    /// One grid of `centres` per joint: k·n nodes
+    /// `S_{i,c}(s) = exp(−(s_i − c)²/η²)`, each on one joint's `s_i` alone
+    /// (the value `Ĵ` is a sum of per-joint terms).
+    Additive,
+}
+
+impl CriticBasis {
+    /// The layout `n` joints get: [`CriticBasis::Auto`] resolved (grid for
+    /// n ≤ 2, additive above), the others as they are.
+    pub fn resolve(self, n: usize) -> CriticBasis {
+        match self {
+            CriticBasis::Auto if n <= 2 => CriticBasis::Grid,
+            CriticBasis::Auto => CriticBasis::Additive,
+            other => other,
+        }
+    }
+
+    /// The node count `l` for `k` values per axis and `n` joints (`kⁿ` for
+    /// the grid, `k·n` additive); `None` if it overflows `usize`.
+    pub fn nodes(self, k: usize, n: usize) -> Option<usize> {
+        match self.resolve(n) {
+            CriticBasis::Additive => k.checked_mul(n),
+            _ => u32::try_from(n).ok().and_then(|e| k.checked_pow(e)),
+        }
+    }
+}
 
 /// Critic settings (paper Sec. 4.1 values as defaults). Scenario section `[critic]`.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct CriticConfig {
-    /// Torque bound `A`, N·m (default 6). Not a scenario key: the scenario
-    /// sets it to `robot.torque_limit`, the actuator's bound.
+    /// Torque bounds `A_i`, N·m, each > 0: n entries (one per joint) or one
+    /// for every joint (default `[6]`). Not a scenario key: the scenario
+    /// sets it from `robot.torque_limit`, the actuator's bound.
     #[serde(skip)]
-    pub torque_bound: f64,
-    /// Per-axis node coordinates; the centres are their n-fold grid
+    pub torque_bound: Vec<f64>,
+    /// Node layout: `auto` (default), `grid` (the paper's) or `additive`.
+    pub basis: CriticBasis,
+    /// Per-axis node coordinates; the centres are their n-fold grid, or one
+    /// copy per joint with `basis = "additive"`
     /// (default `[−1.5, −0.5, −0.1, 0, 0.1, 0.5, 1.5]`: 49 nodes for n = 2).
     pub centres: Vec<f64>,
     /// RBF width `η` of `S_j(s) = exp(−‖s − c_j‖²/η²)`, > 0 (default 0.6).
@@ -37,7 +109,8 @@ pub struct CriticConfig {
 impl Default for CriticConfig {
     fn default() -> Self {
         Self {
-            torque_bound: 6.0,
+            torque_bound: vec![6.0],
+            basis: CriticBasis::Auto,
             centres: vec![-1.5, -0.5, -0.1, 0.0, 0.1, 0.5, 1.5],
             eta: 0.6,
             alpha_h: 30.0,
@@ -51,9 +124,16 @@ impl Default for CriticConfig {
 }
 
 impl CriticConfig {
-    /// Range checks (keys are the field names).
+    /// Range checks (keys are the field names; `torque_bound[i]` per entry).
     pub fn validate(&self) -> Result<(), InvalidSetting> {
-        check("torque_bound", self.torque_bound, |v| v > 0.0, "> 0 N·m")?;
+        if self.torque_bound.is_empty() {
+            return Err(InvalidSetting::new(
+                "torque_bound",
+                "[]",
+                "one bound per joint, or one for all",
+            ));
+        }
+        check_each("torque_bound", &self.torque_bound, |v| v > 0.0, "> 0 N·m")?;
         check("eta", self.eta, |v| v > 0.0, "> 0")?;
         check("alpha_h", self.alpha_h, |v| v >= 0.0, "≥ 0")?;
         check("q", self.q, |v| v >= 0.0, "≥ 0")?;
@@ -70,7 +150,39 @@ impl CriticConfig {
         }
         Ok(())
     }
+
+    /// [`validate`](Self::validate), and the checks that need the joint
+    /// count `n`: `torque_bound` has 1 or n entries, and the node count
+    /// stays below 2²⁴.
+    pub fn validate_for(&self, n: usize) -> Result<(), InvalidSetting> {
+        self.validate()?;
+        let nb = self.torque_bound.len();
+        if nb != 1 && nb != n {
+            return Err(InvalidSetting::new(
+                "torque_bound",
+                format!("{nb} entries"),
+                format!("1 entry or {n} (one per joint)"),
+            ));
+        }
+        match self.basis.nodes(self.centres.len(), n) {
+            Some(l) if l <= MAX_NODES => Ok(()),
+            l => Err(InvalidSetting::new(
+                "basis",
+                format!(
+                    "{:?} ({} nodes for {n} joints)",
+                    self.basis.resolve(n),
+                    l.map_or("too many".to_string(), |l| l.to_string())
+                ),
+                format!("at most {MAX_NODES} nodes: fewer centres, or basis = \"additive\""),
+            )),
+        }
+    }
 }
+
+/// The largest node count [`CriticConfig::validate_for`] accepts: 2²⁴
+/// (7⁸ ≈ 5.8 million fits, 7⁹ does not); the grid's gradient alone is
+/// 8·l·n bytes, and a step costs O(l·n).
+const MAX_NODES: usize = 1 << 24;
 
 /// `ln(1 − tanh² b)` without overflow (eq. 43–44):
 /// `ln 4 − 2|b| − 2 ln(1 + e^(−2|b|))`. Finite for any finite `b`.
@@ -109,17 +221,39 @@ pub struct CriticStep {
 ///
 /// In (each control step): the sliding variable `s` (n), the drift `f`
 /// (n) and input matrix `g = M⁻¹` (n × n, row-major) of the error dynamics
-/// (4)–(5), and the period `dt` (s). Out: the torque `τ` (n, N·m, in
-/// `[−A, A]`) and a [`CriticStep`]; the weights advance by explicit Euler.
+/// (4)–(5), and the period `dt` (s). Out: the torque `τ` (n, N·m, `τ_i` in
+/// `[−A_i, A_i]`) and a [`CriticStep`]; the weights advance by explicit
+/// Euler. The bounds `A_i` start as `CriticConfig::torque_bound` and may be
+/// changed between steps ([`Critic::set_bound`]).
+///
+/// Node order: the grid's first coordinate varies slowest; the additive
+/// basis lists joint 0's `k` nodes (in the order of `centres`), then joint
+/// 1's, and so on (node `j` belongs to joint `j / k`). In the additive basis
+/// each node's gradient has a single non-zero entry, which is all that is
+/// stored and used: a step costs O(l + n²) there, O(l·n + n²) on the grid.
 #[derive(Debug, Clone)]
 pub struct Critic {
     cfg: CriticConfig,
     n: usize,
-    /// Node centres, l × n row-major.
+    /// The layout in use (never `Auto`).
+    basis: CriticBasis,
+    /// Values per axis, `cfg.centres.len()`.
+    k: usize,
+    /// `A_i` (n).
+    bound: Vec<f64>,
+    /// `1 / (2 A_i r)` (n).
+    gain: Vec<f64>,
+    /// `Some(A)` when every `A_i` is `A`: the step then runs the scalar
+    /// arithmetic of the paper's law (`A` factored out of the sums), which
+    /// the per-joint form would round differently.
+    uniform: Option<f64>,
+    /// Node centres, l × n row-major (additive: NaN off the node's joint).
     centres: Vec<f64>,
     /// Weights ŵ, l.
     w: Vec<f64>,
-    // Scratch: S (l), ∇S (l × n), ∇Sᵀŵ (n), B2 (n), tanh B2 (n), u = f − A g tanh B2 (n), φ (l), ẇ (l).
+    // Scratch: S (l); ∇S (grid: l × n; additive: l, the one non-zero entry
+    // ∂S_j/∂s_{j/k}); ∇Sᵀŵ (n), B2 (n), tanh B2 (n),
+    // closed = f − g A tanh B2 (n), φ (l), ẇ (l).
     s_val: Vec<f64>,
     grad: Vec<f64>,
     grad_w: Vec<f64>,
@@ -132,27 +266,105 @@ pub struct Critic {
     tmp2: Vec<f64>,
 }
 
+/// `S(s)` and `∇S(s)` (grid: dense l × n; additive: the l non-zero entries)
+/// into `s_val` and `grad`.
+fn eval_basis(
+    basis: CriticBasis,
+    axis: &[f64],
+    eta: f64,
+    centres: &[f64],
+    s: &[f64],
+    s_val: &mut [f64],
+    grad: &mut [f64],
+) {
+    let n = s.len();
+    let inv = 1.0 / (eta * eta);
+    match basis {
+        CriticBasis::Additive => {
+            let k = axis.len();
+            for ((si, sv), gr) in s
+                .iter()
+                .zip(s_val.chunks_exact_mut(k))
+                .zip(grad.chunks_exact_mut(k))
+            {
+                for ((v, g), c) in sv.iter_mut().zip(gr.iter_mut()).zip(axis) {
+                    let d = si - c;
+                    let sj = (-(d * d) * inv).exp();
+                    *v = sj;
+                    *g = -2.0 * d * inv * sj;
+                }
+            }
+        }
+        _ => {
+            for ((c, sv), grad_row) in centres
+                .chunks_exact(n)
+                .zip(s_val.iter_mut())
+                .zip(grad.chunks_exact_mut(n))
+            {
+                let d2: f64 = s.iter().zip(c).map(|(a, b)| (a - b) * (a - b)).sum();
+                let sj = (-d2 * inv).exp();
+                *sv = sj;
+                for ((g, si), ci) in grad_row.iter_mut().zip(s).zip(c) {
+                    *g = -2.0 * (si - ci) * inv * sj;
+                }
+            }
+        }
+    }
+}
+
 impl Critic {
-    /// A critic for `n` joints: `l = centres.len()ⁿ` nodes.
+    /// A critic for `n` joints: `l = kⁿ` nodes on the grid, `k·n` additive
+    /// (`k = centres.len()`, the layout [`CriticBasis::resolve`]d for `n`).
+    ///
+    /// # Panics
+    ///
+    /// If `torque_bound` has neither 1 nor `n` entries (a bad setting is
+    /// refused with its key by [`CriticConfig::validate_for`]).
     pub fn new(cfg: CriticConfig, n: usize) -> Self {
         let k = cfg.centres.len();
-        let l = k.pow(n as u32);
-        let mut centres = Vec::with_capacity(l * n);
-        for idx in 0..l {
-            let mut rest = idx;
-            let mut c = vec![0.0; n];
-            for d in (0..n).rev() {
-                c[d] = cfg.centres[rest % k];
-                rest /= k;
+        let basis = cfg.basis.resolve(n);
+        let bound = match cfg.torque_bound.len() {
+            1 => vec![cfg.torque_bound[0]; n],
+            m if m == n => cfg.torque_bound.clone(),
+            m => panic!("critic: {m} torque bounds for {n} joints (1 or {n} expected)"),
+        };
+        let (l, centres, grad_len) = match basis {
+            CriticBasis::Additive => {
+                let l = k * n;
+                let mut centres = vec![f64::NAN; l * n];
+                for i in 0..n {
+                    for (c, &v) in cfg.centres.iter().enumerate() {
+                        centres[(i * k + c) * n + i] = v;
+                    }
+                }
+                (l, centres, l)
             }
-            centres.extend(c);
-        }
-        Self {
+            _ => {
+                let l = k.pow(n as u32);
+                let mut centres = Vec::with_capacity(l * n);
+                for idx in 0..l {
+                    let mut rest = idx;
+                    let mut c = vec![0.0; n];
+                    for d in (0..n).rev() {
+                        c[d] = cfg.centres[rest % k];
+                        rest /= k;
+                    }
+                    centres.extend(c);
+                }
+                (l, centres, l * n)
+            }
+        };
+        let mut critic = Self {
             w: vec![cfg.w0; l],
             n,
+            basis,
+            k,
+            gain: vec![0.0; n],
+            bound: vec![0.0; n],
+            uniform: None,
             centres,
             s_val: vec![0.0; l],
-            grad: vec![0.0; l * n],
+            grad: vec![0.0; grad_len],
             grad_w: vec![0.0; n],
             b2: vec![0.0; n],
             th: vec![0.0; n],
@@ -162,12 +374,48 @@ impl Critic {
             tmp: vec![0.0; n],
             tmp2: vec![0.0; n],
             cfg,
-        }
+        };
+        critic.set_bound(&bound);
+        critic
     }
 
     /// Number of nodes `l`.
     pub fn nodes(&self) -> usize {
         self.w.len()
+    }
+
+    /// The layout in use ([`CriticBasis::Grid`] or [`CriticBasis::Additive`],
+    /// never `Auto`).
+    pub fn basis(&self) -> CriticBasis {
+        self.basis
+    }
+
+    /// The torque bounds `A_i` in force (n, N·m).
+    pub fn bound(&self) -> &[f64] {
+        &self.bound
+    }
+
+    /// Set the torque bounds `A_i` for the following steps (n values, each
+    /// finite and > 0). The weights are kept.
+    ///
+    /// # Panics
+    ///
+    /// If `bound` does not have n entries, or one is not finite and > 0.
+    pub fn set_bound(&mut self, bound: &[f64]) {
+        assert_eq!(bound.len(), self.n, "critic: one torque bound per joint");
+        assert!(
+            bound.iter().all(|a| a.is_finite() && *a > 0.0),
+            "critic: torque bounds must be finite and > 0: {bound:?}"
+        );
+        self.bound.copy_from_slice(bound);
+        let r = self.cfg.r;
+        for (gain, &a) in self.gain.iter_mut().zip(bound) {
+            *gain = 1.0 / (2.0 * a * r);
+        }
+        self.uniform = match bound.split_first() {
+            Some((&a, rest)) if rest.iter().all(|&b| b == a) => Some(a),
+            _ => None,
+        };
     }
 
     /// The weights ŵ (l).
@@ -180,51 +428,94 @@ impl Critic {
         self.w.copy_from_slice(w);
     }
 
-    /// The node centres, l × n row-major.
+    /// The node centres, l × n row-major, in node order. For the additive
+    /// basis, row `j` (joint `i = j / k`) holds its centre in column `i` and
+    /// NaN elsewhere: the node does not depend on the other coordinates.
     pub fn centres(&self) -> &[f64] {
         &self.centres
     }
 
-    /// Evaluate `S(s)` and `∇S(s)` into the scratch buffers.
-    fn basis(&mut self, s: &[f64]) {
-        let n = self.n;
-        let inv = 1.0 / (self.cfg.eta * self.cfg.eta);
-        for ((c, sv), grad_row) in self
-            .centres
-            .chunks_exact(n)
-            .zip(self.s_val.iter_mut())
-            .zip(self.grad.chunks_exact_mut(n))
-        {
-            let d2: f64 = s.iter().zip(c).map(|(a, b)| (a - b) * (a - b)).sum();
-            let sj = (-d2 * inv).exp();
-            *sv = sj;
-            for ((g, si), ci) in grad_row.iter_mut().zip(s).zip(c) {
-                *g = -2.0 * (si - ci) * inv * sj;
+    /// `S(s)` (l) and the dense Jacobian `∇S(s)` (l × n, row-major), for
+    /// analysis and tests (the step itself keeps only the non-zero entries
+    /// of the additive basis). Allocates.
+    pub fn features(&self, s: &[f64]) -> (Vec<f64>, Vec<f64>) {
+        let (n, l) = (self.n, self.nodes());
+        let mut sv = vec![0.0; l];
+        let mut grad = vec![0.0; self.grad.len()];
+        eval_basis(
+            self.basis,
+            &self.cfg.centres,
+            self.cfg.eta,
+            &self.centres,
+            s,
+            &mut sv,
+            &mut grad,
+        );
+        if self.basis == CriticBasis::Additive {
+            let mut dense = vec![0.0; l * n];
+            for (j, g) in grad.iter().enumerate() {
+                dense[j * n + j / self.k] = *g;
             }
+            grad = dense;
         }
+        (sv, grad)
+    }
+
+    /// The critic's value `Ĵ(s) = ŵᵀ S(s)`.
+    pub fn value(&self, s: &[f64]) -> f64 {
+        let (sv, _) = self.features(s);
+        sv.iter().zip(&self.w).map(|(a, b)| a * b).sum()
+    }
+
+    /// Evaluate `S(s)` and `∇S(s)` into the scratch buffers.
+    fn eval(&mut self, s: &[f64]) {
+        eval_basis(
+            self.basis,
+            &self.cfg.centres,
+            self.cfg.eta,
+            &self.centres,
+            s,
+            &mut self.s_val,
+            &mut self.grad,
+        );
     }
 
     /// The saturated control (39) for the current weights: writes `τ` and
     /// leaves `B2`, `tanh B2` in scratch.
     pub fn torque(&mut self, s: &[f64], g: &[f64], tau: &mut [f64]) {
         let n = self.n;
-        self.basis(s);
+        self.eval(s);
         // ∇Sᵀ ŵ (n), accumulated node by node (each component's sum in node
         // order from −0.0, as `Iterator::sum`).
         self.grad_w.fill(-0.0);
-        for (grad_row, w) in self.grad.chunks_exact(n).zip(&self.w) {
-            for (gw, g) in self.grad_w.iter_mut().zip(grad_row) {
-                *gw += g * w;
+        match self.basis {
+            CriticBasis::Additive => {
+                // Joint i's nodes alone have ∂S/∂s_i ≠ 0.
+                for ((gw, gr), ws) in self
+                    .grad_w
+                    .iter_mut()
+                    .zip(self.grad.chunks_exact(self.k))
+                    .zip(self.w.chunks_exact(self.k))
+                {
+                    for (g, w) in gr.iter().zip(ws) {
+                        *gw += g * w;
+                    }
+                }
+            }
+            _ => {
+                for (grad_row, w) in self.grad.chunks_exact(n).zip(&self.w) {
+                    for (gw, g) in self.grad_w.iter_mut().zip(grad_row) {
+                        *gw += g * w;
+                    }
+                }
             }
         }
-        let a = self.cfg.torque_bound;
-        let scale = 1.0 / (2.0 * a * self.cfg.r);
         for i in 0..n {
-            // (gᵀ ∇Sᵀŵ)_i = Σ_k g[k][i] (∇Sᵀŵ)_k.
+            // (gᵀ ∇Sᵀŵ)_i = Σ_k g[k][i] (∇Sᵀŵ)_k;  B2_i = that / (2 A_i r).
             let v: f64 = (0..n).map(|k| g[k * n + i] * self.grad_w[k]).sum();
-            self.b2[i] = scale * v;
+            self.b2[i] = self.gain[i] * v;
             self.th[i] = self.b2[i].tanh();
-            tau[i] = -a * self.th[i];
+            tau[i] = -self.bound[i] * self.th[i];
         }
     }
 
@@ -240,37 +531,80 @@ impl Critic {
         let n = self.n;
         let l = self.w.len();
         self.torque(s, g, tau);
-        let a = self.cfg.torque_bound;
         let r = self.cfg.r;
-        // closed = f − A g tanh(B2)  (= f + g τ).
+        // closed = f − g A tanh(B2)  (= f + g τ, A = diag(A_i)).
         for i in 0..n {
-            let gt: f64 = (0..n).map(|k| g[i * n + k] * self.th[k]).sum();
-            self.closed[i] = f[i] - a * gt;
+            self.closed[i] = match self.uniform {
+                Some(a) => {
+                    let gt: f64 = (0..n).map(|k| g[i * n + k] * self.th[k]).sum();
+                    f[i] - a * gt
+                }
+                None => {
+                    let gat: f64 = (0..n)
+                        .map(|k| g[i * n + k] * (self.bound[k] * self.th[k]))
+                        .sum();
+                    f[i] - gat
+                }
+            };
         }
         // One pass over the nodes: φ = ∇S closed (l), ŵᵀ∇S f and Σ φ².
         // Each sum runs in node order from −0.0, as `Iterator::sum` does, so
         // the result is the same to the bit as separate passes.
         let mut wf = -0.0;
         let mut phi2 = -0.0;
-        for ((phi, grad_row), w) in self
-            .phi
-            .iter_mut()
-            .zip(self.grad.chunks_exact(n))
-            .zip(&self.w)
-        {
-            let mut p = -0.0;
-            let mut gf = -0.0;
-            for i in 0..n {
-                p += grad_row[i] * self.closed[i];
-                gf += grad_row[i] * f[i];
+        match self.basis {
+            CriticBasis::Additive => {
+                let k = self.k;
+                for (i, ((phis, gr), ws)) in self
+                    .phi
+                    .chunks_exact_mut(k)
+                    .zip(self.grad.chunks_exact(k))
+                    .zip(self.w.chunks_exact(k))
+                    .enumerate()
+                {
+                    let (ci, fi) = (self.closed[i], f[i]);
+                    for ((phi, g), w) in phis.iter_mut().zip(gr).zip(ws) {
+                        let p = g * ci;
+                        *phi = p;
+                        wf += w * (g * fi);
+                        phi2 += p * p;
+                    }
+                }
             }
-            *phi = p;
-            wf += w * gf;
-            phi2 += p * p;
+            _ => {
+                for ((phi, grad_row), w) in self
+                    .phi
+                    .iter_mut()
+                    .zip(self.grad.chunks_exact(n))
+                    .zip(&self.w)
+                {
+                    let mut p = -0.0;
+                    let mut gf = -0.0;
+                    for i in 0..n {
+                        p += grad_row[i] * self.closed[i];
+                        gf += grad_row[i] * f[i];
+                    }
+                    *phi = p;
+                    wf += w * gf;
+                    phi2 += p * p;
+                }
+            }
         }
         let psi: f64 = self.cfg.q * s.iter().map(|v| v * v).sum::<f64>();
-        let log_term: f64 = self.b2.iter().map(|&b| ln_one_minus_tanh2(b)).sum();
-        let ham = wf + psi + a * a * r * log_term;
+        // Σ_i A_i² r ln(1 − tanh² B2_i)  (40).
+        let log_term = match self.uniform {
+            Some(a) => {
+                let sum: f64 = self.b2.iter().map(|&b| ln_one_minus_tanh2(b)).sum();
+                a * a * r * sum
+            }
+            None => self
+                .b2
+                .iter()
+                .zip(&self.bound)
+                .map(|(&b, &a)| a * a * r * ln_one_minus_tanh2(b))
+                .sum(),
+        };
+        let ham = wf + psi + log_term;
         let ms = 1.0 + phi2;
         let phi1_w: f64 = (0..l).map(|j| self.phi[j] / ms * self.w[j]).sum();
         let h = if s.iter().zip(&self.closed).map(|(a, b)| a * b).sum::<f64>() < 0.0 {
@@ -278,7 +612,8 @@ impl Critic {
         } else {
             1.0
         };
-        // tmp = g (I − Z) gᵀ s  (n);  tmp2 = g (tanh B2 − sgn B2)  (n).
+        // tmp = g (I − Z) gᵀ s  (n);  tmp2 = g A (tanh B2 − sgn B2)  (n),
+        // with the uniform A applied per node below instead (`robust_a`).
         for i in 0..n {
             self.tmp2[i] =
                 (0..n).map(|k| g[k * n + i] * s[k]).sum::<f64>() * (1.0 - self.th[i] * self.th[i]);
@@ -286,34 +621,73 @@ impl Critic {
         for i in 0..n {
             self.tmp[i] = (0..n).map(|k| g[i * n + k] * self.tmp2[k]).sum();
         }
-        for i in 0..n {
-            self.tmp2[i] = (0..n)
-                .map(|k| g[i * n + k] * (self.th[k] - sgn(self.b2[k])))
-                .sum();
-        }
+        let robust_a = match self.uniform {
+            Some(a) => {
+                for i in 0..n {
+                    self.tmp2[i] = (0..n)
+                        .map(|k| g[i * n + k] * (self.th[k] - sgn(self.b2[k])))
+                        .sum();
+                }
+                a
+            }
+            None => {
+                for i in 0..n {
+                    self.tmp2[i] = (0..n)
+                        .map(|k| g[i * n + k] * (self.bound[k] * (self.th[k] - sgn(self.b2[k]))))
+                        .sum();
+                }
+                1.0
+            }
+        };
         let alpha = self.cfg.alpha_h;
+        let (f1, f2) = (self.cfg.f1, self.cfg.f2);
         // ŵ̇ (46) node by node, ŵ ← ŵ + dt ŵ̇, and ‖ŵ‖² of the new weights,
         // in node order (each node's rate uses only its own old weight).
         let mut w2 = -0.0;
-        for (((wdot, grad_row), w), phi) in self
-            .wdot
-            .iter_mut()
-            .zip(self.grad.chunks_exact(n))
-            .zip(self.w.iter_mut())
-            .zip(&self.phi)
-        {
-            let stab: f64 = grad_row.iter().zip(&self.tmp).map(|(a, b)| a * b).sum();
-            let robust: f64 = grad_row.iter().zip(&self.tmp2).map(|(a, b)| a * b).sum();
+        let mut rate = |wdot: &mut f64, w: &mut f64, phi: f64, stab: f64, robust: f64| {
             *wdot = -alpha * phi / (ms * ms) * ham
                 + 0.5 * alpha * h * stab
-                + alpha * (a * robust * phi1_w / ms - (self.cfg.f2 * *w - self.cfg.f1 * phi1_w));
+                + alpha * (robust_a * robust * phi1_w / ms - (f2 * *w - f1 * phi1_w));
             *w += dt * *wdot;
             w2 += *w * *w;
+        };
+        match self.basis {
+            CriticBasis::Additive => {
+                let k = self.k;
+                for (i, (((wdots, gr), ws), phis)) in self
+                    .wdot
+                    .chunks_exact_mut(k)
+                    .zip(self.grad.chunks_exact(k))
+                    .zip(self.w.chunks_exact_mut(k))
+                    .zip(self.phi.chunks_exact(k))
+                    .enumerate()
+                {
+                    let (ti, t2i) = (self.tmp[i], self.tmp2[i]);
+                    for (((wdot, g), w), phi) in wdots.iter_mut().zip(gr).zip(ws).zip(phis) {
+                        rate(wdot, w, *phi, g * ti, g * t2i);
+                    }
+                }
+            }
+            _ => {
+                for (((wdot, grad_row), w), phi) in self
+                    .wdot
+                    .iter_mut()
+                    .zip(self.grad.chunks_exact(n))
+                    .zip(self.w.iter_mut())
+                    .zip(&self.phi)
+                {
+                    let stab: f64 = grad_row.iter().zip(&self.tmp).map(|(a, b)| a * b).sum();
+                    let robust: f64 = grad_row.iter().zip(&self.tmp2).map(|(a, b)| a * b).sum();
+                    rate(wdot, w, *phi, stab, robust);
+                }
+            }
         }
-        // U(τ) = 2 A r Σ ∫0^τ tanh⁻¹(v/A) dv = A² r Σ [2 u atanh(u) + ln(1 − u²)], u = τ/A.
+        // U(τ) = 2 Σ_i A_i r ∫0^τ_i tanh⁻¹(v/A_i) dv
+        //      = Σ_i A_i² r [2 u_i atanh(u_i) + ln(1 − u_i²)],  u_i = τ_i/A_i.
         let control_cost: f64 = tau
             .iter()
-            .map(|&t| {
+            .zip(&self.bound)
+            .map(|(&t, &a)| {
                 let u = (t / a).clamp(-1.0, 1.0);
                 if u.abs() >= 1.0 {
                     // Limit of the integral at the bound: 2 ln 2 per unit A² r.
@@ -357,7 +731,13 @@ mod tests {
         let c = Critic::new(CriticConfig::default(), 2);
         assert_eq!(c.nodes(), 49);
         assert_eq!(&c.centres()[..4], &[-1.5, -1.5, -1.5, -0.5]);
-        assert_eq!(Critic::new(CriticConfig::default(), 3).nodes(), 343);
+        // The default (`auto`) is additive beyond two joints: 7·3 nodes.
+        assert_eq!(Critic::new(CriticConfig::default(), 3).nodes(), 21);
+        let grid = CriticConfig {
+            basis: CriticBasis::Grid,
+            ..CriticConfig::default()
+        };
+        assert_eq!(Critic::new(grid, 3).nodes(), 343);
     }
 
     #[test]
