@@ -170,4 +170,29 @@ mod tests {
             );
         }
     }
+
+    #[test]
+    fn each_joint_is_clamped_to_its_own_bound() {
+        // Mutation seen caught: every joint clamped to torque_bound[0].
+        let model = Arc::new(
+            Model::from_urdf_str(include_str!("../../../urdf/two_link_planar.urdf"), None).unwrap(),
+        );
+        let cfg = ComputedTorqueConfig::default();
+        let mut free = ComputedTorque::new(model.clone(), cfg, &[1e9]).unwrap();
+        let mut ct = ComputedTorque::new(model, cfg, &[0.5, 1000.0]).unwrap();
+        let mut obs = Observation::zeros(2);
+        obs.q = vec![0.3, 1.2];
+        obs.qd = vec![-0.4, 0.7];
+        let (q_r, zero) = ([0.1, 1.0], [0.0; 2]);
+        let target = JointTarget {
+            q_r: &q_r,
+            qd_r: &zero,
+            qdd_r: &zero,
+        };
+        let (mut v, mut tau) = ([0.0; 2], [0.0; 2]);
+        free.torque(&obs, &target, &mut v);
+        ct.torque(&obs, &target, &mut tau);
+        assert!(v[0].abs() > 0.5 && v[1].abs() > 0.5 && v[1].abs() < 1000.0, "{v:?}");
+        assert_eq!(tau, [0.5f64.copysign(v[0]), v[1]]);
+    }
 }
