@@ -13,7 +13,8 @@
 //! `uniform` forced to `None` (bit-identity); `B2`'s gain and `τ` scaled
 //! by `A_0` for every joint (per-joint bound); the control cost with `A_0`
 //! for every joint (integration); no `set_bound` under the gravity
-//! feed-forward, and the feed-forward left unlimited (gravity bound).
+//! feed-forward, the feed-forward left unlimited (gravity bound), and the
+//! total left unclamped (the rounding case).
 
 use adpsim::control::inner::{
     AdpCritic, Critic, CriticBasis, CriticConfig, CriticStep, InnerLoop, JointTarget,
@@ -256,8 +257,7 @@ fn compare_with_reference(c: CriticConfig, basis: CriticBasis, a: &[f64], seed: 
         let floor: f64 = a.iter().map(|ai| 1e-14 * ai * ai * c.r).sum();
         if (0..n).all(|i| want.tau[i].abs() < 0.99 * a[i]) {
             assert!(
-                (out.control_cost - want.control_cost).abs()
-                    <= 1e-12 * want.control_cost + floor,
+                (out.control_cost - want.control_cost).abs() <= 1e-12 * want.control_cost + floor,
                 "U {} vs {}",
                 out.control_cost,
                 want.control_cost
@@ -374,10 +374,20 @@ fn additive_basis_matches_finite_differences() {
 #[test]
 fn additive_step_matches_a_dense_reference() {
     for a in [vec![2.0; 3], vec![0.7, 2.0, 9.0]] {
-        compare_with_reference(cfg(CriticBasis::Additive, a.clone()), CriticBasis::Additive, &a, 21);
+        compare_with_reference(
+            cfg(CriticBasis::Additive, a.clone()),
+            CriticBasis::Additive,
+            &a,
+            21,
+        );
     }
     let a = vec![1.0, 0.3, 4.0, 2.0, 0.9, 5.0, 3.0];
-    compare_with_reference(cfg(CriticBasis::Auto, a.clone()), CriticBasis::Additive, &a, 22);
+    compare_with_reference(
+        cfg(CriticBasis::Auto, a.clone()),
+        CriticBasis::Additive,
+        &a,
+        22,
+    );
 }
 
 #[test]
@@ -424,7 +434,9 @@ fn each_torque_stays_within_its_own_bound() {
 fn the_bound_can_change_between_steps() {
     let mut critic = Critic::new(cfg(CriticBasis::Additive, vec![5.0]), 2);
     assert_eq!(critic.bound(), [5.0, 5.0]);
-    let w: Vec<f64> = (0..critic.nodes()).map(|j| 1e4 * (j as f64 - 3.5)).collect();
+    let w: Vec<f64> = (0..critic.nodes())
+        .map(|j| 1e4 * (j as f64 - 3.5))
+        .collect();
     critic.set_weights(&w);
     let (s, g) = ([0.2, -0.4], [1.0, 0.2, 0.2, 2.0]);
     let mut tau = [0.0; 2];
@@ -809,4 +821,55 @@ fn without_gravity_the_feedforward_changes_nothing() {
         );
         assert_eq!(on.critic().unwrap().bound(), [6.0, 6.0]);
     }
+}
+
+#[test]
+fn the_total_stays_within_the_bound_when_rounding_would_pass_it() {
+    // Where |G| < A/2, A − |G| rounds, and |G| + (A − |G|) can come out one
+    // ulp above A: with a saturated critic (tanh B2 = ±1 exactly) on the
+    // side gravity pulls, only the final clamp keeps |τ| ≤ A.
+    // That takes a tie in rounding A − |G|, so it depends on G's last bits:
+    // search the poses for one where both joints have such a bound.
+    let m = planar_model([0.0, -9.81, 0.0]);
+    let overshoots = |g: f64| {
+        (0..1000)
+            .map(|k| 2.5 * g + 1e-3 * k as f64)
+            .find(|&a: &f64| (a - g) + g > a)
+    };
+    let mut data = Data::new(&m);
+    let (q, grav, a) = (0..2500)
+        .find_map(|k| {
+            let q = [-1.0 + 0.04 * (k / 50) as f64, -1.0 + 0.04 * (k % 50) as f64];
+            let grav = model::gravity_torques(&m, &mut data, &q).clone();
+            let a = [overshoots(grav[0].abs())?, overshoots(grav[1].abs())?];
+            Some((q, grav, a))
+        })
+        .expect("a pose where rounding passes both bounds");
+    let c = CriticConfig {
+        torque_bound: a.to_vec(),
+        ..CriticConfig::default()
+    };
+    let mut ctl = AdpCritic::new(m, c, 10.0, 1e-3, 0)
+        .unwrap()
+        .with_gravity_feedforward(true);
+    let mut rng = Rng(91);
+    let mut on_the_bound = [false; 2];
+    for _ in 0..200 {
+        let nodes = ctl.critic().unwrap().nodes();
+        ctl.critic_mut().set_weights(&rng.vec(nodes, -1e6, 1e6));
+        let q_r = [q[0] + rng.uniform(-0.3, 0.3), q[1] + rng.uniform(-0.3, 0.3)];
+        let zero = [0.0; 2];
+        let target = JointTarget {
+            q_r: &q_r,
+            qd_r: &zero,
+            qdd_r: &zero,
+        };
+        let mut tau = [0.0; 2];
+        ctl.torque(&obs(&q, &[0.0; 2]), &target, &mut tau);
+        for i in 0..2 {
+            assert!(tau[i].abs() <= a[i], "τ = {tau:?}, A = {a:?}");
+            on_the_bound[i] |= tau[i] == a[i].copysign(grav[i]);
+        }
+    }
+    assert_eq!(on_the_bound, [true; 2]);
 }

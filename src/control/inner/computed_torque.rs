@@ -192,7 +192,10 @@ mod tests {
         let (mut v, mut tau) = ([0.0; 2], [0.0; 2]);
         free.torque(&obs, &target, &mut v);
         ct.torque(&obs, &target, &mut tau);
-        assert!(v[0].abs() > 0.5 && v[1].abs() > 0.5 && v[1].abs() < 1000.0, "{v:?}");
+        assert!(
+            v[0].abs() > 0.5 && v[1].abs() > 0.5 && v[1].abs() < 1000.0,
+            "{v:?}"
+        );
         assert_eq!(tau, [0.5f64.copysign(v[0]), v[1]]);
     }
 }
