@@ -450,6 +450,7 @@ fn the_bound_can_change_between_steps() {
 
 /// The scalar-`A` critic step as it was before the bounds became per
 /// joint, copied operation for operation (the grid basis only).
+#[allow(clippy::too_many_arguments)]
 fn scalar_step(
     c: &CriticConfig,
     a: f64,
