@@ -10,9 +10,13 @@
 //! joint `i + 1`'s `closed` (dense reference); the general Hamiltonian's
 //! `a * a * r` → `a * r`, the general robust term without `A_k`, the
 //! general drift without `A_k` (dense reference, minimised Hamiltonian);
-//! `uniform` forced to `None` (bit-identity); `B2`'s gain and `τ` scaled
-//! by `A_0` for every joint (per-joint bound); the control cost with `A_0`
-//! for every joint (integration); no `set_bound` under the gravity
+//! `uniform` forced to `None` (bit-identity); `τ` scaled by `A_0` for
+//! every joint (per-joint bound, dense reference); `B2`'s gain with `A_0`
+//! (dense reference, integration, minimised Hamiltonian); the control cost
+//! with `A_0` for every joint (integration); the additive `∇Sᵀŵ` with
+//! `|ŵ|`, the additive stabilising and robust terms swapped (dense
+//! reference); `auto` taking the grid up to n = 3 (layouts); no
+//! `set_bound` under the gravity
 //! feed-forward, the feed-forward left unlimited (gravity bound), and the
 //! total left unclamped (the rounding case).
 
