@@ -243,17 +243,9 @@ pub fn workspace(model: &Model, margin: f64) -> Workspace {
 /// (the actuator's bound is the critic's).
 pub fn critic_config(s: &Scenario, model: &Model) -> CriticConfig {
     CriticConfig {
-        torque_bound: uniform_bound(model),
+        torque_bound: model.effort_limits(),
         ..s.critic.clone()
     }
-}
-
-/// The smallest of the joints' actuator bounds, N·m.
-fn uniform_bound(model: &Model) -> f64 {
-    model
-        .effort_limits()
-        .into_iter()
-        .fold(f64::INFINITY, f64::min)
 }
 
 /// Where the scenario's `package://` meshes are looked for:
@@ -420,7 +412,7 @@ pub fn build_controller(
         ControllerKind::ComputedTorque => Box::new(ComputedTorque::new(
             model.clone(),
             s.computed_torque,
-            uniform_bound(model),
+            &model.effort_limits(),
         )?),
         // Where gravity acts, G(q) is fed forward (the paper's arm moves in
         // the horizontal plane: none there, its results unchanged).

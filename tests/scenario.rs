@@ -559,3 +559,21 @@ fn the_torque_limit_is_one_number_a_list_or_the_urdf_effort() {
     );
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn the_critic_basis_is_named_and_checked() {
+    use adpsim::control::inner::CriticBasis;
+    assert_eq!(Scenario::default().critic.basis, CriticBasis::Auto);
+    for (v, want) in [
+        ("auto", CriticBasis::Auto),
+        ("grid", CriticBasis::Grid),
+        ("additive", CriticBasis::Additive),
+    ] {
+        let s = Scenario::from_toml_str("", &[format!("critic.basis=\"{v}\"")]).unwrap();
+        assert_eq!(s.critic.basis, want);
+    }
+    let e = Scenario::from_toml_str("[critic]\nbasis = \"sparse\"\n", &[]).unwrap_err();
+    let text = e.to_string();
+    assert!(text.contains("basis") && text.contains("sparse"), "{text}");
+    assert!(text.contains("additive"), "the choices are listed: {text}");
+}
