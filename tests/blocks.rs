@@ -4,7 +4,7 @@
 //! them. References are written here from the equations (docs/scheme.md),
 //! not taken from the blocks' own helpers.
 
-use adpsim::control::clik::{inverse_kinematics, Clik, ClikConfig};
+use adpsim::control::clik::{inverse_kinematics, Clik, ClikConfig, ClikTarget};
 use adpsim::control::inner::{
     ComputedTorque, ComputedTorqueConfig, Critic, CriticConfig, InnerLoop, JointTarget,
 };
@@ -62,7 +62,7 @@ fn clik_error_decays_by_one_minus_kf_dt_per_step() {
     let contraction = 1.0 - cfg.kf * DT;
     let mut prev: Option<Vector2<f64>> = None;
     for _ in 0..100 {
-        let out = c.step(x_r, [0.0, 0.0]);
+        let out = c.step(&ClikTarget::planar(x_r, [0.0, 0.0]));
         let e = Vector2::new(out.x[0] - x_r[0], out.x[1] - x_r[1]);
         if let Some(p) = prev {
             // Explicit Euler of ė = −K_f e through q: e⁺ = (1 − K_f dt) e
@@ -98,7 +98,7 @@ fn clik_pseudo_inverse_inverts_the_jacobian_when_rho_vanishes() {
         let v = [rng.uniform(-1.0, 1.0), rng.uniform(-1.0, 1.0)];
         // x_r = φ(q_r): no error term, so q̇_r = J† ẋ_r and J q̇_r = J J† ẋ_r.
         let mut c = clik(&m, cfg, &q);
-        let out = c.step([x.x, x.y], v);
+        let out = c.step(&ClikTarget::planar([x.x, x.y], v));
         let qd = Vector2::new(out.qd_r[0], out.qd_r[1]);
         let back = j * qd;
         let vv = Vector2::new(v[0], v[1]);
@@ -123,11 +123,11 @@ fn clik_first_acceleration_is_zero() {
     let mut c = clik(&m, ClikConfig::default(), &q0);
     // Even with a target off the start and a moving reference, the first
     // period has no previous q̇_r to difference: q̈_r = 0.
-    let out = c.step([x.x + 0.01, x.y], [0.2, -0.1]);
+    let out = c.step(&ClikTarget::planar([x.x + 0.01, x.y], [0.2, -0.1]));
     assert_eq!(out.qdd_r, &[0.0, 0.0]);
     assert!(out.qd_r.iter().any(|v| v.abs() > 0.1));
     // The second is not (q̇_r changed).
-    let out = c.step([x.x + 0.01, x.y], [0.2, -0.1]);
+    let out = c.step(&ClikTarget::planar([x.x + 0.01, x.y], [0.2, -0.1]));
     assert!(out.qdd_r.iter().any(|v| v.abs() > 0.0));
 }
 
@@ -145,7 +145,7 @@ fn ramp_errors(feedforward: bool, steps: usize) -> (Vec<Vector2<f64>>, f64, Vect
         let t = k as f64 * DT;
         let x_r = [x_a[0] + v.x * t, x_a[1] + v.y * t];
         let rate = if feedforward { [v.x, v.y] } else { [0.0, 0.0] };
-        let out = c.step(x_r, rate);
+        let out = c.step(&ClikTarget::planar(x_r, rate));
         errs.push(Vector2::new(out.x[0] - x_r[0], out.x[1] - x_r[1]));
     }
     (errs, cfg.kf, v)
@@ -811,7 +811,10 @@ fn stack_matches_its_blocks(purpose: Purpose) {
         });
         let (p, pdot) = probe_at(&probe, o.t);
         let x_r = [mo.x_r[0] + p, mo.x_r[1]];
-        let out = clik.step(x_r, [mo.xr_dot[0] + pdot, mo.xr_dot[1]]);
+        let out = clik.step(&ClikTarget::planar(
+            x_r,
+            [mo.xr_dot[0] + pdot, mo.xr_dot[1]],
+        ));
         // The same arithmetic in the same order: equal to the bit.
         assert_eq!(sig("x_d"), x_d[0]);
         assert_eq!((sig("x_r"), sig("y_r")), (x_r[0], x_r[1]), "step {k}");
@@ -860,8 +863,11 @@ fn clik_acceleration_is_the_filtered_backward_difference_of_its_rate() {
             ..ClikConfig::default()
         };
         let mut c = clik(&m, cfg, &q0);
-        let first: Vec<f64> = c.step([x.x + 0.01, x.y], [0.2, -0.1]).qd_r.to_vec();
-        let out = c.step([x.x + 0.01, x.y], [0.3, 0.1]);
+        let first: Vec<f64> = c
+            .step(&ClikTarget::planar([x.x + 0.01, x.y], [0.2, -0.1]))
+            .qd_r
+            .to_vec();
+        let out = c.step(&ClikTarget::planar([x.x + 0.01, x.y], [0.3, 0.1]));
         // One step of the first-order low-pass from 0: α = 1 − e^(−dt/τ)
         // (α = 1 without a filter) times the raw difference.
         let alpha = if tau > 0.0 {
@@ -905,6 +911,13 @@ fn clik_refuses_out_of_range_settings_by_name() {
                 ..ClikConfig::default()
             },
             "accel_filter",
+        ),
+        (
+            ClikConfig {
+                posture_gain: -1.0,
+                ..ClikConfig::default()
+            },
+            "posture_gain",
         ),
         (
             ClikConfig {

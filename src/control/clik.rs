@@ -1,13 +1,32 @@
-//! Closed-loop inverse kinematics, paper eq. (17)–(18):
-//! `q̇_r = J†(q_r) (ẋ_r − K_f (φ(q_r) − x_r))`, `J† = Jᵀ (J Jᵀ + ρ I)⁻¹`.
+//! Closed-loop inverse kinematics, paper eq. (17)–(18), over a chosen set of
+//! task rows ([`TaskSpace`]):
 //!
-//! The task space is the end effector's `(x, y)` in the arm's plane, so `J`
-//! is the first two rows of the point Jacobian (2 × n).
+//! ```text
+//! q̇_r = J† u + N k_p (q_post − q_r),   J† = Jᵀ (J Jᵀ + ρ I)⁻¹,   N = I − J† J,
+//! u   = [ṗ_r − K_f (p(q_r) − p_r);  ω_r + K_f e_o],             e_o = log(R_r R(q_r)ᵀ),
+//! ```
+//!
+//! `u` and `J` (m × n) restricted to the task's m rows of the tool frame's
+//! 6-D motion ([`crate::model::Data::frame_jacobian`]), all evaluated at
+//! `q_r`. The paper's task ([`TaskSpace::PAPER`]) is the end effector's
+//! `(x, y)`: `J` the first two rows of the point Jacobian, the 2 × 2 system
+//! solved in closed form, and on its two-joint arm (n = m) no null space.
+//!
+//! Joint limits: a joint at a limit whose rate would take it further is
+//! pinned for the step (its Jacobian column and posture term are dropped and
+//! the rest re-solved, so the other joints take over its share of the task:
+//! its rate is exactly 0), and `q_r` is clamped into the limits after each
+//! Euler step (so a joint that would overshoot stops at its limit).
+
+mod ik;
+
+pub use ik::{inverse_kinematics, inverse_kinematics_pose};
 
 use super::ControlError;
 use crate::config::{check, InvalidSetting};
-use crate::model::{self, Data, Model};
-use nalgebra::Matrix3xX;
+use crate::model::{self, linalg, Data, Model};
+use nalgebra::{DMatrix, Matrix6xX, UnitQuaternion, Vector3};
+use std::ops::Index;
 use std::sync::Arc;
 
 /// CLIK settings. Scenario section `[clik]`.
@@ -16,13 +35,20 @@ use std::sync::Arc;
 )]
 #[serde(deny_unknown_fields, default)]
 pub struct ClikConfig {
-    /// Task-space error gain `K_f` of (17), 1/s, > 0 (default 30).
+    /// Task-space error gain `K_f` of (17), 1/s, > 0 (default 30); the
+    /// orientation error, where the task has one, has the same gain.
     pub kf: f64,
     /// Damping `ρ` of the pseudo-inverse (18), m², ≥ 0 (default 1e−6).
     pub rho: f64,
     /// Time constant of the filter on the backward difference that gives
     /// `q̈_r`, s, ≥ 0 (default 0.05; 0: no filter).
     pub accel_filter: f64,
+    /// Gain `k_p` of the null-space posture term `N k_p (q_post − q_r)`
+    /// that holds a redundant arm near its start configuration `q_r(0)`,
+    /// 1/s, ≥ 0 (default 1; 0: off). Only an arm with more joints than task
+    /// rows has the term: the paper's two-joint arm with its two rows has
+    /// none, whatever this is.
+    pub posture_gain: f64,
 }
 
 impl Default for ClikConfig {
@@ -31,23 +57,137 @@ impl Default for ClikConfig {
             kf: 30.0,
             rho: 1e-6,
             accel_filter: 0.05,
+            posture_gain: 1.0,
         }
     }
 }
 
 impl ClikConfig {
-    /// Range checks (keys `kf`, `rho`, `accel_filter`).
+    /// Range checks (keys `kf`, `rho`, `accel_filter`, `posture_gain`).
     pub fn validate(&self) -> Result<(), InvalidSetting> {
         check("kf", self.kf, |v| v > 0.0, "> 0 1/s")?;
         check("rho", self.rho, |v| v >= 0.0, "≥ 0")?;
-        check("accel_filter", self.accel_filter, |v| v >= 0.0, "≥ 0 s")
+        check("accel_filter", self.accel_filter, |v| v >= 0.0, "≥ 0 s")?;
+        check("posture_gain", self.posture_gain, |v| v >= 0.0, "≥ 0 1/s")
+    }
+}
+
+/// Which rows of the tool frame's motion CLIK tracks (world frame). Rows
+/// are numbered as in [`crate::model::Data::frame_jacobian`]: 0–2 the
+/// point's velocity, 3–5 the angular velocity.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum TaskSpace {
+    /// The tip's `x, y` (rows 0, 1), and with `orientation` its rotation
+    /// about world `z` (row 5).
+    Planar {
+        /// Whether the rotation about world `z` is a task row.
+        orientation: bool,
+    },
+    /// The tip's `x, y, z` (rows 0–2), and with `orientation` its three
+    /// angular rows (3–5).
+    Spatial {
+        /// Whether the three angular rows are task rows.
+        orientation: bool,
+    },
+}
+
+impl TaskSpace {
+    /// The paper's task: the tip's `(x, y)`, no orientation.
+    pub const PAPER: TaskSpace = TaskSpace::Planar { orientation: false };
+
+    /// The task rows, indices into the 6-D `[v; ω]` (m of them, m ≤ 6).
+    pub fn rows(self) -> &'static [usize] {
+        match self {
+            TaskSpace::Planar { orientation: false } => &[0, 1],
+            TaskSpace::Planar { orientation: true } => &[0, 1, 5],
+            TaskSpace::Spatial { orientation: false } => &[0, 1, 2],
+            TaskSpace::Spatial { orientation: true } => &[0, 1, 2, 3, 4, 5],
+        }
+    }
+
+    /// Number of task rows `m`.
+    pub fn dim(self) -> usize {
+        self.rows().len()
+    }
+
+    /// Whether any angular row is a task row.
+    pub fn orientation(self) -> bool {
+        match self {
+            TaskSpace::Planar { orientation } | TaskSpace::Spatial { orientation } => orientation,
+        }
+    }
+
+    /// The size of `e_o` that this task tracks, rad: `|e_o|` (spatial),
+    /// `|e_o,z|` (planar), 0 without orientation rows.
+    pub fn orientation_error_norm(self, e_o: &Vector3<f64>) -> f64 {
+        match self {
+            TaskSpace::Planar { orientation: true } => e_o.z.abs(),
+            TaskSpace::Spatial { orientation: true } => e_o.norm(),
+            _ => 0.0,
+        }
+    }
+}
+
+impl Default for TaskSpace {
+    fn default() -> Self {
+        TaskSpace::PAPER
+    }
+}
+
+/// The orientation error `e_o = log(R_r Rᵀ)`, rad, world frame: the
+/// rotation vector (axis · angle, angle in [0, π]) that turns `r` into
+/// `r_r`.
+pub fn orientation_error(r_r: &UnitQuaternion<f64>, r: &UnitQuaternion<f64>) -> Vector3<f64> {
+    (r_r * r.inverse()).scaled_axis()
+}
+
+/// What CLIK tracks in one step (world frame).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ClikTarget {
+    /// Position `p_r` of the end-effector point, m (only the task's rows
+    /// are read: `z` is ignored by a planar task).
+    pub p: [f64; 3],
+    /// Its velocity `ṗ_r`, m/s.
+    pub p_dot: [f64; 3],
+    /// Orientation `R_r` of the tool frame, read only by a task with
+    /// orientation rows; `None`: the tool frame's orientation at `q_r(0)`.
+    pub r: Option<UnitQuaternion<f64>>,
+    /// Angular velocity `ω_r`, rad/s (usually 0).
+    pub omega: [f64; 3],
+}
+
+impl ClikTarget {
+    /// The paper's target: the point `(x_r, y_r)` moving at `ẋ_r`, no
+    /// orientation.
+    pub fn planar(x_r: [f64; 2], xr_dot: [f64; 2]) -> Self {
+        Self {
+            p: [x_r[0], x_r[1], 0.0],
+            p_dot: [xr_dot[0], xr_dot[1], 0.0],
+            r: None,
+            omega: [0.0; 3],
+        }
+    }
+
+    /// A pose at rest.
+    pub fn pose(p: [f64; 3], r: Option<UnitQuaternion<f64>>) -> Self {
+        Self {
+            p,
+            p_dot: [0.0; 3],
+            r,
+            omega: [0.0; 3],
+        }
     }
 }
 
 /// `Jᵀ (J Jᵀ + ρ I)⁻¹ v` for the first two rows of `j` (2 × n task
 /// Jacobian), written into `out` (n): the damped least-squares step of both
-/// CLIK (18) and the inverse kinematics.
-fn damped_pinv_2(j: &Matrix3xX<f64>, rho: f64, v: [f64; 2], out: &mut [f64]) {
+/// the paper's CLIK (18) and the planar inverse kinematics.
+fn damped_pinv_2<J: Index<(usize, usize), Output = f64>>(
+    j: &J,
+    rho: f64,
+    v: [f64; 2],
+    out: &mut [f64],
+) {
     let n = out.len();
     let (mut a, mut b, mut c) = (rho, 0.0, rho);
     for k in 0..n {
@@ -62,6 +202,133 @@ fn damped_pinv_2(j: &Matrix3xX<f64>, rho: f64, v: [f64; 2], out: &mut [f64]) {
     }
 }
 
+/// The damped least-squares step for m task rows and n joints, with joints
+/// pinned at their limits dropped: `out = z + J_aᵀ (J_a J_aᵀ + ρ I)⁻¹ (v −
+/// J_a z)`, `J_a` the task rows with the pinned joints' columns zeroed, `z`
+/// the posture rate (0 where pinned). With `z` this is `J_a† v + N z`,
+/// `N = I − J_a† J_a`. Buffers sized once.
+#[derive(Debug, Clone)]
+struct Dls {
+    rows: &'static [usize],
+    /// `J_a`, m × n.
+    j: DMatrix<f64>,
+    /// `J_a J_aᵀ + ρ I`, then its Cholesky factor, m × m.
+    a: DMatrix<f64>,
+    /// Right-hand side, then solution, m.
+    y: Vec<f64>,
+    /// Whether each joint is free (not pinned), n.
+    active: Vec<bool>,
+}
+
+impl Dls {
+    fn new(task: TaskSpace, n: usize) -> Self {
+        let m = task.dim();
+        Self {
+            rows: task.rows(),
+            j: DMatrix::zeros(m, n),
+            a: DMatrix::zeros(m, m),
+            y: vec![0.0; m],
+            active: vec![true; n],
+        }
+    }
+
+    /// Take the task rows of a 6 × n frame Jacobian, every joint free.
+    fn load(&mut self, jac: &Matrix6xX<f64>) {
+        for (i, &r) in self.rows.iter().enumerate() {
+            for k in 0..jac.ncols() {
+                self.j[(i, k)] = jac[(r, k)];
+            }
+        }
+        self.active.fill(true);
+    }
+
+    /// Pin joint `k`: drop its column.
+    fn pin(&mut self, k: usize) {
+        self.active[k] = false;
+        self.j.column_mut(k).fill(0.0);
+    }
+
+    /// Pin each free joint whose `rate` would take it past its limit from
+    /// `q` (at or beyond it); whether any was pinned.
+    fn pin_at_limits(&mut self, model: &Model, q: &[f64], rate: &[f64]) -> bool {
+        let mut any = false;
+        for (k, joint) in model.joints.iter().enumerate() {
+            if let (true, Some((lo, hi))) = (self.active[k], joint.limits) {
+                if (q[k] >= hi && rate[k] > 0.0) || (q[k] <= lo && rate[k] < 0.0) {
+                    self.pin(k);
+                    any = true;
+                }
+            }
+        }
+        any
+    }
+
+    /// `out = z + J_aᵀ (J_a J_aᵀ + ρ I)⁻¹ (v − J_a z)` (see the type).
+    fn solve(&mut self, rho: f64, v: &[f64], z: Option<&[f64]>, out: &mut [f64]) {
+        let (m, n) = self.j.shape();
+        self.y.copy_from_slice(&v[..m]);
+        if let Some(z) = z {
+            for i in 0..m {
+                for k in 0..n {
+                    self.y[i] -= self.j[(i, k)] * z[k];
+                }
+            }
+        }
+        if m == 2 {
+            // The paper's rows: its closed form, bit for bit.
+            damped_pinv_2(&self.j, rho, [self.y[0], self.y[1]], out);
+        } else {
+            self.solve_cholesky(rho, out);
+        }
+        if let Some(z) = z {
+            for k in 0..n {
+                if self.active[k] {
+                    out[k] += z[k];
+                }
+            }
+        }
+    }
+
+    /// `out = J_aᵀ (J_a J_aᵀ + ρ I)⁻¹ y` by Cholesky. If `ρ` is too small
+    /// for the factorisation (a singular `J_a` with `ρ = 0`), it is raised
+    /// to 1e−12 of the mean diagonal of `J_a J_aᵀ` (plus 1e−300).
+    fn solve_cholesky(&mut self, rho: f64, out: &mut [f64]) {
+        let (m, n) = self.j.shape();
+        let mut rhs = [0.0; 6];
+        rhs[..m].copy_from_slice(&self.y);
+        let trace: f64 = self.j.iter().map(|v| v * v).sum();
+        for damping in [rho, rho.max(1e-12 * trace / m as f64 + 1e-300)] {
+            for r in 0..m {
+                for c in 0..=r {
+                    let mut s = 0.0;
+                    for k in 0..n {
+                        s += self.j[(r, k)] * self.j[(c, k)];
+                    }
+                    self.a[(r, c)] = s;
+                    self.a[(c, r)] = s;
+                }
+                self.a[(r, r)] += damping;
+            }
+            self.y.copy_from_slice(&rhs[..m]);
+            if linalg::solve_spd_in_place(&mut self.a, &mut self.y) {
+                break;
+            }
+        }
+        for k in 0..n {
+            out[k] = (0..m).map(|i| self.j[(i, k)] * self.y[i]).sum();
+        }
+    }
+}
+
+/// `q` clamped into joint `k`'s limits (NaN passes through).
+fn clamp_to_limits(model: &Model, k: usize, q: f64) -> f64 {
+    match model.joints[k].limits {
+        Some((lo, _)) if q < lo => lo,
+        Some((_, hi)) if q > hi => hi,
+        _ => q,
+    }
+}
+
 /// Output of one CLIK step: the joint reference at the current time.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ClikOutput<'a> {
@@ -71,19 +338,33 @@ pub struct ClikOutput<'a> {
     pub qd_r: &'a [f64],
     /// `q̈_r` (filtered backward difference), rad/s², n.
     pub qdd_r: &'a [f64],
-    /// `φ(q_r)`, the task-space point of the reference, m.
+    /// `φ(q_r)`: the end-effector point's `(x, y)` at `q_r`, m.
     pub x: [f64; 2],
+    /// The end-effector point at `q_r`, m (world).
+    pub p: [f64; 3],
+    /// The orientation error at `q_r` in the task's angular rows, rad
+    /// ([`TaskSpace::orientation_error_norm`]; 0 without them).
+    pub orientation_error: f64,
 }
 
-/// The CLIK integrator. In: `x_r`, `ẋ_r` (task space, m and m/s) each
-/// control step. Out: [`ClikOutput`]; `q_r` is integrated by explicit Euler
-/// at the control rate.
+/// The CLIK integrator. In: a [`ClikTarget`] each control step. Out:
+/// [`ClikOutput`]; `q_r` is integrated by explicit Euler at the control
+/// rate and clamped into the joint limits.
 #[derive(Debug, Clone)]
 pub struct Clik {
     cfg: ClikConfig,
+    task: TaskSpace,
     dt: f64,
     model: Arc<Model>,
     data: Data,
+    dls: Dls,
+    /// The tool frame's orientation at `q_r(0)`, the target when a step
+    /// gives none.
+    r0: UnitQuaternion<f64>,
+    /// `q_post`, n.
+    posture: Vec<f64>,
+    /// The posture rate `k_p (q_post − q_r)`, n.
+    z: Vec<f64>,
     q_r: Vec<f64>,
     q_out: Vec<f64>,
     qd_r: Vec<f64>,
@@ -93,21 +374,42 @@ pub struct Clik {
 }
 
 impl Clik {
-    /// Start at `q_r(0) = q_r0` (from [`inverse_kinematics`]), stepping
-    /// every `dt` (s).
+    /// The paper's CLIK ([`TaskSpace::PAPER`]), starting at `q_r(0) = q_r0`
+    /// (from [`inverse_kinematics`]), stepping every `dt` (s).
     pub fn new(
         model: Arc<Model>,
         cfg: ClikConfig,
         dt: f64,
         q_r0: Vec<f64>,
     ) -> Result<Self, ControlError> {
+        Self::with_task(model, cfg, TaskSpace::PAPER, dt, q_r0)
+    }
+
+    /// CLIK over the rows of `task`, starting at `q_r(0) = q_r0` (used as
+    /// given; from [`inverse_kinematics_pose`]), stepping every `dt` (s).
+    /// The posture `q_post` is `q_r0` ([`Clik::set_posture`] changes it).
+    pub fn with_task(
+        model: Arc<Model>,
+        cfg: ClikConfig,
+        task: TaskSpace,
+        dt: f64,
+        q_r0: Vec<f64>,
+    ) -> Result<Self, ControlError> {
         cfg.validate()?;
         let n = model.dof();
+        check_len("q_r(0)", n, q_r0.len())?;
+        let mut data = Data::new(&model);
+        model::frame_kinematics(&model, &mut data, &q_r0);
         Ok(Self {
             cfg,
+            task,
             dt,
-            data: Data::new(&model),
+            r0: data.ee_rotation,
+            data,
+            dls: Dls::new(task, n),
             model,
+            posture: q_r0.clone(),
+            z: vec![0.0; n],
             q_out: q_r0.clone(),
             q_r: q_r0,
             qd_r: vec![0.0; n],
@@ -117,24 +419,73 @@ impl Clik {
         })
     }
 
+    /// Set the posture `q_post` (n, rad) of the null-space term.
+    pub fn set_posture(&mut self, q_post: &[f64]) -> Result<(), ControlError> {
+        check_len("posture", self.posture.len(), q_post.len())?;
+        self.posture.copy_from_slice(q_post);
+        Ok(())
+    }
+
+    /// The posture `q_post`, n, rad.
+    pub fn posture(&self) -> &[f64] {
+        &self.posture
+    }
+
+    /// The task rows.
+    pub fn task(&self) -> TaskSpace {
+        self.task
+    }
+
     /// Number of joints `n`.
     pub fn dof(&self) -> usize {
         self.q_r.len()
     }
 
+    /// Whether the null-space posture term acts: a redundant arm (n > m)
+    /// and `posture_gain > 0`.
+    pub fn has_null_space_term(&self) -> bool {
+        self.dof() > self.task.dim() && self.cfg.posture_gain > 0.0
+    }
+
     /// Compute `q̇_r, q̈_r` at the current `q_r`, return them, then advance
-    /// `q_r` by one period.
-    pub fn step(&mut self, x_r: [f64; 2], xr_dot: [f64; 2]) -> ClikOutput<'_> {
+    /// `q_r` by one period (clamped into the joint limits).
+    pub fn step(&mut self, target: &ClikTarget) -> ClikOutput<'_> {
         let n = self.model.dof();
-        model::frame_jacobian(&self.model, &mut self.data, &self.q_r);
+        model::frame_jacobian6(&self.model, &mut self.data, &self.q_r);
         let p = self.data.ee_position;
-        let e = [p.x - x_r[0], p.y - x_r[1]];
-        let v = [
-            xr_dot[0] - self.cfg.kf * e[0],
-            xr_dot[1] - self.cfg.kf * e[1],
-        ];
-        // q̇_r = Jᵀ (J Jᵀ + ρ I)⁻¹ v.
-        damped_pinv_2(&self.data.jacobian, self.cfg.rho, v, &mut self.qd_r);
+        let kf = self.cfg.kf;
+        // u = [ṗ_r − K_f (p − p_r); ω_r + K_f e_o].
+        let mut u = [0.0; 6];
+        for i in 0..3 {
+            u[i] = target.p_dot[i] - kf * (p[i] - target.p[i]);
+        }
+        let mut orientation_err = 0.0;
+        if self.task.orientation() {
+            let e_o = orientation_error(&target.r.unwrap_or(self.r0), &self.data.ee_rotation);
+            for i in 0..3 {
+                u[3 + i] = target.omega[i] + kf * e_o[i];
+            }
+            orientation_err = self.task.orientation_error_norm(&e_o);
+        }
+        let mut v = [0.0; 6];
+        for (vi, &r) in v.iter_mut().zip(self.task.rows()) {
+            *vi = u[r];
+        }
+        let null = self.has_null_space_term();
+        if null {
+            for k in 0..n {
+                self.z[k] = self.cfg.posture_gain * (self.posture[k] - self.q_r[k]);
+            }
+        }
+        // q̇_r = J† u + N z, re-solved without each joint pinned at a limit.
+        self.dls.load(&self.data.frame_jacobian);
+        loop {
+            let z = if null { Some(&self.z[..]) } else { None };
+            self.dls.solve(self.cfg.rho, &v, z, &mut self.qd_r);
+            if !self.dls.pin_at_limits(&self.model, &self.q_r, &self.qd_r) {
+                break;
+            }
+        }
         let dt = self.dt;
         let alpha = if self.cfg.accel_filter > 0.0 {
             1.0 - (-dt / self.cfg.accel_filter).exp()
@@ -154,101 +505,28 @@ impl Clik {
         // Output the reference at t, then integrate to t + dt.
         self.q_out.copy_from_slice(&self.q_r);
         for k in 0..n {
-            self.q_r[k] += dt * self.qd_r[k];
+            self.q_r[k] = clamp_to_limits(&self.model, k, self.q_r[k] + dt * self.qd_r[k]);
         }
         ClikOutput {
             q_r: &self.q_out,
             qd_r: &self.qd_r,
             qdd_r: &self.qdd_r,
             x: [p.x, p.y],
+            p: [p.x, p.y, p.z],
+            orientation_error: orientation_err,
         }
     }
 }
 
-/// Inverse kinematics of a task-space point `(x, y)`: closed form for a
-/// planar two-link arm (elbow on the side of `q_guess`), damped Newton
-/// (Levenberg–Marquardt) from `q_guess` otherwise. Errors if the point is
-/// not reached to 1e−9 m.
-pub fn inverse_kinematics(
-    model: &Model,
-    target: [f64; 2],
-    q_guess: &[f64],
-) -> Result<Vec<f64>, ControlError> {
-    let mut data = Data::new(model);
-    let n = model.dof();
-    let residual = |data: &mut Data, q: &[f64]| {
-        model::frame_kinematics(model, data, q);
-        [
-            data.ee_position.x - target[0],
-            data.ee_position.y - target[1],
-        ]
-    };
-    if let Some(q) = two_link_closed_form(model, target, q_guess) {
-        let r = residual(&mut data, &q);
-        if r[0].hypot(r[1]) < 1e-9 {
-            return Ok(q);
-        }
-    }
-    let mut q = q_guess.to_vec();
-    let mut step = vec![0.0; n];
-    let mut lambda = 1e-6;
-    for _ in 0..200 {
-        let r = residual(&mut data, &q);
-        let err = r[0].hypot(r[1]);
-        if err < 1e-12 {
-            break;
-        }
-        model::frame_jacobian(model, &mut data, &q);
-        damped_pinv_2(&data.jacobian, lambda, r, &mut step);
-        let trial: Vec<f64> = q.iter().zip(&step).map(|(q, s)| q - s).collect();
-        let rt = residual(&mut data, &trial);
-        if rt[0].hypot(rt[1]) < err {
-            q = trial;
-            lambda = (lambda * 0.3).max(1e-12);
-        } else {
-            lambda *= 10.0;
-        }
-    }
-    let r = residual(&mut data, &q);
-    if r[0].hypot(r[1]) < 1e-9 {
-        Ok(q)
+/// `Err(WrongLength)` unless `got == expected`.
+fn check_len(what: &'static str, expected: usize, got: usize) -> Result<(), ControlError> {
+    if got == expected {
+        Ok(())
     } else {
-        Err(ControlError::OutOfReach {
-            target,
-            miss: r[0].hypot(r[1]),
+        Err(ControlError::WrongLength {
+            what,
+            expected,
+            got,
         })
     }
-}
-
-/// Closed-form IK when the model is a planar 2-link arm with parallel
-/// vertical axes (link lengths read from the model).
-fn two_link_closed_form(model: &Model, target: [f64; 2], q_guess: &[f64]) -> Option<Vec<f64>> {
-    if model.dof() != 2 {
-        return None;
-    }
-    let z = nalgebra::Vector3::z();
-    let planar = model.joints.iter().all(|j| {
-        (j.origin.rotation * j.axis.into_inner() - z).norm() < 1e-12
-            && j.origin.translation.vector.z.abs() < 1e-12
-    }) && model.joints[1].origin.translation.vector.y.abs() < 1e-12
-        && model.ee.offset.y.abs() < 1e-12
-        && model.joints[0].origin.translation.vector.norm() < 1e-12;
-    if !planar {
-        return None;
-    }
-    let l1 = model.joints[1].origin.translation.vector.x;
-    let l2 = model.ee.offset.x;
-    let (x, y) = (target[0], target[1]);
-    let c2 = (x * x + y * y - l1 * l1 - l2 * l2) / (2.0 * l1 * l2);
-    if !(-1.0..=1.0).contains(&c2) {
-        return None;
-    }
-    let sign = if q_guess.get(1).copied().unwrap_or(1.0) >= 0.0 {
-        1.0
-    } else {
-        -1.0
-    };
-    let q2 = sign * c2.acos();
-    let q1 = y.atan2(x) - (l2 * q2.sin()).atan2(l1 + l2 * q2.cos());
-    Some(vec![q1, q2])
 }

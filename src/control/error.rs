@@ -23,10 +23,39 @@ pub enum ControlError {
         /// The distance left at the best joint angles found, m.
         miss: f64,
     },
+    /// Inverse kinematics found no joint angles within the joint limits for
+    /// a pose ([`crate::control::clik::inverse_kinematics_pose`]).
+    #[error("inverse kinematics: the pose at ({:.4}, {:.4}, {:.4}) m is out of the arm's reach within its joint limits (closest {position_miss:.3e} m{} off)", target[0], target[1], target[2], rad_part(orientation_miss))]
+    PoseOutOfReach {
+        /// The target position, m (world).
+        target: [f64; 3],
+        /// The distance left in the task's position rows at the best joint
+        /// angles found, m.
+        position_miss: f64,
+        /// The orientation error left in the task's angular rows, rad;
+        /// `None` for a task without them.
+        orientation_miss: Option<f64>,
+    },
+    /// A joint vector of the wrong length.
+    #[error("{what}: {got} values for an arm of {expected} joints")]
+    WrongLength {
+        /// What it is (`q_r(0)`, `posture`, `q_guess`).
+        what: &'static str,
+        /// The arm's number of joints.
+        expected: usize,
+        /// The vector's length.
+        got: usize,
+    },
     /// The ARE (11) has no stabilising solution for the design.
     #[error(transparent)]
     Are(#[from] super::admittance::are::AreError),
     /// Policy iteration (12)–(14) failed.
     #[error(transparent)]
     PolicyIteration(#[from] super::admittance::pi::PiError),
+}
+
+/// `" and 1.000e-3 rad"`, or nothing without an orientation miss.
+fn rad_part(miss: &Option<f64>) -> String {
+    miss.map(|o| format!(" and {o:.3e} rad"))
+        .unwrap_or_default()
 }

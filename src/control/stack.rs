@@ -1,7 +1,7 @@
 //! The paper's whole controller (its Fig. 1) as a composition of blocks:
 //! desired trajectory → outer loop → CLIK (17)–(18) → inner loop → torques.
 
-use super::clik::Clik;
+use super::clik::{Clik, ClikTarget};
 use super::inner::{InnerLoop, JointTarget};
 use super::outer::{OuterInput, OuterLoop, OuterOutput};
 use super::reference::{probe_at, ProbeTerm, ReferenceConfig};
@@ -98,7 +98,7 @@ impl Controller for Stack {
         let x_r = [mo.x_r[0] + p, mo.x_r[1]];
         let xr_dot = [mo.xr_dot[0] + pdot, mo.xr_dot[1]];
         self.last_outer = OuterOutput { x_r, xr_dot, ..mo };
-        let out = self.clik.step(x_r, xr_dot);
+        let out = self.clik.step(&ClikTarget::planar(x_r, xr_dot));
         self.q_r.copy_from_slice(out.q_r);
         self.qd_r.copy_from_slice(out.qd_r);
         let target = JointTarget {

@@ -1,7 +1,10 @@
-//! Forward kinematics and the end-effector point Jacobian.
+//! Forward kinematics, the end-effector point Jacobian and the tool frame's
+//! 6-D Jacobian.
 
 use super::Model;
-use nalgebra::{DMatrix, DVector, Isometry3, Matrix3, Matrix3xX, Point3, Vector3};
+use nalgebra::{
+    DMatrix, DVector, Isometry3, Matrix3, Matrix3xX, Matrix6xX, Point3, UnitQuaternion, Vector3,
+};
 
 /// Per-state buffers for one [`Model`] (MuJoCo's `mjData`). Sized once by
 /// [`Data::new`]; no algorithm allocates after that. `n` is the model's
@@ -23,8 +26,17 @@ pub struct Data {
     pub inertia_world: Vec<Matrix3<f64>>,
     /// End-effector point in the world, m (set by [`forward_kinematics`]).
     pub ee_position: Vector3<f64>,
+    /// World orientation of the tool frame, `body_pose[ee.body].rotation *
+    /// ee.rotation` (set by [`forward_kinematics`]); identity until then.
+    pub ee_rotation: UnitQuaternion<f64>,
     /// End-effector point Jacobian `∂x/∂q`, 3 × n, m/rad (set by [`ee_jacobian`]).
     pub jacobian: Matrix3xX<f64>,
+    /// The tool frame's Jacobian, 6 × n (set by [`ee_frame_jacobian`];
+    /// zeros until then): rows 0–2 the point Jacobian ([`Data::jacobian`],
+    /// m/rad), rows 3–5 the angular velocity per joint rate (rad/s per
+    /// rad/s): `z_j` for a revolute or continuous joint at or before the
+    /// end-effector body, zero for a prismatic joint or one after it.
+    pub frame_jacobian: Matrix6xX<f64>,
     /// Joint-space mass matrix `M(q)`, n × n, kg·m² (set by `crba`).
     pub mass_matrix: DMatrix<f64>,
     /// Coriolis matrix `C(q, q̇)`, n × n, N·m·s/rad (set by `coriolis_matrix`).
@@ -57,7 +69,9 @@ impl Data {
             com: v.clone(),
             inertia_world: vec![Matrix3::zeros(); n],
             ee_position: Vector3::zeros(),
+            ee_rotation: UnitQuaternion::identity(),
             jacobian: Matrix3xX::zeros(n),
+            frame_jacobian: Matrix6xX::zeros(n),
             mass_matrix: DMatrix::zeros(n, n),
             coriolis: DMatrix::zeros(n, n),
             tau: DVector::zeros(n),
@@ -79,7 +93,7 @@ impl Data {
 /// Forward kinematics of every body and of the end-effector point.
 ///
 /// In: `q` (n, rad). Out: `data.body_pose`, `joint_origin`, `joint_axis`,
-/// `com`, `inertia_world`, `ee_position`.
+/// `com`, `inertia_world`, `ee_position`, `ee_rotation`.
 pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64]) {
     frame_kinematics(model, data, q);
     for (i, joint) in model.joints.iter().enumerate() {
@@ -94,7 +108,7 @@ pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64]) {
 /// (the end effector's kinematics).
 ///
 /// In: `q` (n, rad). Out: `data.body_pose`, `joint_origin`, `joint_axis`,
-/// `ee_position`.
+/// `ee_position`, `ee_rotation`.
 pub(crate) fn frame_kinematics(model: &Model, data: &mut Data, q: &[f64]) {
     debug_assert_eq!(q.len(), model.dof());
     let mut parent = Isometry3::identity();
@@ -111,7 +125,9 @@ pub(crate) fn frame_kinematics(model: &Model, data: &mut Data, q: &[f64]) {
         data.body_pose[i] = pose;
         parent = pose;
     }
-    data.ee_position = (data.body_pose[model.ee.body] * Point3::from(model.ee.offset)).coords;
+    let tip = &data.body_pose[model.ee.body];
+    data.ee_position = (tip * Point3::from(model.ee.offset)).coords;
+    data.ee_rotation = tip.rotation * model.ee.rotation;
 }
 
 /// The end-effector point and its Jacobian from the frames alone
@@ -145,6 +161,41 @@ pub(crate) fn jacobian_after_fk(model: &Model, data: &mut Data) {
             data.joint_axis[j].cross(&(p - data.joint_origin[j]))
         };
         data.jacobian.set_column(j, &col);
+    }
+}
+
+/// The tool frame's 6-D Jacobian ([`Data::frame_jacobian`], world frame):
+/// linear rows `∂x/∂q` of the end-effector point, angular rows `z_j` (zero
+/// for a prismatic joint and after the end-effector body).
+///
+/// In: `q` (n, rad). Out: `data.frame_jacobian`, `data.jacobian`, and
+/// everything [`forward_kinematics`] sets (`ee_rotation` among them).
+pub fn ee_frame_jacobian(model: &Model, data: &mut Data, q: &[f64]) {
+    forward_kinematics(model, data, q);
+    frame_jacobian_after_fk(model, data);
+}
+
+/// [`ee_frame_jacobian`] from the frames alone ([`frame_kinematics`]),
+/// without placing the masses.
+pub(crate) fn frame_jacobian6(model: &Model, data: &mut Data, q: &[f64]) {
+    frame_kinematics(model, data, q);
+    frame_jacobian_after_fk(model, data);
+}
+
+/// [`ee_frame_jacobian`] over the poses already in `data`; sets
+/// `data.jacobian` too.
+pub(crate) fn frame_jacobian_after_fk(model: &Model, data: &mut Data) {
+    jacobian_after_fk(model, data);
+    for j in 0..model.dof() {
+        let w = if j > model.ee.body || model.joints[j].kind.slides() {
+            Vector3::zeros()
+        } else {
+            data.joint_axis[j]
+        };
+        for r in 0..3 {
+            data.frame_jacobian[(r, j)] = data.jacobian[(r, j)];
+            data.frame_jacobian[(r + 3, j)] = w[r];
+        }
     }
 }
 

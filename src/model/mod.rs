@@ -5,7 +5,8 @@
 //! in a [`Data`] buffer beside it, and the algorithms are plain functions over
 //! `(&Model, &mut Data, q, …)`:
 //!
-//! - [`forward_kinematics`], [`ee_jacobian`] (kinematics.rs),
+//! - [`forward_kinematics`], [`ee_jacobian`], [`ee_frame_jacobian`]
+//!   (kinematics.rs),
 //! - [`rnea`], [`crba`], [`coriolis_matrix`], [`gravity_torques`],
 //!   [`kinetic_energy`] (dynamics.rs).
 //!
@@ -29,8 +30,8 @@ pub use dynamics::{
     mass_matrix_from_jacobians, potential_energy, rnea,
 };
 pub(crate) use dynamics::{crba_after_fk, rnea_after_fk};
-pub use kinematics::{ee_jacobian, ee_velocity, forward_kinematics, Data};
-pub(crate) use kinematics::{frame_jacobian, frame_kinematics, jacobian_after_fk};
+pub use kinematics::{ee_frame_jacobian, ee_jacobian, ee_velocity, forward_kinematics, Data};
+pub(crate) use kinematics::{frame_jacobian, frame_jacobian6, frame_kinematics, jacobian_after_fk};
 pub use resolve::{Looked, PackagePaths, Unresolved, Via};
 pub use urdf::ModelError;
 
