@@ -15,7 +15,9 @@
 //! Joint limits: a joint at a limit whose rate would take it further is
 //! pinned for the step (its Jacobian column and posture term are dropped and
 //! the rest re-solved, so the other joints take over its share of the task:
-//! its rate is exactly 0), and `q_r` is clamped into the limits after each
+//! its rate is exactly 0; one joint at a time, the fastest outward first,
+//! and a pinned joint is freed again where the re-solved task would pull it
+//! back inside), and `q_r` is clamped into the limits after each
 //! Euler step (so a joint that would overshoot stops at its limit).
 
 mod ik;
@@ -206,10 +208,13 @@ fn damped_pinv_2<J: Index<(usize, usize), Output = f64>>(
 /// pinned at their limits dropped: `out = z + J_aᵀ (J_a J_aᵀ + ρ I)⁻¹ (v −
 /// J_a z)`, `J_a` the task rows with the pinned joints' columns zeroed, `z`
 /// the posture rate (0 where pinned). With `z` this is `J_a† v + N z`,
-/// `N = I − J_a† J_a`. Buffers sized once.
+/// `N = I − J_a† J_a`: the minimiser of `|J_a x − v|² + ρ |x − z|²`.
+/// Buffers sized once.
 #[derive(Debug, Clone)]
 struct Dls {
     rows: &'static [usize],
+    /// The task rows `J`, m × n.
+    j_full: DMatrix<f64>,
     /// `J_a`, m × n.
     j: DMatrix<f64>,
     /// `J_a J_aᵀ + ρ I`, then its Cholesky factor, m × m.
@@ -220,11 +225,22 @@ struct Dls {
     active: Vec<bool>,
 }
 
+/// Where joint `k` of `q` stands against its limits: +1 at or above the
+/// upper, −1 at or below the lower, 0 inside or unlimited.
+fn at_limit(model: &Model, k: usize, q: f64) -> f64 {
+    match model.joints[k].limits {
+        Some((_, hi)) if q >= hi => 1.0,
+        Some((lo, _)) if q <= lo => -1.0,
+        _ => 0.0,
+    }
+}
+
 impl Dls {
     fn new(task: TaskSpace, n: usize) -> Self {
         let m = task.dim();
         Self {
             rows: task.rows(),
+            j_full: DMatrix::zeros(m, n),
             j: DMatrix::zeros(m, n),
             a: DMatrix::zeros(m, m),
             y: vec![0.0; m],
@@ -236,31 +252,71 @@ impl Dls {
     fn load(&mut self, jac: &Matrix6xX<f64>) {
         for (i, &r) in self.rows.iter().enumerate() {
             for k in 0..jac.ncols() {
-                self.j[(i, k)] = jac[(r, k)];
+                self.j_full[(i, k)] = jac[(r, k)];
             }
         }
+        self.j.copy_from(&self.j_full);
         self.active.fill(true);
     }
 
-    /// Pin joint `k`: drop its column.
-    fn pin(&mut self, k: usize) {
-        self.active[k] = false;
-        self.j.column_mut(k).fill(0.0);
-    }
-
-    /// Pin each free joint whose `rate` would take it past its limit from
-    /// `q` (at or beyond it); whether any was pinned.
-    fn pin_at_limits(&mut self, model: &Model, q: &[f64], rate: &[f64]) -> bool {
-        let mut any = false;
-        for (k, joint) in model.joints.iter().enumerate() {
-            if let (true, Some((lo, hi))) = (self.active[k], joint.limits) {
-                if (q[k] >= hi && rate[k] > 0.0) || (q[k] <= lo && rate[k] < 0.0) {
-                    self.pin(k);
-                    any = true;
+    /// [`Dls::solve`] with each joint at a limit kept from moving out of
+    /// it, for a joint motion of `sign · out` from `q` (CLIK: +1; a Newton
+    /// update `q − out`: −1). A small active-set iteration on the bounds:
+    /// pin the free joint that moves out fastest, or else free the pinned
+    /// joint whose objective gradient points inward most, re-solve; until
+    /// neither is left (at most 4n + 1 solves; no joint at a limit: one).
+    #[allow(clippy::too_many_arguments)]
+    fn solve_within_limits(
+        &mut self,
+        model: &Model,
+        q: &[f64],
+        sign: f64,
+        rho: f64,
+        v: &[f64],
+        z: Option<&[f64]>,
+        out: &mut [f64],
+    ) {
+        let (m, n) = self.j.shape();
+        for _ in 0..=4 * n {
+            self.solve(rho, v, z, out);
+            // The free joint moving out fastest.
+            let mut worst: Option<(usize, f64)> = None;
+            for k in 0..n {
+                let side = at_limit(model, k, q[k]);
+                let speed = side * sign * out[k];
+                if self.active[k] && speed > 0.0 && worst.is_none_or(|(_, w)| speed > w) {
+                    worst = Some((k, speed));
                 }
             }
+            if let Some((k, _)) = worst {
+                self.active[k] = false;
+                self.j.column_mut(k).fill(0.0);
+                continue;
+            }
+            // The pinned joint that the objective would move inward most:
+            // −½ ∂/∂x_k (|J x − v|² + ρ |x − z|²) = J_kᵀ (v − J x) + ρ z_k.
+            let mut best: Option<(usize, f64)> = None;
+            for k in (0..n).filter(|&k| !self.active[k]) {
+                let mut g = z.map_or(0.0, |z| rho * z[k]);
+                for i in 0..m {
+                    let jx: f64 = (0..n).map(|c| self.j[(i, c)] * out[c]).sum();
+                    g += self.j_full[(i, k)] * (v[i] - jx);
+                }
+                let inward = -at_limit(model, k, q[k]) * sign * g;
+                if inward > 0.0 && best.is_none_or(|(_, b)| inward > b) {
+                    best = Some((k, inward));
+                }
+            }
+            match best {
+                Some((k, _)) => {
+                    self.active[k] = true;
+                    for i in 0..m {
+                        self.j[(i, k)] = self.j_full[(i, k)];
+                    }
+                }
+                None => break,
+            }
         }
-        any
     }
 
     /// `out = z + J_aᵀ (J_a J_aᵀ + ρ I)⁻¹ (v − J_a z)` (see the type).
@@ -477,15 +533,18 @@ impl Clik {
                 self.z[k] = self.cfg.posture_gain * (self.posture[k] - self.q_r[k]);
             }
         }
-        // q̇_r = J† u + N z, re-solved without each joint pinned at a limit.
+        // q̇_r = J† u + N z, the joints at their limits kept from moving out.
         self.dls.load(&self.data.frame_jacobian);
-        loop {
-            let z = if null { Some(&self.z[..]) } else { None };
-            self.dls.solve(self.cfg.rho, &v, z, &mut self.qd_r);
-            if !self.dls.pin_at_limits(&self.model, &self.q_r, &self.qd_r) {
-                break;
-            }
-        }
+        let z = if null { Some(&self.z[..]) } else { None };
+        self.dls.solve_within_limits(
+            &self.model,
+            &self.q_r,
+            1.0,
+            self.cfg.rho,
+            &v,
+            z,
+            &mut self.qd_r,
+        );
         let dt = self.dt;
         let alpha = if self.cfg.accel_filter > 0.0 {
             1.0 - (-dt / self.cfg.accel_filter).exp()

@@ -97,6 +97,7 @@ fn two_link_closed_form(model: &Model, target: [f64; 2], q_guess: &[f64]) -> Opt
 
 /// What a pose's residual leaves: the task rows of `[p(q) − p; −e_o]` and
 /// the position and orientation misses in them (m, rad).
+#[derive(Debug, Clone, Copy)]
 struct Miss {
     rows: [f64; 6],
     position: f64,
@@ -107,6 +108,95 @@ impl Miss {
     fn cost(&self) -> f64 {
         self.rows.iter().map(|v| v * v).sum()
     }
+
+    fn reached(&self, tol: f64) -> bool {
+        self.position < tol && self.orientation < tol
+    }
+}
+
+/// The pose problem and its buffers.
+struct PoseIk<'a> {
+    model: &'a Model,
+    task: TaskSpace,
+    p: [f64; 3],
+    r: UnitQuaternion<f64>,
+    data: Data,
+    dls: Dls,
+    step: Vec<f64>,
+    trial: Vec<f64>,
+}
+
+impl PoseIk<'_> {
+    /// The residual at `q`; leaves `q`'s frame Jacobian in `data`.
+    fn residual(&mut self, q: &[f64]) -> Miss {
+        model::frame_jacobian6(self.model, &mut self.data, q);
+        let e_o = if self.task.orientation() {
+            orientation_error(&self.r, &self.data.ee_rotation)
+        } else {
+            Vector3::zeros()
+        };
+        let mut e = [0.0; 6];
+        for i in 0..3 {
+            e[i] = self.data.ee_position[i] - self.p[i];
+            e[3 + i] = -e_o[i];
+        }
+        let mut miss = Miss {
+            rows: [0.0; 6],
+            position: 0.0,
+            orientation: self.task.orientation_error_norm(&e_o),
+        };
+        for (i, &row) in self.task.rows().iter().enumerate() {
+            miss.rows[i] = e[row];
+            if row < 3 {
+                miss.position += e[row] * e[row];
+            }
+        }
+        miss.position = miss.position.sqrt();
+        miss
+    }
+
+    /// Load `q`'s Jacobian (in `data`) and solve `step = J_a† rhs + N_a z`
+    /// with the joints at a limit kept from moving out by the update `q −
+    /// step`.
+    fn solve_pinned(&mut self, q: &[f64], lambda: f64, rhs: &[f64], z: Option<&[f64]>) {
+        self.dls.load(&self.data.frame_jacobian);
+        self.dls
+            .solve_within_limits(self.model, q, -1.0, lambda, rhs, z, &mut self.step);
+    }
+
+    /// Levenberg–Marquardt from `q` (in the limits) in place, up to `iters`
+    /// iterations; the miss left.
+    fn newton(&mut self, q: &mut Vec<f64>, iters: usize) -> Miss {
+        let n = q.len();
+        let mut lambda = 1e-6;
+        let mut miss = self.residual(q);
+        for _ in 0..iters {
+            if miss.reached(1e-12) {
+                break;
+            }
+            let rows = miss.rows;
+            self.solve_pinned(q, lambda, &rows, None);
+            for k in 0..n {
+                self.trial[k] = clamp_to_limits(self.model, k, q[k] - self.step[k]);
+            }
+            let trial = std::mem::take(&mut self.trial);
+            let next = self.residual(&trial);
+            self.trial = trial;
+            if next.cost() < miss.cost() {
+                std::mem::swap(q, &mut self.trial);
+                miss = next;
+                lambda = (lambda * 0.3).max(1e-12);
+            } else {
+                // Back to q's Jacobian for the next try.
+                miss = self.residual(q);
+                lambda *= 10.0;
+                if lambda > 1e8 {
+                    break;
+                }
+            }
+        }
+        miss
+    }
 }
 
 /// Inverse kinematics of a pose in the rows of `task`: the end-effector
@@ -114,11 +204,13 @@ impl Miss {
 /// with orientation rows, the tool frame at `r` (`None`: its orientation at
 /// `q_guess`).
 ///
-/// Damped Newton (Levenberg–Marquardt) from `q_guess` clamped into the
-/// joint limits; every step is the damped least-squares (minimum-norm)
-/// step, so a redundant arm ends near `q_guess`; a joint at a limit that the
-/// step would take further is pinned for that step and every trial is
-/// clamped into the limits, so the answer keeps to them. Errors
+/// Levenberg–Marquardt (damped least-squares steps) from `q_guess` clamped
+/// into the joint limits; a joint at a limit that a step would take further
+/// is pinned for that step and every trial is clamped into the limits, so
+/// the answer keeps to them. A redundant arm (more joints than task rows)
+/// then moves along its self-motion towards `q_guess`: half the null-space
+/// projection of `q_guess − q` a round, Newton back onto the pose, kept
+/// while the pose holds and `|q − q_guess|` shrinks. Errors
 /// ([`ControlError::PoseOutOfReach`], naming both misses) unless the pose is
 /// reached to 1e−9 m and 1e−9 rad.
 pub fn inverse_kinematics_pose(
@@ -131,92 +223,65 @@ pub fn inverse_kinematics_pose(
     let n = model.dof();
     check_len("q_guess", n, q_guess.len())?;
     let mut data = Data::new(model);
-    let r_target = match r {
+    let r = match r {
         Some(r) => r,
         None => {
             model::frame_kinematics(model, &mut data, q_guess);
             data.ee_rotation
         }
     };
-    // The residual at q; leaves q's frame Jacobian in `data`.
-    let residual = |data: &mut Data, q: &[f64]| {
-        model::frame_jacobian6(model, data, q);
-        let e_o = if task.orientation() {
-            orientation_error(&r_target, &data.ee_rotation)
-        } else {
-            Vector3::zeros()
-        };
-        let mut e = [0.0; 6];
-        for i in 0..3 {
-            e[i] = data.ee_position[i] - p[i];
-            e[3 + i] = -e_o[i];
-        }
-        let mut miss = Miss {
-            rows: [0.0; 6],
-            position: 0.0,
-            orientation: task.orientation_error_norm(&e_o),
-        };
-        for (i, &row) in task.rows().iter().enumerate() {
-            miss.rows[i] = e[row];
-            if row < 3 {
-                miss.position += e[row] * e[row];
-            }
-        }
-        miss.position = miss.position.sqrt();
-        miss
+    let mut ik = PoseIk {
+        model,
+        task,
+        p,
+        r,
+        data,
+        dls: Dls::new(task, n),
+        step: vec![0.0; n],
+        trial: vec![0.0; n],
     };
     let mut q: Vec<f64> = (0..n)
         .map(|k| clamp_to_limits(model, k, q_guess[k]))
         .collect();
-    let mut trial = vec![0.0; n];
-    let mut step = vec![0.0; n];
-    let mut dls = Dls::new(task, n);
-    let mut lambda = 1e-6;
-    let mut miss = residual(&mut data, &q);
-    for _ in 0..500 {
-        if miss.position < 1e-12 && miss.orientation < 1e-12 {
-            break;
-        }
-        dls.load(&data.frame_jacobian);
-        loop {
-            dls.solve(lambda, &miss.rows, None, &mut step);
-            // The step is −step: a joint at a limit is pinned if −step
-            // points out.
-            for s in step.iter_mut() {
-                *s = -*s;
-            }
-            let pinned = dls.pin_at_limits(model, &q, &step);
-            for s in step.iter_mut() {
-                *s = -*s;
-            }
-            if !pinned {
-                break;
-            }
-        }
-        for k in 0..n {
-            trial[k] = clamp_to_limits(model, k, q[k] - step[k]);
-        }
-        let next = residual(&mut data, &trial);
-        if next.cost() < miss.cost() {
-            std::mem::swap(&mut q, &mut trial);
-            miss = next;
-            lambda = (lambda * 0.3).max(1e-12);
-        } else {
-            // Back to q's Jacobian for the next try.
-            miss = residual(&mut data, &q);
-            lambda *= 10.0;
-            if lambda > 1e8 {
-                break;
-            }
-        }
-    }
-    if miss.position < 1e-9 && miss.orientation < 1e-9 {
-        Ok(q)
-    } else {
-        Err(ControlError::PoseOutOfReach {
+    let miss = ik.newton(&mut q, 500);
+    if !miss.reached(1e-9) {
+        return Err(ControlError::PoseOutOfReach {
             target: p,
             position_miss: miss.position,
             orientation_miss: task.orientation().then_some(miss.orientation),
-        })
+        });
     }
+    if n > task.dim() {
+        let dist = |q: &[f64]| -> f64 {
+            q.iter()
+                .zip(q_guess)
+                .map(|(a, b)| (a - b) * (a - b))
+                .sum::<f64>()
+                .sqrt()
+        };
+        let zero = [0.0; 6];
+        let mut pull = vec![0.0; n];
+        for _ in 0..100 {
+            // step = N (½ (q − q_guess)), so q − step moves half-way along
+            // the self-motion's tangent.
+            ik.residual(&q);
+            for k in 0..n {
+                pull[k] = 0.5 * (q[k] - q_guess[k]);
+            }
+            ik.solve_pinned(&q, 1e-12, &zero, Some(&pull));
+            let mut next: Vec<f64> = (0..n)
+                .map(|k| clamp_to_limits(model, k, q[k] - ik.step[k]))
+                .collect();
+            let miss = ik.newton(&mut next, 50);
+            let (d, d_next) = (dist(&q), dist(&next));
+            if !miss.reached(1e-9) || d_next >= d {
+                break;
+            }
+            q = next;
+            if d - d_next < 1e-9 * (1.0 + d) {
+                break;
+            }
+        }
+    }
+    Ok(q)
 }
