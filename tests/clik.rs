@@ -438,7 +438,7 @@ fn three_link_limited(limits: [(f64, f64); 3]) -> Arc<Model> {
 fn no_rate_out_at_limits(m: &Model, q: &[f64], qd: &[f64]) -> bool {
     m.joints.iter().enumerate().all(|(k, j)| {
         let (lo, hi) = j.limits.unwrap();
-        !(q[k] == hi && qd[k] > 0.0) && !(q[k] == lo && qd[k] < 0.0)
+        !((q[k] == hi && qd[k] > 0.0) || (q[k] == lo && qd[k] < 0.0))
     })
 }
 
