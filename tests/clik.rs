@@ -573,22 +573,36 @@ fn arm7_pose_ik_reaches_a_pose_to_1e9_near_the_guess() {
 }
 
 /// A planar point that the three-link arm, its middle joint limited to
-/// ±0.2 rad, reaches; from a guess with that joint at 0.5 (outside, clamped
-/// in) the answer keeps to the limits, to 1e−9 m, with the angle too.
+/// ±0.2 rad, reaches; from guesses from which the unlimited arm's answer
+/// bends that joint further, the answer keeps to the limits, to 1e−9 m,
+/// with the angle too.
 #[test]
 fn pose_ik_keeps_to_the_joint_limits() {
     let m = three_link_limited([(-3.0, 3.0), (-0.2, 0.2), (-3.0, 3.0)]);
     let q_true = [-0.4, 0.2, 1.2];
     let (p, r) = pose(&m, &q_true);
+    let guesses = [
+        [0.0, 0.5, 0.3],
+        [-1.0, 0.0, 2.0],
+        [0.3, 0.1, 0.0],
+        [-0.8, 0.6, 1.6],
+    ];
     for task in [TaskSpace::PAPER, TaskSpace::Planar { orientation: true }] {
-        let q =
-            inverse_kinematics_pose(&m, task, [p.x, p.y, 0.0], Some(r), &[0.0, 0.5, 0.3]).unwrap();
-        assert!(in_limits(&m, &q), "{task:?}: {q:?}");
-        let (pq, rq) = pose(&m, &q);
-        assert!((pq - p).xy().norm() < 1e-9);
-        if task.orientation() {
-            assert!(orientation_error(&r, &rq).z.abs() < 1e-9);
+        let mut binds = 0;
+        for guess in guesses {
+            let free =
+                inverse_kinematics_pose(&three_link(), task, [p.x, p.y, 0.0], Some(r), &guess)
+                    .unwrap();
+            binds += usize::from(free[1].abs() > 0.2);
+            let q = inverse_kinematics_pose(&m, task, [p.x, p.y, 0.0], Some(r), &guess).unwrap();
+            assert!(in_limits(&m, &q), "{task:?} from {guess:?}: {q:?}");
+            let (pq, rq) = pose(&m, &q);
+            assert!((pq - p).xy().norm() < 1e-9);
+            if task.orientation() {
+                assert!(orientation_error(&r, &rq).z.abs() < 1e-9);
+            }
         }
+        assert!(binds >= 2, "{task:?}: the limit binds from {binds} guesses");
     }
 }
 
