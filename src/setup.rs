@@ -4,12 +4,14 @@
 
 use crate::analysis::SummaryParams;
 use crate::control::admittance::{AdmittanceDesign, Coordinates};
-use crate::control::clik::{inverse_kinematics, Clik};
+use crate::control::clik::{inverse_kinematics, inverse_kinematics_pose, Clik, TaskSpace};
 use crate::control::inner::CriticConfig;
 use crate::control::inner::{AdpCritic, ComputedTorque, InnerLoop};
 use crate::control::outer::{
     FixedAdmittance, ModifierSettings, OptimalModifier, OuterLoop, Passthrough, Workspace,
 };
+use crate::control::stack::TaskSetup;
+use crate::control::OrientationChoice;
 use crate::control::{ControlError, Controller, HoldPose, SinusoidTorque, Stack, TaskFrame};
 use crate::model::{Model, ModelError, PackagePaths};
 use crate::plant::{
@@ -228,6 +230,38 @@ pub fn task_frame(s: &Scenario) -> TaskFrame {
     .unwrap_or_else(TaskFrame::world)
 }
 
+/// The tool orientation a spatial task holds (`reference.orientation`), world
+/// frame; `None` for a planar arm or `none`.
+pub fn held_orientation(
+    s: &Scenario,
+    model: &Model,
+    frame: &TaskFrame,
+) -> Option<nalgebra::UnitQuaternion<f64>> {
+    if crate::model::is_planar(model) {
+        return None;
+    }
+    let mut data = crate::model::Data::new(model);
+    crate::model::forward_kinematics(model, &mut data, &s.robot.q0);
+    let start = data.ee_rotation;
+    match s.reference.orientation {
+        OrientationChoice::None => None,
+        OrientationChoice::Auto | OrientationChoice::Start => Some(start),
+        OrientationChoice::Normal => {
+            // The smallest turn taking the tool's z axis onto −n (a half turn
+            // about the tool's x axis when they are opposite).
+            let z = start * Vector3::z();
+            let turn = nalgebra::UnitQuaternion::rotation_between(&z, &-frame.normal)
+                .unwrap_or_else(|| {
+                    nalgebra::UnitQuaternion::from_axis_angle(
+                        &nalgebra::Unit::new_normalize(start * Vector3::x()),
+                        std::f64::consts::PI,
+                    )
+                });
+            Some(turn * start)
+        }
+    }
+}
+
 /// The arm's reachable region about its first joint, less `margin` (m)
 /// at both radii: in the `x–y` plane for a planar arm.
 pub fn workspace(model: &Model, margin: f64) -> Workspace {
@@ -444,12 +478,23 @@ pub fn build_controller(
             ModifierSettings::from_config(&s.admittance, dt),
         )?),
     };
-    // q_r(0) from inverse kinematics of x_r(0) = x_d(0), from the plant's start.
+    // q_r(0) from inverse kinematics of x_r(0) = x_d(0) (and the tool's
+    // orientation held), from the plant's start.
     let frame = task_frame(s);
     let (cd0, _) = s.reference.at(0.0);
     let pd0 = frame.point(cd0);
-    let q_r0 = inverse_kinematics(model, [pd0.x, pd0.y], &s.robot.q0)?;
-    let clik = Clik::new(model.clone(), s.clik, dt, q_r0)?;
+    let held = held_orientation(s, model, &frame);
+    let (clik, orientation) = if space.planar {
+        let q_r0 = inverse_kinematics(model, [pd0.x, pd0.y], &s.robot.q0)?;
+        (Clik::new(model.clone(), s.clik, dt, q_r0)?, None)
+    } else {
+        let task = TaskSpace::Spatial {
+            orientation: held.is_some(),
+        };
+        let q_r0 = inverse_kinematics_pose(model, task, pd0.into(), held, &s.robot.q0)?;
+        let clik = Clik::with_task(model.clone(), s.clik, task, dt, q_r0)?;
+        (clik, held.map(|r| (r, model.clone())))
+    };
     let probe = match purpose {
         Purpose::Probing => s.learning.probe.clone(),
         Purpose::Task { .. } => Vec::new(),
@@ -457,9 +502,12 @@ pub fn build_controller(
     Ok(TaskController::Stack(Box::new(Stack::new(
         s.reference.clone(),
         probe,
-        frame,
-        space,
-        !space.planar,
+        TaskSetup {
+            frame,
+            workspace: space,
+            spatial: !space.planar,
+            orientation,
+        },
         outer,
         clik,
         inner,

@@ -26,7 +26,7 @@ pub mod task;
 pub use error::ControlError;
 pub use hold::HoldPose;
 pub use joint::{JointPd, OpenLoopConfig, SineTerm, SinusoidTorque};
-pub use reference::{PathConfig, ProbeTerm, ReferenceConfig};
+pub use reference::{OrientationChoice, PathConfig, ProbeTerm, ReferenceConfig};
 pub use stack::Stack;
 pub use task::TaskFrame;
 

@@ -34,6 +34,37 @@ pub struct ReferenceConfig {
     /// A motion along the face added to the held tangential coordinates
     /// (`[reference.path]`, with `kind = "line"` or `"circle"`). Default none.
     pub path: Option<PathConfig>,
+    /// The tool's orientation (`auto`, `none`, `start`, `normal`). Default
+    /// `auto`: `none` for a planar arm, `start` for a spatial one.
+    pub orientation: OrientationChoice,
+}
+
+/// What the task does with the tool's orientation (`reference.orientation`).
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    Default,
+    serde::Serialize,
+    serde::Deserialize,
+    schemars::JsonSchema,
+)]
+#[serde(rename_all = "snake_case")]
+pub enum OrientationChoice {
+    /// `none` for a planar arm (the paper's: CLIK tracks the point alone),
+    /// `start` for a spatial one.
+    #[default]
+    Auto,
+    /// Track the point alone; the orientation is free (a redundant arm's
+    /// null space keeps its posture).
+    None,
+    /// Hold the tool's orientation at the start pose `robot.q0`.
+    Start,
+    /// Point the tool's z axis into the surface (along `−n`), turned from
+    /// the start orientation by the smallest rotation.
+    Normal,
 }
 
 impl Default for ReferenceConfig {
@@ -46,6 +77,7 @@ impl Default for ReferenceConfig {
             origin: [0.0; 3],
             tangent: None,
             path: None,
+            orientation: OrientationChoice::Auto,
         }
     }
 }

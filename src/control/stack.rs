@@ -1,14 +1,30 @@
 //! The paper's whole controller (its Fig. 1) as a composition of blocks:
 //! desired trajectory → outer loop → CLIK (17)–(18) → inner loop → torques.
 
-use super::clik::Clik;
+use super::clik::{orientation_error, Clik, ClikTarget};
 use super::inner::{InnerLoop, JointTarget};
 use super::outer::{clamp_to_workspace, OuterInput, OuterLoop, OuterOutput, Workspace};
 use super::reference::{probe_at, ProbeTerm, ReferenceConfig};
 use super::task::TaskFrame;
 use super::{Controller, Signal};
+use crate::model::{self, Data, Model};
 use crate::plant::Observation;
-use nalgebra::Vector3;
+use nalgebra::{UnitQuaternion, Vector3};
+use std::sync::Arc;
+
+/// Where the stack's task runs and what it holds besides the position.
+#[derive(Debug, Clone)]
+pub struct TaskSetup {
+    /// The task frame of the surface.
+    pub frame: TaskFrame,
+    /// The region `x_r` is kept in.
+    pub workspace: Workspace,
+    /// Whether the task tracks z (a spatial arm): the `z_d`, `z_r` signals.
+    pub spatial: bool,
+    /// The tool's orientation held (world), with the model to measure the
+    /// arm's own; `None` when the task holds none.
+    pub orientation: Option<(UnitQuaternion<f64>, Arc<Model>)>,
+}
 
 /// A task-space interaction controller: the desired trajectory in the
 /// [`TaskFrame`] of the surface, an [`OuterLoop`] that turns it and the
@@ -21,13 +37,18 @@ use nalgebra::Vector3;
 /// `optimal_modifier+clik+adp_critic`. Signals (world frame): `x_d, y_d,
 /// x_r, y_r`, with `z_d, z_r` when the task is spatial, `x_r_law` (the
 /// normal coordinate of the law), `q_r{i}`, `qd_r{i}`, the inner loop's,
-/// then `modified`, `clamped`.
+/// then `modified`, `clamped`, and `orientation_error` when the task holds
+/// the tool's orientation.
 pub struct Stack {
     name: String,
     reference: ReferenceConfig,
     probe: Vec<ProbeTerm>,
     frame: TaskFrame,
     workspace: Workspace,
+    /// The orientation held and the buffers to measure the arm's.
+    orientation: Option<(UnitQuaternion<f64>, Arc<Model>, Data)>,
+    /// The angle between the arm's tool orientation and the one held, rad.
+    orientation_err: f64,
     outer: Box<dyn OuterLoop>,
     clik: Clik,
     inner: Box<dyn InnerLoop>,
@@ -47,22 +68,25 @@ pub struct Stack {
 }
 
 impl Stack {
-    /// Compose the blocks; the task runs in `frame`, keeps `x_r` in
-    /// `workspace` and tracks z when `spatial`; `probe` (empty for a task
-    /// run) is added to the normal coordinate of `x_r` after the outer loop.
-    #[allow(clippy::too_many_arguments)]
+    /// Compose the blocks; the task runs as `task` says; `probe` (empty
+    /// for a task run) is added to the normal coordinate of `x_r` after the
+    /// outer loop.
     pub fn new(
         reference: ReferenceConfig,
         probe: Vec<ProbeTerm>,
-        frame: TaskFrame,
-        workspace: Workspace,
-        spatial: bool,
+        task: TaskSetup,
         outer: Box<dyn OuterLoop>,
         clik: Clik,
         inner: Box<dyn InnerLoop>,
     ) -> Self {
         let n = clik.dof();
         let (cd0, _) = reference.at(0.0);
+        let TaskSetup {
+            frame,
+            workspace,
+            spatial,
+            orientation,
+        } = task;
         let pd0 = frame.point(cd0);
         Self {
             name: format!("{}+clik+{}", outer.name(), inner.name()),
@@ -72,6 +96,11 @@ impl Stack {
             frame,
             workspace,
             spatial,
+            orientation: orientation.map(|(r, m)| {
+                let d = Data::new(&m);
+                (r, m, d)
+            }),
+            orientation_err: 0.0,
             outer,
             clik,
             inner,
@@ -133,7 +162,19 @@ impl Controller for Stack {
         self.last_outer = mo;
         self.last_clamped = clamped;
         self.clamped_steps += u64::from(clamped);
-        let out = self.clik.step([p_r.x, p_r.y], [v_r.x, v_r.y]);
+        let held = self.orientation.as_mut().map(|(r, m, d)| {
+            model::frame_kinematics(m, d, &obs.q);
+            (*r, orientation_error(r, &d.ee_rotation).norm())
+        });
+        if let Some((_, e)) = held {
+            self.orientation_err = e;
+        }
+        let out = self.clik.step(&ClikTarget {
+            p: [p_r.x, p_r.y, p_r.z],
+            p_dot: [v_r.x, v_r.y, v_r.z],
+            r: held.map(|(r, _)| r),
+            omega: [0.0; 3],
+        });
         self.q_r.copy_from_slice(out.q_r);
         self.qd_r.copy_from_slice(out.qd_r);
         let target = JointTarget {
@@ -197,6 +238,13 @@ impl Controller for Stack {
             "1",
             "1 when x_r was clamped to the workspace",
         ));
+        if self.orientation.is_some() {
+            v.push(Signal::new(
+                "orientation_error",
+                "rad",
+                "angle between the tool's orientation and the one held",
+            ));
+        }
         v
     }
 
@@ -219,5 +267,8 @@ impl Controller for Stack {
         self.inner.write_signals(&mut out[o..o + k]);
         out[o + k] = if self.last_outer.active { 1.0 } else { 0.0 };
         out[o + k + 1] = if self.last_clamped { 1.0 } else { 0.0 };
+        if self.orientation.is_some() {
+            out[o + k + 2] = self.orientation_err;
+        }
     }
 }
