@@ -819,3 +819,32 @@ fn the_summary_takes_the_force_along_the_normal() {
         assert!(peak > 0.9 && peak < 1.1, "{}: {peak}", kind.as_str());
     }
 }
+
+/// Regression: Rapier's plate felt gravity, so a table (normal +z) sank by
+/// its weight over the law's stiffness, `m g / G_E` (1 mm at the paper's
+/// 1 N/m), and the tool touched it 54 ms late. The face must stay at rest
+/// with nothing touching it, whichever way it looks.
+#[test]
+fn a_table_does_not_sag_under_the_plates_weight() {
+    for (normal, point) in [
+        ([0.0, 0.0, 1.0], [0.3, 0.0, -0.2]),
+        ([1.0, 0.0, 0.0], [0.0367, 0.0, 0.0]),
+    ] {
+        let s = scenario(&[
+            &format!("surface.normal={normal:?}"),
+            &format!("surface.point={point:?}"),
+            "controller.target=\"hold\"",
+            "robot.gravity=[0.0, 0.0, -9.81]",
+        ]);
+        let model = adpsim::setup::load_model(&s).unwrap();
+        let mut plant = adpsim::setup::build_plant(&s, PlantKind::Rapier, &model).unwrap();
+        let rest = plant.observation().surface_x;
+        for _ in 0..2000 {
+            plant.step(&[0.0, 0.0]).unwrap();
+        }
+        let o = plant.observation();
+        assert!(!o.contact);
+        // Nothing acts along the normal: the face does not move at all.
+        assert_eq!(o.surface_x, rest, "normal {normal:?}");
+    }
+}

@@ -270,7 +270,9 @@ impl Summariser {
         {
             self.window.pop_front();
         }
-        let along = x * n0 + y * n1 + z * n2;
+        // The normal coordinate (p − o)·n: x on the paper's wall.
+        let [o0, o1, o2] = p.task_origin;
+        let along = (x - o0) * n0 + (y - o1) * n1 + (z - o2) * n2;
         self.window.push_back((t, contact, p.surface_x0 - along));
         if let Some(k) = c.orientation {
             if row[k].is_finite() {

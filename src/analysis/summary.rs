@@ -24,11 +24,14 @@ pub struct SummaryParams {
     pub joints: usize,
     /// Actuator bound `A` per joint, N·m, n.
     pub torque_limit: Vec<f64>,
-    /// Surface face `x0`, m: its offset along its normal.
+    /// Surface face `x0`, m: its normal coordinate `(point − o)·n` in the task frame.
     pub surface_x0: f64,
     /// The surface's unit normal (`[1, 0, 0]` for the paper's wall): the
-    /// penetration is `x0 − p·n`.
+    /// penetration is `x0 − (p − o)·n`.
     pub surface_normal: [f64; 3],
+    /// The task frame's origin, world, m: the normal coordinate
+    /// `(p − o)·n` of the tip is measured from it (`[0, 0, 0]`, the paper's).
+    pub task_origin: [f64; 3],
     /// Surface stiffness `G_E`, N/m.
     pub surface_stiffness: f64,
     /// Cost (9) weights `Q_E1`, `R_E`.

@@ -355,8 +355,8 @@ fn link_collider(shape: &LinkShape) -> Result<ColliderBuilder, PlantError> {
 /// surface normal `n`, whose +x face rests `r` behind the surface's face
 /// (on the plane through `point − r n`), on a prismatic joint along `n` to
 /// a fixed ground body, held at rest by a force-based position motor with
-/// stiffness `G_E` and damping `C_E` (none when both are 0); frictionless,
-/// no bounce, meeting only the ball (and the links' shapes).
+/// stiffness `G_E` and damping `C_E` (none when both are 0); weightless,
+/// frictionless, no bounce, meeting only the ball (and the links' shapes).
 fn build_plate(world: &mut PhysicsWorld, s: &Surface, r: f64, mass: f64) -> Plate {
     let n = to_vec(&s.n());
     let point = Vector::new(s.point[0], s.point[1], s.point[2]);
@@ -381,6 +381,9 @@ fn build_plate(world: &mut PhysicsWorld, s: &Surface, r: f64, mass: f64) -> Plat
         RigidBodyBuilder::dynamic()
             .pose(Pose::from_parts(centre_rest, turn))
             .additional_mass_properties(MassProperties::new(Vector::ZERO, mass, box_inertia))
+            // Law (48) holds the face at rest: the plate's own weight would
+            // sag a face whose normal is vertical (m g / G_E).
+            .gravity_scale(0.0)
             .can_sleep(false),
     );
     let mut joint = GenericJointBuilder::new(JointAxesMask::LOCKED_PRISMATIC_AXES)
