@@ -24,6 +24,23 @@ fn column_rows() -> Vec<String> {
             }
         }
     }
+    // A spatial task's own columns (its per-joint ones repeat the above).
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/arm7_wall.toml");
+    let s = Scenario::load(Some(std::path::Path::new(path)), &[]).unwrap();
+    let model = setup::load_model(&s).unwrap();
+    let k = setup::optimal_gain(&s).unwrap();
+    let mut ctrl = setup::build_controller(&s, &model, Purpose::Task { k }).unwrap();
+    let mut cols = base_signals(model.dof());
+    cols.extend(ctrl.as_controller().signals());
+    for c in cols
+        .iter()
+        .filter(|c| !c.name.ends_with(|d: char| d.is_ascii_digit()))
+    {
+        let row = format!("| `{}` | {} | {} |", column_label(c), c.unit, c.meaning);
+        if !rows.contains(&row) {
+            rows.push(row);
+        }
+    }
     rows
 }
 
