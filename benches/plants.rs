@@ -80,6 +80,7 @@ fn control_period_by_size(c: &mut Criterion) {
                 "robot.tip=tool",
                 "robot.q0=[0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]",
                 "robot.qd0=[0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]",
+                // As measured before per-joint bounds: one bound for all.
                 "robot.torque_limit=87.0",
             ],
         ),
@@ -99,6 +100,12 @@ fn control_period_by_size(c: &mut Criterion) {
                 |b| {
                     b.iter(|| {
                         use adpsim::control::Controller;
+                        // A free swing left for thousands of seconds drifts
+                        // off (the seven-joint one diverged at 1616 s): start
+                        // it again every 100 s, once in 1e5 periods.
+                        if plant.observation().t > 100.0 {
+                            plant = adpsim::setup::build_plant(&s, kind, &model).unwrap();
+                        }
                         ctrl.compute(plant.observation(), &mut tau);
                         plant.step(black_box(&tau)).unwrap();
                     })
@@ -131,12 +138,45 @@ fn controller(c: &mut Criterion) {
     });
 }
 
-fn paper_scenario(c: &mut Criterion) {
-    let mut s = Scenario::default();
+/// A shipped scenario file, `scenarios/NAME.toml`.
+fn shipped(name: &str) -> Scenario {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("scenarios")
+        .join(format!("{name}.toml"));
+    let mut s = Scenario::load(Some(&path), &[]).unwrap();
     s.output.plots = false;
+    s
+}
+
+/// The 7-joint scheme's controller alone (modifier → 6-row CLIK with its
+/// null space → critic with gravity fed forward) on a fixed observation in
+/// contact: the arm at its start pose, moving a little.
+fn controller_arm7(c: &mut Criterion) {
+    let s = shipped("arm7_wall");
     let model = adpsim::setup::load_model(&s).unwrap();
     let k = adpsim::setup::optimal_gain(&s).unwrap();
-    let mut g = c.benchmark_group("scenario_20s");
+    let mut built =
+        adpsim::setup::build_controller(&s, &model, adpsim::setup::Purpose::Task { k }).unwrap();
+    let ctrl = built.as_controller();
+    let mut obs = adpsim::plant::Observation::zeros(7);
+    obs.q = s.robot.q0.clone();
+    obs.qd = vec![0.01, -0.02, 0.01, 0.02, -0.01, 0.01, 0.0];
+    obs.force = nalgebra::Vector3::from(s.surface.normal) * 0.01;
+    obs.contact = true;
+    let mut tau = [0.0; 7];
+    c.bench_function("controller/arm7_stack", |b| {
+        b.iter(|| {
+            obs.t += 1e-3;
+            ctrl.compute(black_box(&obs), &mut tau);
+        })
+    });
+}
+
+/// One whole 20 s run of a scenario on each plant.
+fn run_20s(c: &mut Criterion, group: &str, s: &Scenario) {
+    let model = adpsim::setup::load_model(s).unwrap();
+    let k = adpsim::setup::optimal_gain(s).unwrap();
+    let mut g = c.benchmark_group(group);
     g.sample_size(10).measurement_time(Duration::from_secs(20));
     for kind in [PlantKind::Analytic, PlantKind::Rapier] {
         g.bench_function(kind.as_str(), |b| {
@@ -144,7 +184,7 @@ fn paper_scenario(c: &mut Criterion) {
                 || (),
                 |_| {
                     let run = task::run_task(
-                        &s,
+                        s,
                         kind,
                         &model,
                         k,
@@ -163,12 +203,25 @@ fn paper_scenario(c: &mut Criterion) {
     g.finish();
 }
 
+/// The 20 s run of the 7-joint arm against the tilted wall.
+fn arm7_scenario(c: &mut Criterion) {
+    run_20s(c, "scenario_20s_arm7_wall", &shipped("arm7_wall"));
+}
+
+fn paper_scenario(c: &mut Criterion) {
+    let mut s = Scenario::default();
+    s.output.plots = false;
+    run_20s(c, "scenario_20s", &s);
+}
+
 criterion_group!(
     benches,
     dynamics,
     control_period,
     control_period_by_size,
     controller,
-    paper_scenario
+    controller_arm7,
+    paper_scenario,
+    arm7_scenario
 );
 criterion_main!(benches);
