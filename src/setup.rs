@@ -351,7 +351,7 @@ pub fn design(s: &Scenario) -> AdmittanceDesign {
         stiffness: s.surface.stiffness,
         u_d: s.reference.u_d,
         q_e1: s.admittance.q_e1,
-        r_e: s.admittance.r_e,
+        r_e: s.admittance.force_weight(s.surface.stiffness),
     }
 }
 
@@ -575,7 +575,7 @@ impl Setup {
             task_origin: s.reference.origin,
             surface_stiffness: s.surface.stiffness,
             q_e1: s.admittance.q_e1,
-            r_e: s.admittance.r_e,
+            r_e: s.admittance.force_weight(s.surface.stiffness),
             ke: k,
             ke_opt,
             k1_steady: k1,

@@ -138,8 +138,12 @@ pub fn run_into_folder(
         }
     };
     let dt = s.timing.control_period;
-    let mut envelope =
-        analysis::plot_envelope(s.admittance.q_e1, s.admittance.r_e, dt, model.dof());
+    let mut envelope = analysis::plot_envelope(
+        s.admittance.q_e1,
+        s.admittance.force_weight(s.surface.stiffness),
+        dt,
+        model.dof(),
+    );
     let mut weight_envelope = sim::LogRows(sim::Envelope::new(sim::ENVELOPE_BUCKETS, vec![]));
     let mut sampler = frames.map(|from| sim::Sampler::new(s.render.fps, dt, from));
     let mut sinks: Vec<&mut dyn sim::RowSink> = vec![

@@ -142,7 +142,7 @@ pub fn reproduce(
             &out.join("fig6_gains.png"),
             &recs,
             s.admittance.q_e1,
-            s.admittance.r_e,
+            s.admittance.force_weight(s.surface.stiffness),
             s.timing.control_period,
         )?;
     }

@@ -63,6 +63,12 @@ pub struct AdmittanceConfig {
     pub q_e1: f64,
     /// Force weight `R_E` of cost (9), > 0. Default 1 (paper).
     pub r_e: f64,
+    /// How `R_E` meets the surface's stiffness: `stiffness` weighs the force
+    /// by `R_E / G_E²` (the penetration it stands for, `F / G_E`), so that
+    /// the design is the same on any surface (the law settles at the same
+    /// penetration); `none` weighs newtons as they are. Default `stiffness`
+    /// (the same on the paper's `G_E = 1 N/m`).
+    pub r_e_scale: ForceWeightScale,
     /// Which `K_e` to use: `opt`, `pro`, `pro-contact`, `manual`. Default `opt`.
     pub gain: GainChoice,
     /// The gain used when `gain = "manual"`, `[K_e1, K_e2]`, `K_e1 ≠ 0`.
@@ -81,6 +87,7 @@ impl Default for AdmittanceConfig {
         Self {
             q_e1: 1.0,
             r_e: 1.0,
+            r_e_scale: ForceWeightScale::Stiffness,
             gain: GainChoice::Opt,
             manual_gain: [-0.41421, 0.68296],
             filter_time_constant: 0.05,
@@ -90,7 +97,28 @@ impl Default for AdmittanceConfig {
     }
 }
 
+/// `admittance.r_e_scale`: how the force weight of cost (9) meets `G_E`.
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize, schemars::JsonSchema,
+)]
+#[serde(rename_all = "snake_case")]
+pub enum ForceWeightScale {
+    /// `R_E` as given: newtons weighed against metres.
+    None,
+    /// `R_E / G_E²`: the force weighed as the penetration it stands for.
+    Stiffness,
+}
+
 impl AdmittanceConfig {
+    /// The force weight of cost (9) on a surface of stiffness `g` (N/m):
+    /// `R_E`, or `R_E / G_E²` (`R_E` itself where `G_E = 0`).
+    pub fn force_weight(&self, g: f64) -> f64 {
+        match self.r_e_scale {
+            ForceWeightScale::Stiffness if g > 0.0 => self.r_e / (g * g),
+            _ => self.r_e,
+        }
+    }
+
     /// Range checks (keys are the field names).
     pub fn validate(&self) -> Result<(), InvalidSetting> {
         check("q_e1", self.q_e1, |v| v >= 0.0, "≥ 0")?;

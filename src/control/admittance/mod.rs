@@ -14,7 +14,7 @@ pub mod are;
 mod config;
 pub mod pi;
 
-pub use config::{AdmittanceConfig, Coordinates, GainChoice, LearningConfig};
+pub use config::{AdmittanceConfig, Coordinates, ForceWeightScale, GainChoice, LearningConfig};
 
 use nalgebra::DMatrix;
 
