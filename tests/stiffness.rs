@@ -49,7 +49,7 @@ fn the_paper_arm_holds_a_hundred_times_stiffer_surface() {
             .summary
     };
     let g = "surface.stiffness=100.0".to_string();
-    let sum = run(&[g.clone()]);
+    let sum = run(std::slice::from_ref(&g));
     assert_eq!(sum.task, TaskOutcome::ContactHeld);
     let (steady, predicted) = (
         sum.steady_penetration_m.unwrap(),
