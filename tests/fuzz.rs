@@ -211,6 +211,8 @@ fn exercise_urdf(text: &str) -> Result<(), String> {
             normal: [0.6, 0.0, 0.8],
             stiffness: 50.0,
             damping: 1.0,
+            // Stepped with friction too: the tip slides on the turned face.
+            friction: 0.5,
         };
         for (surface, link_collisions) in [(None, false), (Some(turned), true)] {
             let cfg = PlantConfig {

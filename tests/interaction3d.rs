@@ -131,3 +131,82 @@ fn the_arm_presses_a_table_and_wipes_a_line() {
     }
     the_plants_agree(&s);
 }
+
+/// Coulomb friction on the face, the same law on both plants: while the tool
+/// wipes, the sensed tangential force is `−μ F_n v_t / √(|v_t|² + V²)`.
+#[test]
+fn wiping_with_friction_feels_mu_times_the_normal_force() {
+    let mu = 0.3;
+    let s = scenario("arm7_wall.toml", &[
+        "controller.kind=\"computed_torque\"",
+        "surface.normal=[0.0, 0.0, 1.0]",
+        "surface.point=[0.307, 0.0, 0.2237]",
+        "surface.friction=0.3",
+        "reference.origin=[0.307, 0.0, 0.187]",
+        "reference.tangent=[1.0, 0.0, 0.0]",
+        "reference.path={ kind = \"line\", start_s = 8.0, direction = [1.0, 0.0], length = 0.1, speed = 0.02 }",
+    ]);
+    let mut ratios = Vec::new();
+    let mut effect: Vec<Vec<f64>> = Vec::new();
+    for kind in [PlantKind::Analytic, PlantKind::Rapier] {
+        let r = run(&s, kind);
+        // The friction acts on the arm: the torques that track the stroke
+        // change by Jᵀ F_t (about 1 mN·m), the same on both plants.
+        let mut frictionless = s.clone();
+        frictionless.surface.friction = 0.0;
+        let r0 = run(&frictionless, kind);
+        let at = (10.5 / s.timing.control_period).round() as usize;
+        effect.push(
+            (0..7)
+                .map(|j| {
+                    let name = format!("tau{j}");
+                    r.result.record.column(&name).unwrap()[at]
+                        - r0.result.record.column(&name).unwrap()[at]
+                })
+                .collect(),
+        );
+        assert_eq!(r.summary.task, TaskOutcome::ContactHeld);
+        let c = |n: &str| r.result.record.column(n).unwrap();
+        let (t, fx, fy, fz, vx, vy) = (c("t"), c("fx"), c("fy"), c("fz"), c("vx"), c("vy"));
+        let mut worst: f64 = 0.0;
+        let mut mid = 0.0;
+        for i in 0..t.len() {
+            if !(9.0..12.0).contains(&t[i]) {
+                continue;
+            }
+            // Sliding along x at up to 37.5 mm/s: the law, component by
+            // component (the tool's own sideways creep included).
+            let speed = (vx[i] * vx[i] + vy[i] * vy[i] + 1e-6).sqrt();
+            let want = [-mu * fz[i] * vx[i] / speed, -mu * fz[i] * vy[i] / speed];
+            worst = worst
+                .max((fx[i] - want[0]).abs())
+                .max((fy[i] - want[1]).abs());
+            if (t[i] - 10.5).abs() < 1e-9 {
+                mid = fx[i] / fz[i];
+            }
+        }
+        // The analytic plant evaluates the law at the sensed state exactly;
+        // Rapier from the last physics step's normal force and the tip's
+        // velocity a period earlier: over 1 ms the normal force changes by
+        // ≲ 1e−6 N here.
+        let tol = match kind {
+            PlantKind::Analytic => 1e-12,
+            PlantKind::Rapier => 1e-5,
+        };
+        assert!(
+            worst < tol,
+            "{}: friction law off by {worst} N",
+            kind.as_str()
+        );
+        assert!(
+            (mid + mu).abs() < 0.01 * mu,
+            "{}: F_t/F_n = {mid}",
+            kind.as_str()
+        );
+        ratios.push(mid);
+    }
+    assert!((ratios[0] - ratios[1]).abs() < 1e-3, "{ratios:?}");
+    let size = effect[0].iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let apart = (0..7).fold(0.0f64, |m, j| m.max((effect[0][j] - effect[1][j]).abs()));
+    assert!(size > 5e-4 && apart < 1e-5, "{effect:?}");
+}

@@ -577,3 +577,13 @@ fn the_critic_basis_is_named_and_checked() {
     assert!(text.contains("basis") && text.contains("sparse"), "{text}");
     assert!(text.contains("additive"), "the choices are listed: {text}");
 }
+
+#[test]
+fn a_negative_friction_is_refused_by_name() {
+    let e = Scenario::from_toml_str("", &["surface.friction=-0.1".into()])
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("surface.friction"), "{e}");
+    let s = Scenario::from_toml_str("", &["surface.friction=0.4".into()]).unwrap();
+    assert_eq!(s.surface.surface().unwrap().friction, 0.4);
+}

@@ -44,9 +44,17 @@ fn the_paper_arm_holds_a_hundred_times_stiffer_surface() {
         let s = scenario(sets);
         let model = adpsim::setup::load_model(&s).unwrap();
         let k = adpsim::setup::optimal_gain(&s).unwrap();
-        experiment::run_task(&s, PlantKind::Analytic, &model, k, None, &CancelToken::new(), None)
-            .unwrap()
-            .summary
+        experiment::run_task(
+            &s,
+            PlantKind::Analytic,
+            &model,
+            k,
+            None,
+            &CancelToken::new(),
+            None,
+        )
+        .unwrap()
+        .summary
     };
     let g = "surface.stiffness=100.0".to_string();
     let sum = run(std::slice::from_ref(&g));
@@ -55,7 +63,10 @@ fn the_paper_arm_holds_a_hundred_times_stiffer_surface() {
         sum.steady_penetration_m.unwrap(),
         sum.predicted_penetration_m.unwrap(),
     );
-    assert!((steady - predicted).abs() < 0.01 * predicted, "{steady} vs {predicted}");
+    assert!(
+        (steady - predicted).abs() < 0.01 * predicted,
+        "{steady} vs {predicted}"
+    );
     assert_eq!(sum.workspace_clamped_steps, 0);
     // The paper's literal weights lose it (docs/findings.md).
     let sum = run(&[g, "admittance.r_e_scale=\"none\"".into()]);

@@ -169,7 +169,12 @@ impl AnalyticPlant {
         let (f, contact, sx) = match &self.cfg.surface {
             Some(s) => {
                 let d = s.distance(&x);
-                (s.n() * s.force(d, v.dot(&s.n())), d <= 0.0, s.offset())
+                let fn_ = s.force(d, v.dot(&s.n()));
+                let mut f = s.n() * fn_;
+                if s.friction > 0.0 {
+                    f += s.friction_force(fn_, &v);
+                }
+                (f, d <= 0.0, s.offset())
             }
             None => (Vector3::zeros(), false, f64::INFINITY),
         };
@@ -261,19 +266,30 @@ fn prepare(
     model::jacobian_after_fk(model, data);
     // The tip's force along the normal, through the point Jacobian's
     // projection on it.
-    let (normal, f) = match links.surface {
+    let (normal, f, surface) = match links.surface {
         Some(s) => {
             let nv = s.n();
             let ddot: f64 = (0..n)
                 .map(|i| data.jacobian.column(i).dot(&nv) * qd[i])
                 .sum();
-            (nv, s.force(s.distance(&data.ee_position), ddot))
+            (nv, s.force(s.distance(&data.ee_position), ddot), Some(s))
         }
-        None => (Vector3::zeros(), 0.0),
+        None => (Vector3::zeros(), 0.0, None),
     };
     if f != 0.0 {
         for i in 0..n {
             ext[i] = data.jacobian.column(i).dot(&normal) * f;
+        }
+        // Coulomb friction on the face, against the tip's sliding.
+        if let Some(s) = surface.filter(|s| s.friction > 0.0) {
+            let mut v = Vector3::zeros();
+            for i in 0..n {
+                v += data.jacobian.column(i) * qd[i];
+            }
+            let ft = s.friction_force(f, &v);
+            for i in 0..n {
+                ext[i] += data.jacobian.column(i).dot(&ft);
+            }
         }
     } else {
         ext.fill(0.0);

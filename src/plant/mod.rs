@@ -47,6 +47,9 @@ pub struct Surface {
     pub stiffness: f64,
     /// Damping `C_E`, N·s/m (default 0.1).
     pub damping: f64,
+    /// Coulomb friction coefficient `μ` of the face, ≥ 0 (default 0: none).
+    #[serde(default)]
+    pub friction: f64,
 }
 
 impl Default for Surface {
@@ -72,7 +75,26 @@ impl Surface {
             normal: [1.0, 0.0, 0.0],
             stiffness,
             damping,
+            friction: 0.0,
         }
+    }
+
+    /// The speed below which the friction law is linear in the sliding
+    /// speed, m/s: it regularises Coulomb's sign so that both plants can
+    /// integrate it (a sticking tip creeps at `|v_t| ≪ V_STICK`).
+    pub const V_STICK: f64 = 1e-3;
+
+    /// Coulomb friction on the tip, N: `F_t = −μ F_n v_t / √(|v_t|² +
+    /// V_STICK²)`, with `v_t` the tip's velocity `v` less its normal part and
+    /// `F_n` the normal force of law (48). Zero without friction or contact.
+    pub fn friction_force(&self, normal_force: f64, v: &Vector3<f64>) -> Vector3<f64> {
+        if self.friction == 0.0 || normal_force <= 0.0 {
+            return Vector3::zeros();
+        }
+        let n = self.n();
+        let vt = v - n * v.dot(&n);
+        let speed = (vt.norm_squared() + Self::V_STICK * Self::V_STICK).sqrt();
+        vt * (-self.friction * normal_force / speed)
     }
 
     /// The unit normal `n`.
@@ -106,7 +128,8 @@ impl Surface {
             ));
         }
         check("stiffness", self.stiffness, |v| v >= 0.0, "≥ 0 N/m")?;
-        check("damping", self.damping, |v| v >= 0.0, "≥ 0 N·s/m")
+        check("damping", self.damping, |v| v >= 0.0, "≥ 0 N·s/m")?;
+        check("friction", self.friction, |v| v >= 0.0, "≥ 0")
     }
 
     /// Law (48) along the normal: the force's size, N, on a point at

@@ -161,10 +161,13 @@ pub struct SurfaceSection {
     /// 0]`. When set, `x0` is not read.
     pub point: Option<[f64; 3]>,
     /// The face's normal, out of the material toward the robot, finite and
-    /// nonzero (normalised). Default `[1, 0, 0]`, the paper's wall. The
-    /// paper's task (`controller.target = "task"`) needs the default: its
-    /// outer loop and CLIK work along x.
+    /// nonzero (normalised). Default `[1, 0, 0]`, the paper's wall. The task
+    /// runs in the face's frame; a planar arm needs a normal in its plane.
     pub normal: [f64; 3],
+    /// Coulomb friction coefficient `μ` on the face, ≥ 0: the tip feels
+    /// `−μ F_n` along its sliding direction (regularised below 1 mm/s), the
+    /// same law on both plants. Default 0 (the paper's frictionless wall).
+    pub friction: f64,
 }
 
 impl Default for SurfaceSection {
@@ -177,6 +180,7 @@ impl Default for SurfaceSection {
             damping: s.damping,
             point: None,
             normal: s.normal,
+            friction: s.friction,
         }
     }
 }
@@ -225,6 +229,7 @@ impl SurfaceSection {
             normal,
             stiffness: self.stiffness,
             damping: self.damping,
+            friction: self.friction,
         }
     }
 }

@@ -97,6 +97,7 @@ impl RapierPlant {
             tau: vec![0.0; n],
             body_torque: vec![Vector::ZERO; n],
             last_impulse: Vector::ZERO,
+            friction: Vector::ZERO,
             dropouts: 0,
             obs: Observation::zeros(n),
             steps: 0,

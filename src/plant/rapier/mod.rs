@@ -207,6 +207,9 @@ pub struct RapierPlant {
     body_torque: Vec<Vector>,
     /// Impulse on the end effector in the last physics step, N·s.
     last_impulse: Vector,
+    /// The face's Coulomb friction on the tip applied over the coming
+    /// physics step, N (zero without friction).
+    friction: Vector,
     /// Force-sensor drop-outs counted so far (see [`RapierPlant`]).
     dropouts: u64,
     obs: Observation,
@@ -269,6 +272,22 @@ impl RapierPlant {
             rb.reset_torques(false);
             rb.add_torque(self.body_torque[i], false);
         }
+        // The face's friction, the analytic plant's law: Rapier's own
+        // contact friction (a stick–slip constraint) is off, so that the same
+        // law acts on both plants. It acts at the tip from the normal force
+        // of the last physics step and the tip's last sensed velocity.
+        self.friction = match (&self.cfg.surface, &self.plate) {
+            (Some(s), Some(pl)) if s.friction > 0.0 => {
+                let h = self.cfg.control_period / self.substeps as f64;
+                let fn_ = self.last_impulse.dot(pl.normal) / h;
+                let f = s.friction_force(fn_, &self.obs.ee_velocity);
+                let f = Vector::new(f.x, f.y, f.z);
+                let p = self.ee_point();
+                self.world.bodies[self.bodies[self.model.ee.body]].add_force_at_point(f, p, false);
+                f
+            }
+            _ => Vector::ZERO,
+        };
         // After the resets: a force at a point adds its moment to the torque.
         for (i, joint) in self.model.joints.iter().enumerate() {
             if !joint.kind.slides() {
@@ -318,8 +337,10 @@ impl Plant for RapierPlant {
             return Err(self.diverged(format!("joint {i} torque command is {}", self.tau[i])));
         }
         let mut impulse_sum = Vector::ZERO;
+        let h = self.cfg.control_period / self.substeps as f64;
         for _ in 0..self.substeps {
             self.apply_joint_torques();
+            impulse_sum += self.friction * h;
             self.world.step();
             if !self.world.quarantine().is_empty() {
                 return Err(

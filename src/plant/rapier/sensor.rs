@@ -38,7 +38,7 @@ impl RapierPlant {
     }
 
     /// The end-effector point, world frame, m.
-    fn ee_point(&self) -> Vector {
+    pub(super) fn ee_point(&self) -> Vector {
         let rb = &self.world.bodies[self.bodies[self.model.ee.body]];
         rb.position().transform_point(to_vec(&self.model.ee.offset))
     }
