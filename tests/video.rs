@@ -53,6 +53,7 @@ fn timeline(surface_x: f64) -> Timeline {
         contact: Some(t.iter().map(|&t| t >= 4.0).collect()),
         span: [0.0, 10.0],
         surface_rest_x: Some(surface_x),
+        turned: false,
         t,
     }
 }

@@ -25,13 +25,6 @@ pub fn run(
     #[cfg(feature = "render")]
     if render.frames || render.video {
         crate::render::Renderer::check(&model, &s.render)?;
-        if s.surface.enabled && !s.surface.is_x_wall() {
-            return Err(AppError::Usage(format!(
-                "--render / --video draw the surface as the paper's wall, normal [1, 0, 0]; \
-                 surface.normal = {:?} is simulated but not drawn yet: run without them",
-                s.surface.normal
-            )));
-        }
     }
     let gain = experiment::resolve_gain(s, kind, &model, cancel)?;
     let ctrl = setup::build_controller(s, &model, setup::Purpose::Task { k: gain.0 })?;

@@ -37,10 +37,62 @@ pub struct RenderReport {
 /// ([`plot_envelope`](crate::analysis::plot_envelope)), whose derived
 /// `|F|` and `x − x_r` columns are read where present (the envelope of a
 /// norm is not the norm of the envelopes).
-pub fn timeline(record: &Record, from: f64) -> Result<Timeline, AppError> {
+///
+/// On a turned face (`normal` not along `+x`) the force and the error are
+/// taken along its normal.
+pub fn timeline(
+    record: &Record,
+    from: f64,
+    normal: Option<[f64; 3]>,
+) -> Result<Timeline, AppError> {
     let col = |n: &str| record.column(n);
     let t = col("t")?;
     let zeros = || vec![0.0; t.len()];
+    let turned = normal.filter(|n| !(n[1] == 0.0 && n[2] == 0.0 && n[0] > 0.0));
+    if let Some(n) = turned {
+        let along = |names: [&str; 3]| -> Option<Vec<f64>> {
+            let c: Vec<Vec<f64>> = names.iter().map(|k| col(k).ok()).collect::<Option<_>>()?;
+            Some(
+                (0..t.len())
+                    .map(|i| c[0][i] * n[0] + c[1][i] * n[1] + c[2][i] * n[2])
+                    .collect(),
+            )
+        };
+        let force_x = along(["fx", "fy", "fz"]).unwrap_or_else(zeros);
+        let force_norm = {
+            let f: Vec<Vec<f64>> = ["fx", "fy", "fz"]
+                .iter()
+                .map(|k| col(k).unwrap_or_else(|_| zeros()))
+                .collect();
+            (0..t.len())
+                .map(|i| (f[0][i].powi(2) + f[1][i].powi(2) + f[2][i].powi(2)).sqrt())
+                .collect()
+        };
+        // A planar task has no z_r: its tip's own height.
+        let zr = if record.column("z_r").is_ok() {
+            "z_r"
+        } else {
+            "z"
+        };
+        let error_x = along(["x", "y", "z"])
+            .zip(along(["x_r", "y_r", zr]))
+            .map(|(p, r)| p.iter().zip(&r).map(|(a, b)| a - b).collect());
+        let end = t.last().copied().unwrap_or(0.0);
+        return Ok(Timeline {
+            surface_rest_x: col("surface_x")
+                .ok()
+                .and_then(|s| s.into_iter().find(|v| v.is_finite())),
+            span: [from.min(end), end],
+            t,
+            force_x,
+            force_norm,
+            error_x,
+            contact: col("contact")
+                .ok()
+                .map(|c| c.iter().map(|v| *v > 0.5).collect()),
+            turned: true,
+        });
+    }
     let fx = col("fx").unwrap_or_else(|_| zeros());
     let force_norm = col(crate::analysis::FORCE_NORM).unwrap_or_else(|_| {
         let (fy, fz) = (
@@ -73,6 +125,7 @@ pub fn timeline(record: &Record, from: f64) -> Result<Timeline, AppError> {
         force_norm,
         error_x,
         contact,
+        turned: false,
     })
 }
 
@@ -91,10 +144,12 @@ pub fn render_record(
     video: bool,
     from: f64,
 ) -> Result<RenderReport, AppError> {
-    let cfg = &s.render;
+    let mut cfg = s.render.clone();
+    cfg.face = s.surface.surface().map(|f| (f.point, f.normal));
+    let cfg = &cfg;
     let start = std::time::Instant::now();
     let mut renderer = Renderer::new(model, cfg)?;
-    renderer.set_timeline(&timeline(timeline_record, from)?);
+    renderer.set_timeline(&timeline(timeline_record, from, cfg.face.map(|f| f.1))?);
     eprintln!(
         "rendering with {} ({}, {})",
         renderer.adapter().name,
@@ -122,6 +177,9 @@ pub fn render_record(
         col("fz").unwrap_or_default(),
     );
     let sx = col("surface_x").unwrap_or_default();
+    // A planar task has no z_d, z_r: it stays at its tip's height.
+    let z_or = |name: &str| col(name).or_else(|_| col("z")).unwrap_or_default();
+    let (zd, zr) = (z_or("z_d"), z_or("z_r"));
     let xd = col("x_d").ok().zip(col("y_d").ok());
     let xr = col("x_r").ok().zip(col("y_r").ok());
     let rows = t.len();
@@ -168,8 +226,12 @@ pub fn render_record(
             frame.q[j] = qs[j][i];
         }
         frame.surface_x = sx.get(i).copied().filter(|v| v.is_finite());
-        frame.x_d = xd.as_ref().map(|(x, y)| [x[i], y[i], 0.0]);
-        frame.x_r = xr.as_ref().map(|(x, y)| [x[i], y[i], 0.0]);
+        frame.x_d = xd
+            .as_ref()
+            .map(|(x, y)| [x[i], y[i], zd.get(i).copied().unwrap_or(0.0)]);
+        frame.x_r = xr
+            .as_ref()
+            .map(|(x, y)| [x[i], y[i], zr.get(i).copied().unwrap_or(0.0)]);
         frame.force = [fx[i], fy[i], fz[i]];
         let mut img = sink.take_buffer();
         renderer.render_into(&frame, &mut img)?;

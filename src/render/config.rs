@@ -170,6 +170,15 @@ pub struct RenderConfig {
     /// Plate colour, RGBA 0–1; alpha below 1 draws it translucent. Default
     /// `[0.72, 0.74, 0.78, 0.55]`.
     pub surface_color: [f32; 4],
+    /// The face drawn, `(point, unit normal)`, world frame: not a scenario
+    /// key, the run sets it from `[surface]`. `None`, or a normal along
+    /// `+x`: the paper's wall at the frame's `surface_x`. Another normal
+    /// turns the plate as the Rapier plate is turned, centred on the point
+    /// (`surface_y`, `surface_z` then give its spans along the turned `y`
+    /// and `z` axes).
+    #[serde(skip)]
+    #[schemars(skip)]
+    pub face: Option<([f64; 3], [f64; 3])>,
     /// Centre of the region the camera keeps in frame, world, m. Default
     /// `None`: the arm's base (first joint origin).
     pub view_center: Option<[f64; 3]>,
@@ -208,6 +217,7 @@ impl Default for RenderConfig {
             surface_z: [-0.1, 0.1],
             surface_thickness: 0.02,
             surface_color: [0.72, 0.74, 0.78, 0.55],
+            face: None,
             view_center: None,
             view_radius: None,
             inset: true,

@@ -244,13 +244,21 @@ pub(crate) fn text_size(height: u32) -> f32 {
     }
 }
 
-/// `t = …` and `F = …` lines.
-pub(crate) fn time_and_force(frame: &FrameState) -> Vec<String> {
+/// `t = …` and `F = …` lines: the force along x, or along a turned
+/// face's `normal`.
+pub(crate) fn time_and_force(frame: &FrameState, normal: Option<[f64; 3]>) -> Vec<String> {
     let f = frame.force;
     let fnorm = (f[0] * f[0] + f[1] * f[1] + f[2] * f[2]).sqrt();
+    let along = match normal {
+        Some(n) => format!(
+            "F_n = {}",
+            force_text(f[0] * n[0] + f[1] * n[1] + f[2] * n[2])
+        ),
+        None => format!("F_x = {}", force_text(f[0])),
+    };
     vec![
         format!("t = {:.3} s", frame.t),
-        format!("|F| = {}   F_x = {}", force_text(fnorm), force_text(f[0])),
+        format!("|F| = {}   {along}", force_text(fnorm)),
     ]
 }
 

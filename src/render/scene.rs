@@ -337,15 +337,54 @@ impl Scene {
         if self.cfg.view_center.is_none() && self.cfg.view_radius.is_none() {
             let [y0, y1] = self.cfg.surface_y;
             let [z0, z1] = self.cfg.surface_z;
+            let turned = self.turned_face();
             for x in [-self.cfg.surface_thickness - 0.05, 0.05] {
                 for y in [y0, y1] {
                     for z in [z0, z1] {
-                        pts.push(Point3::new(x, y, z));
+                        pts.push(match turned {
+                            // Centred on the face's point.
+                            Some((r, p, _)) => Point3::from(
+                                p + r * Vector3::new(x, y - 0.5 * (y0 + y1), z - 0.5 * (z0 + z1)),
+                            ),
+                            None => Point3::new(x, y, z),
+                        });
                     }
                 }
             }
         }
         pts
+    }
+
+    /// A turned face (not the paper's wall): its rotation taking the
+    /// plate's `x, y, z` to the normal and its turned axes, the point, and
+    /// the face's rest offset along the normal.
+    fn turned_face(&self) -> Option<(nalgebra::Rotation3<f64>, Vector3<f64>, f64)> {
+        let (point, normal) = self.cfg.face?;
+        let n = Vector3::from(normal);
+        if n.y == 0.0 && n.z == 0.0 && n.x > 0.0 {
+            return None;
+        }
+        let r = nalgebra::Rotation3::rotation_between(&Vector3::x(), &n).unwrap_or_else(|| {
+            nalgebra::Rotation3::from_axis_angle(&Vector3::z_axis(), std::f64::consts::PI)
+        });
+        let p = Vector3::from(point);
+        Some((r, p, p.dot(&n)))
+    }
+
+    /// A box of the plate's frame: centre `c` and size `s` in plate
+    /// coordinates (`x` along the normal, from the face point), drawn turned.
+    fn plate_box(
+        &self,
+        (r, p, rest): (nalgebra::Rotation3<f64>, Vector3<f64>, f64),
+        offset: f64,
+        c: Vector3<f64>,
+        s: Vector3<f64>,
+    ) -> Matrix4<f64> {
+        let n = r * Vector3::x();
+        let origin = p + n * (offset - rest);
+        Matrix4::new_translation(&(origin + r * c))
+            * r.to_homogeneous()
+            * Matrix4::new_nonuniform_scaling(&s)
     }
 
     fn pose_visuals(&mut self, model: &Model, q: &[f64], alpha: f32, out: &mut Vec<Item>) {
@@ -392,9 +431,15 @@ impl Scene {
             let t = self.cfg.surface_thickness.max(1e-4);
             let [y0, y1] = self.cfg.surface_y;
             let [z0, z1] = self.cfg.surface_z;
-            let c = Vector3::new(xs - 0.5 * t, 0.5 * (y0 + y1), 0.5 * (z0 + z1));
             let s = Vector3::new(t, (y1 - y0).abs().max(1e-4), (z1 - z0).abs().max(1e-4));
-            out.push(item(CUBE, scale_translate(c, s), self.cfg.surface_color));
+            let pose = match self.turned_face() {
+                Some(face) => self.plate_box(face, xs, Vector3::new(-0.5 * t, 0.0, 0.0), s),
+                None => {
+                    let c = Vector3::new(xs - 0.5 * t, 0.5 * (y0 + y1), 0.5 * (z0 + z1));
+                    scale_translate(c, s)
+                }
+            };
+            out.push(item(CUBE, pose, self.cfg.surface_color));
         }
         let first_on_top = out.len();
         for (p, color) in [(frame.x_d, X_D_COLOR), (frame.x_r, X_R_COLOR)] {
@@ -415,14 +460,15 @@ impl Scene {
         if let Some(x) = style.rest_line.filter(|x| x.is_finite()) {
             let [y0, y1] = self.cfg.surface_y;
             let [z0, z1] = self.cfg.surface_z;
-            out.push(item(
-                CUBE,
-                scale_translate(
-                    Vector3::new(x, 0.5 * (y0 + y1), z1.max(z0)),
-                    Vector3::new(0.004 * style.size, (y1 - y0).abs().max(1e-4), 1e-4),
-                ),
-                REST_LINE_COLOR,
-            ));
+            let s = Vector3::new(0.004 * style.size, (y1 - y0).abs().max(1e-4), 1e-4);
+            let pose = match self.turned_face() {
+                Some(face) => {
+                    let c = Vector3::new(0.0, 0.0, 0.5 * (z1 - z0).abs());
+                    self.plate_box(face, x, c, s)
+                }
+                None => scale_translate(Vector3::new(x, 0.5 * (y0 + y1), z1.max(z0)), s),
+            };
+            out.push(item(CUBE, pose, REST_LINE_COLOR));
         }
         for it in &mut out[first_on_top..] {
             it.pass = Pass::OnTop;
@@ -549,4 +595,76 @@ fn push_arrow(
             ),
         color,
     ));
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::render::FrameState;
+
+    /// The plate's corners as drawn, for a scene with `face`.
+    fn plate_bounds(face: Option<([f64; 3], [f64; 3])>, surface_x: f64) -> ([f64; 3], [f64; 3]) {
+        let model = crate::setup::resolve_urdf("two_link_planar", None).unwrap();
+        let cfg = RenderConfig {
+            face,
+            ..RenderConfig::default()
+        };
+        let mut meshes = vec![
+            mesh::cube(),
+            mesh::cylinder(8),
+            mesh::sphere(4, 6),
+            mesh::cone(8),
+        ];
+        let mut scene = Scene::new(&model, &cfg, &mut meshes).unwrap();
+        let frame = FrameState {
+            q: vec![0.0, 1.0],
+            surface_x: Some(surface_x),
+            ..FrameState::default()
+        };
+        let style = ViewStyle {
+            size: 1.0,
+            force_scale: 0.0,
+            force_max: 0.0,
+            arm_alpha: 1.0,
+            rest_line: None,
+        };
+        let mut items = Vec::new();
+        scene.build(&model, &frame, &style, &mut items).unwrap();
+        let plate = items
+            .iter()
+            .find(|it| it.mesh == CUBE && it.inst.color == cfg.surface_color)
+            .unwrap();
+        let m = Matrix4::from_fn(|r, c| plate.inst.model[c][r] as f64);
+        let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+        for v in &meshes[CUBE].vertices {
+            let p = m.transform_point(&Point3::from(v.pos.map(f64::from)));
+            for k in 0..3 {
+                lo[k] = lo[k].min(p[k]);
+                hi[k] = hi[k].max(p[k]);
+            }
+        }
+        (lo, hi)
+    }
+
+    fn near(a: [f64; 3], b: [f64; 3]) -> bool {
+        // The instance matrix is f32.
+        (0..3).all(|k| (a[k] - b[k]).abs() < 1e-6)
+    }
+
+    #[test]
+    fn a_table_is_drawn_flat_under_its_point_and_the_wall_as_before() {
+        // The paper's wall, given or not: its face at surface_x, y in [0, 1].
+        for face in [None, Some(([0.0367, 0.0, 0.0], [1.0, 0.0, 0.0]))] {
+            let (lo, hi) = plate_bounds(face, 0.03);
+            assert!(
+                near(lo, [0.01, 0.0, -0.1]) && near(hi, [0.03, 1.0, 0.1]),
+                "{lo:?} {hi:?}"
+            );
+        }
+        // A table (normal +z) at height 0.2: the plate lies under its face,
+        // 2 cm thick, centred on the point, its face sunk as surface_x says.
+        let (lo, hi) = plate_bounds(Some(([0.3, 0.1, 0.2], [0.0, 0.0, 1.0])), 0.195);
+        let (a, b) = ([0.3 - 0.1, 0.1 - 0.5, 0.175], [0.3 + 0.1, 0.1 + 0.5, 0.195]);
+        assert!(near(lo, a) && near(hi, b), "{lo:?} {hi:?}");
+    }
 }

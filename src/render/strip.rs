@@ -28,8 +28,12 @@ pub struct Timeline {
     /// The times the plots span (the video's), s: `[start, end]`.
     pub span: [f64; 2],
     /// Where the surface's face is at rest, world `x`, m (`None`: no
-    /// surface); the inset marks it, so that the surface's give shows.
+    /// surface); the inset marks it, so that the surface's give shows. On a
+    /// turned face: its offset along the normal.
     pub surface_rest_x: Option<f64>,
+    /// The face is turned (not the paper's wall): `force_x` and `error_x`
+    /// are along its normal, and the plots say `n` for `x`.
+    pub turned: bool,
 }
 
 impl Timeline {
@@ -116,19 +120,19 @@ impl Strip {
         let t1 = if t1 > t0 { t1 } else { t0 + 1.0 };
         // Each plot: title, unit, values in that unit, the least span of
         // its axis (so that a short or quiet stretch is not blown up).
+        let (force, error) = if tl.turned {
+            ("force F_n", "tracking error (x − x_r)·n")
+        } else {
+            ("force F_x", "tracking error x − x_r")
+        };
         let mut series: Vec<(&'static str, &'static str, Vec<f64>, f64)> = vec![(
-            "force F_x",
+            force,
             "mN",
             tl.force_x.iter().map(|f| f * 1e3).collect(),
             1.0,
         )];
         if let Some(e) = &tl.error_x {
-            series.push((
-                "tracking error x − x_r",
-                "mm",
-                e.iter().map(|v| v * 1e3).collect(),
-                0.5,
-            ));
+            series.push((error, "mm", e.iter().map(|v| v * 1e3).collect(), 0.5));
         }
         let n = series.len() as u32;
         let w = rect.w / n;
@@ -383,6 +387,7 @@ mod tests {
             contact: Some(t.iter().map(|&t| t > 4.0).collect()),
             span: [0.0, 10.0],
             surface_rest_x: None,
+            turned: false,
             t,
         }
     }

@@ -93,6 +93,14 @@ impl Renderer {
     }
 
     /// The text of each view, the frames between the views and the live plots.
+    /// The normal of a turned face (not the paper's wall), for the texts.
+    fn turned_normal(&self) -> Option<[f64; 3]> {
+        self.cfg
+            .face
+            .map(|f| f.1)
+            .filter(|n| !(n[1] == 0.0 && n[2] == 0.0 && n[0] > 0.0))
+    }
+
     fn draw_overlays(&self, img: &mut RgbaImage, frame: &FrameState) {
         let composed = self.views.len() > 1 || self.strip.is_some();
         if self.cfg.overlay {
@@ -100,7 +108,7 @@ impl Renderer {
             for v in &self.views {
                 let style = self.style(v.kind);
                 let (lines, legend) = match v.kind {
-                    ViewKind::Full => (overlay::time_and_force(frame), true),
+                    ViewKind::Full => (overlay::time_and_force(frame, self.turned_normal()), true),
                     ViewKind::Inset => {
                         let mut l = vec![format!(
                             "zoom: {:.0} mm across, on the tip",
@@ -110,11 +118,19 @@ impl Renderer {
                         if let (Some(x0), Some(ee), Some(_)) = (x0, self.last_ee, frame.surface_x) {
                             // From the face at rest (the dark line): how far
                             // the tip is into the surface, or off it.
-                            let d = (x0 - ee.x) * 1e3;
-                            l.push(if d >= 0.0 {
-                                format!("x0 − x = {d:.2} mm into the surface")
-                            } else {
-                                format!("x − x0 = {:.2} mm off the surface", -d)
+                            let (d, into, off) = match self.turned_normal() {
+                                Some(n) => (
+                                    (x0 - ee.dot(&nalgebra::Vector3::from(n))) * 1e3,
+                                    "along n into the surface",
+                                    "along n off the surface",
+                                ),
+                                None => ((x0 - ee.x) * 1e3, "x0 − x =", "x − x0 ="),
+                            };
+                            l.push(match (self.turned_normal(), d >= 0.0) {
+                                (None, true) => format!("{into} {d:.2} mm into the surface"),
+                                (None, false) => format!("{off} {:.2} mm off the surface", -d),
+                                (Some(_), true) => format!("{d:.2} mm {into}"),
+                                (Some(_), false) => format!("{:.2} mm {off}", -d),
                             });
                         }
                         (l, false)
