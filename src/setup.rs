@@ -230,6 +230,28 @@ pub fn task_frame(s: &Scenario) -> TaskFrame {
     .unwrap_or_else(TaskFrame::world)
 }
 
+/// The scenario's desired trajectory, with a waypoint path's file read.
+pub fn reference(s: &Scenario) -> Result<crate::control::ReferenceConfig, SetupError> {
+    let mut r = s.reference.clone();
+    if let Some(crate::control::PathConfig::Waypoints { file, points, .. }) = &mut r.path {
+        let bad = |expected: String| SetupError::OutOfRange {
+            key: "reference.path.file".into(),
+            value: file.clone(),
+            expected,
+        };
+        let text = std::fs::read_to_string(&*file)
+            .map_err(|e| bad(format!("a readable CSV file of t, c1, c2 ({e})")))?;
+        *points = crate::control::reference::parse_waypoints(&text).map_err(|(line, why)| {
+            bad(if line > 0 {
+                format!("t, c1, c2 on every line; line {line}: {why}")
+            } else {
+                format!("t, c1, c2 lines: {why}")
+            })
+        })?;
+    }
+    Ok(r)
+}
+
 /// The tool orientation a spatial task holds (`reference.orientation`), world
 /// frame; `None` for a planar arm or `none`.
 pub fn held_orientation(
@@ -500,7 +522,7 @@ pub fn build_controller(
         Purpose::Task { .. } => Vec::new(),
     };
     Ok(TaskController::Stack(Box::new(Stack::new(
-        s.reference.clone(),
+        reference(s)?,
         probe,
         TaskSetup {
             frame,

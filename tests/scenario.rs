@@ -587,3 +587,39 @@ fn a_negative_friction_is_refused_by_name() {
     let s = Scenario::from_toml_str("", &["surface.friction=0.4".into()]).unwrap();
     assert_eq!(s.surface.surface().unwrap().friction, 0.4);
 }
+
+#[test]
+fn a_waypoint_file_is_read_beside_the_scenario_and_its_faults_named() {
+    let dir = std::env::temp_dir().join(format!("adpsim-waypoints-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let scenario = dir.join("s.toml");
+    std::fs::write(
+        &scenario,
+        "[reference.path]\nkind = \"waypoints\"\nstart_s = 1.0\nfile = \"w.csv\"\n",
+    )
+    .unwrap();
+    std::fs::write(dir.join("w.csv"), "t,c1,c2\n1.0,0.0,0.01\n2.0,0.01,0.01\n").unwrap();
+    let s = Scenario::load(Some(&scenario), &[]).unwrap();
+    let r = adpsim::setup::reference(&s).unwrap();
+    let (c, _) = r.at(3.0);
+    // τ = 2 s: the last waypoint, off the held (0.5, 0) by (0.01, 0.01).
+    assert!(
+        (c[1] - 0.51).abs() < 1e-15 && (c[2] - 0.01).abs() < 1e-15,
+        "{c:?}"
+    );
+    // A bad line is named with the key and the file.
+    std::fs::write(dir.join("w.csv"), "t,c1,c2\n1.0,0.0,0.01\n0.5,0.01,0.01\n").unwrap();
+    let e = adpsim::setup::reference(&Scenario::load(Some(&scenario), &[]).unwrap())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("reference.path.file") && e.contains("w.csv") && e.contains("line 3"),
+        "{e}"
+    );
+    std::fs::remove_file(dir.join("w.csv")).unwrap();
+    let e = adpsim::setup::reference(&Scenario::load(Some(&scenario), &[]).unwrap())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("w.csv"), "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -157,6 +157,63 @@ pub enum PathConfig {
         /// Time to reach the speed, s, > 0.
         ramp_s: f64,
     },
+    /// Waypoints from a CSV file with columns `t, c1, c2` (a header line is
+    /// allowed): offsets from the held point at times after `start_s`,
+    /// followed at constant speed between them; before the first, still at
+    /// the held point moving to it from `start_s`; after the last, held there.
+    Waypoints {
+        /// When the path starts, s, ≥ 0.
+        start_s: f64,
+        /// The CSV file, relative to the scenario file's folder (or the
+        /// working directory).
+        file: String,
+        /// The points `[t, c1, c2]`, read from `file` when the run is built.
+        #[serde(skip)]
+        #[schemars(skip)]
+        points: Vec<[f64; 3]>,
+    },
+}
+
+/// Parse a waypoint CSV (`t, c1, c2` per line; blank lines and a first
+/// line that is not numbers are skipped): the points, or the 1-based line
+/// and what is wrong. Times must increase and be ≥ 0.
+pub fn parse_waypoints(text: &str) -> Result<Vec<[f64; 3]>, (usize, String)> {
+    let mut points: Vec<[f64; 3]> = Vec::new();
+    for (i, line) in text.lines().enumerate() {
+        let line = line.trim();
+        if line.is_empty() || line.starts_with('#') {
+            continue;
+        }
+        let fields: Vec<&str> = line.split(',').map(str::trim).collect();
+        let nums: Result<Vec<f64>, _> = fields.iter().map(|f| f.parse::<f64>()).collect();
+        let nums = match nums {
+            Ok(v) => v,
+            Err(_) if points.is_empty() && i == 0 => continue, // a header
+            Err(_) => return Err((i + 1, format!("`{line}`: three numbers t, c1, c2 expected"))),
+        };
+        if nums.len() != 3 || nums.iter().any(|v| !v.is_finite()) {
+            return Err((
+                i + 1,
+                format!("`{line}`: three finite numbers t, c1, c2 expected"),
+            ));
+        }
+        let p = [nums[0], nums[1], nums[2]];
+        match points.last() {
+            Some(q) if p[0] <= q[0] => {
+                return Err((
+                    i + 1,
+                    format!("t = {} after t = {}: times must increase", p[0], q[0]),
+                ))
+            }
+            None if p[0] < 0.0 => return Err((i + 1, format!("t = {} < 0", p[0]))),
+            _ => {}
+        }
+        points.push(p);
+    }
+    if points.is_empty() {
+        return Err((0, "no waypoints".into()));
+    }
+    Ok(points)
 }
 
 /// The minimum-jerk blend `10u³ − 15u⁴ + 6u⁵` of `u ∈ [0, 1]` and its
@@ -179,6 +236,32 @@ impl PathConfig {
     /// The offset `(Δc_1, Δc_2)` from the held point and its rate at `t`.
     pub fn at(&self, t: f64) -> ([f64; 2], [f64; 2]) {
         match *self {
+            PathConfig::Waypoints {
+                start_s,
+                ref points,
+                ..
+            } => {
+                let tau = t - start_s;
+                if tau <= 0.0 || points.is_empty() {
+                    return ([0.0; 2], [0.0; 2]);
+                }
+                // From the held point (offset 0 at τ = 0), through each.
+                let k = points.partition_point(|p| p[0] < tau);
+                let (a, b) = match k {
+                    0 => ([0.0, 0.0, 0.0], points[0]),
+                    k if k == points.len() => {
+                        let last = points[k - 1];
+                        return ([last[1], last[2]], [0.0; 2]);
+                    }
+                    k => (points[k - 1], points[k]),
+                };
+                let span = b[0] - a[0];
+                let u = (tau - a[0]) / span;
+                (
+                    [a[1] + u * (b[1] - a[1]), a[2] + u * (b[2] - a[2])],
+                    [(b[1] - a[1]) / span, (b[2] - a[2]) / span],
+                )
+            }
             PathConfig::Line {
                 start_s,
                 direction,
@@ -231,6 +314,17 @@ impl PathConfig {
     /// `speed`, `ramp_s`).
     pub fn validate(&self) -> Result<(), InvalidSetting> {
         let (start, direction) = match self {
+            PathConfig::Waypoints { start_s, file, .. } => {
+                check("start_s", *start_s, |v| v >= 0.0, "≥ 0 s")?;
+                if file.trim().is_empty() {
+                    return Err(InvalidSetting::new(
+                        "file",
+                        "\"\"",
+                        "a CSV file of t, c1, c2",
+                    ));
+                }
+                return Ok(());
+            }
             PathConfig::Line {
                 start_s,
                 direction,
@@ -445,5 +539,45 @@ mod tests {
             assert!(e.contains(key), "{key}: {e}");
         }
         assert!(line().validate().is_ok() && circle().validate().is_ok());
+    }
+
+    #[test]
+    fn waypoints_are_read_with_their_faults_named_by_line() {
+        let p = parse_waypoints("t, c1, c2\n1.0, 0.01, 0\n\n3.0, 0.03, 0.02\n").unwrap();
+        assert_eq!(p, vec![[1.0, 0.01, 0.0], [3.0, 0.03, 0.02]]);
+        for (text, line) in [
+            ("1.0, 0.0\n", 1),
+            ("1.0, 0.0, 0.0\n0.5, 0.0, 0.0\n", 2),
+            ("-1.0, 0.0, 0.0\n", 1),
+            ("t,c1,c2\n1.0, x, 0.0\n", 2),
+            ("1.0, 0.0, nan\n", 1),
+            ("t,c1,c2\n", 0),
+        ] {
+            assert_eq!(parse_waypoints(text).unwrap_err().0, line, "{text:?}");
+        }
+    }
+
+    #[test]
+    fn waypoints_are_followed_at_constant_speed_from_the_held_point() {
+        let p = PathConfig::Waypoints {
+            start_s: 2.0,
+            file: "w.csv".into(),
+            points: vec![[1.0, 0.01, 0.0], [3.0, 0.03, 0.02]],
+        };
+        assert_eq!(p.at(1.0), ([0.0, 0.0], [0.0, 0.0]));
+        // Halfway to the first point, 1 s after the start.
+        let (o, v) = p.at(2.5);
+        assert!((o[0] - 0.005).abs() < 1e-15 && o[1] == 0.0, "{o:?}");
+        assert!((v[0] - 0.01).abs() < 1e-15 && v[1] == 0.0);
+        // Between the two.
+        let (o, v) = p.at(4.0);
+        assert!(
+            (o[0] - 0.02).abs() < 1e-15 && (o[1] - 0.01).abs() < 1e-15,
+            "{o:?}"
+        );
+        assert!((v[0] - 0.01).abs() < 1e-15 && (v[1] - 0.01).abs() < 1e-15);
+        rate_is_the_derivative(&p, 3.7);
+        // After the last: held.
+        assert_eq!(p.at(9.0), ([0.03, 0.02], [0.0, 0.0]));
     }
 }

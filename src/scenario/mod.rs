@@ -202,6 +202,14 @@ impl Scenario {
             if urdf.is_relative() && beside.is_file() {
                 s.robot.urdf = beside.display().to_string();
             }
+            // A waypoint file, likewise.
+            if let Some(crate::control::PathConfig::Waypoints { file, .. }) = &mut s.reference.path
+            {
+                let beside = dir.join(&*file);
+                if Path::new(file).is_relative() && beside.is_file() {
+                    *file = beside.display().to_string();
+                }
+            }
         }
         Ok(s)
     }
