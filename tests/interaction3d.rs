@@ -50,6 +50,11 @@ fn holds_the_task(s: &Scenario, kind: PlantKind) -> Summary {
     // At the approach speed |U_d| x0 = 18 mm/s, a 0.2 mm lag is 10 ms.
     let (x0, tc) = face_and_contact_time(s);
     let onset = sum.contact_onset_s.unwrap();
+    let expected = sum.contact_onset_predicted_s.unwrap();
+    assert!(
+        (expected - tc).abs() < 1e-12,
+        "{what}: the summary expects {expected} s"
+    );
     assert!(
         (onset - tc).abs() <= 0.010,
         "{what}: onset {onset} s, reference {tc} s"

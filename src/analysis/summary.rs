@@ -34,6 +34,8 @@ pub struct SummaryParams {
     pub task_origin: [f64; 3],
     /// Surface stiffness `G_E`, N/m.
     pub surface_stiffness: f64,
+    /// The reference's `(x_start, U_d)`, eq. (6) along the normal.
+    pub reference_start: (f64, f64),
     /// Cost (9) weights `Q_E1`, `R_E`.
     pub q_e1: f64,
     /// See [`SummaryParams::q_e1`].
@@ -129,6 +131,11 @@ pub struct Summary {
     pub saturated_fraction: f64,
     /// First time the sensor read contact, s.
     pub contact_onset_s: Option<f64>,
+    /// When the desired trajectory reaches the face, `ln(x0 / x_start) /
+    /// U_d`, s: where first contact is expected; absent when it never does
+    /// (no surface, or the face not between the start and the task origin).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub contact_onset_predicted_s: Option<f64>,
     /// Number of contact ↔ no-contact changes.
     pub contact_transitions: u64,
     /// Largest sensed force along the surface normal (x for the paper's

@@ -160,8 +160,12 @@ pub fn describe(s: &Summary) -> String {
         "  K_e = [{:.5}, {:.5}] (K_e^opt = [{:.5}, {:.5}])\n",
         s.ke[0], s.ke[1], s.ke_opt[0], s.ke_opt[1]
     );
+    let expected = s
+        .contact_onset_predicted_s
+        .map(|t| format!(" (the reference reaches the face at {t:.3} s)"))
+        .unwrap_or_default();
     o += &format!(
-        "  first contact {}, {} contact transitions, peak force {:.4} N\n",
+        "  first contact {}{expected}, {} contact transitions, peak force {:.4} N\n",
         f(s.contact_onset_s),
         s.contact_transitions,
         s.peak_force_n
