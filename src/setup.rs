@@ -572,6 +572,10 @@ impl Setup {
                     .map_or([s.surface.x0, 0.0, 0.0], |f| f.point),
             ))[0],
             surface_normal: s.surface.surface().map_or([1.0, 0.0, 0.0], |f| f.normal),
+            origin_offset: {
+                let f = task_frame(s);
+                f.origin.dot(&f.normal)
+            },
             surface_stiffness: s.surface.stiffness,
             q_e1: s.admittance.q_e1,
             r_e: s.admittance.r_e,

@@ -400,6 +400,7 @@ fn visible_config() -> CriticConfig {
         f1: 0.3,
         f2: 0.2,
         w0: 0.0,
+        ..CriticConfig::default()
     }
 }
 

@@ -65,6 +65,7 @@ fn cfg(basis: CriticBasis, bound: Vec<f64>) -> CriticConfig {
         f1: 0.3,
         f2: 0.2,
         w0: 0.0,
+        ..CriticConfig::default()
     }
 }
 

@@ -434,6 +434,7 @@ fn every_enumerated_setting_refuses_a_wrong_value_naming_the_choices() {
         ),
         ("render.camera", &["perspective", "top_down"]),
         ("output.format", &["csv", "arrow"]),
+        ("critic.coordinates", &["joint", "decoupled"]),
     ] {
         let e = Scenario::from_toml_str("", &[format!("{key}=bogus")]).unwrap_err();
         let m = e.to_string();

@@ -270,7 +270,7 @@ impl Summariser {
         {
             self.window.pop_front();
         }
-        let along = x * n0 + y * n1 + z * n2;
+        let along = x * n0 + y * n1 + z * n2 - p.origin_offset;
         self.window.push_back((t, contact, p.surface_x0 - along));
         if let Some(k) = c.orientation {
             if row[k].is_finite() {

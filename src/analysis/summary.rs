@@ -24,11 +24,16 @@ pub struct SummaryParams {
     pub joints: usize,
     /// Actuator bound `A` per joint, N·m, n.
     pub torque_limit: Vec<f64>,
-    /// Surface face `x0`, m: its offset along its normal.
+    /// Surface face `x0`, m: its offset along its normal from the task
+    /// frame's origin (the normal coordinate of the law (16)).
     pub surface_x0: f64,
     /// The surface's unit normal (`[1, 0, 0]` for the paper's wall): the
-    /// penetration is `x0 − p·n`.
+    /// penetration is `x0 − (p·n − o·n)`.
     pub surface_normal: [f64; 3],
+    /// `o·n`, m: the task frame's origin `o` (`reference.origin`) along the
+    /// normal (0 on the paper's wall), so that `p·n − o·n` is the tip's
+    /// normal coordinate, measured like `x0`.
+    pub origin_offset: f64,
     /// Surface stiffness `G_E`, N/m.
     pub surface_stiffness: f64,
     /// Cost (9) weights `Q_E1`, `R_E`.

@@ -1,7 +1,7 @@
 //! The paper's inner loop: the saturated ADP critic driven by the sliding
 //! variable of the joint error dynamics.
 
-use super::critic::{Critic, CriticConfig, CriticStep};
+use super::critic::{Critic, CriticConfig, CriticCoordinates, CriticStep};
 use super::{InnerLoop, JointTarget};
 use crate::control::{ControlError, Signal};
 use crate::model::{self, linalg, Data, Model};
@@ -29,6 +29,24 @@ use std::sync::Arc;
 /// while `|G_i| ≤ (1 − ρ) A_i`), under a saturated law whose bound moves with
 /// the pose: its cost (19)–(21) is that of the residual torque `τ_c`, not of
 /// `τ`, and its `U(τ_c)` is measured against the residual bounds.
+///
+/// # Decoupled coordinates (`critic.coordinates = "decoupled"`)
+///
+/// Every step, with the Cholesky factor `M(q) = L Lᵀ` written as
+/// `M = U D Uᵀ` (`U = L diag(L_kk)⁻¹` unit lower triangular,
+/// `D = diag(L_kk²)`), the critic runs its unchanged law (39)–(46) on
+/// `s̃ = Uᵀ s`, drift `f̃ = Uᵀ f` and input matrix `g̃ = I`, and returns
+/// `u`; the command is `τ_c = U D u`. Since `Uᵀ M⁻¹ U D = I`, `ds̃/dt = f̃ + u`
+/// up to `U̇ᵀ s` (left out: second order in the error and the arm's speed):
+/// n decoupled integrators, each in rad/s with an input in rad/s², whatever
+/// the arm's inertias. Every `u_k` has the bound
+/// `c = min_i Â_i / Σ_{j ≤ i} |L_ij| L_jj`, with `Â_i` the bound the joint
+/// coordinates would use (`A_i`, or `A_i − |G̃_i|` under the feed-forward):
+/// row `i` of `U D` is `L_ij L_jj` for `j ≤ i`, so
+/// `|τ_c,i| ≤ Σ_{j ≤ i} |L_ij| L_jj c ≤ Â_i` by construction. (A bound per
+/// coordinate, larger on the distal ones, would be feasible too; it
+/// tracked worse: docs/findings.md §13.) The recorded `s{i}` stay the joint
+/// coordinates' `s`.
 pub struct AdpCritic {
     model: Arc<Model>,
     data: Data,
@@ -54,6 +72,16 @@ pub struct AdpCritic {
     limit: Vec<f64>,
     /// The critic's residual bounds `A_i − |G̃_i|` (n, scratch).
     residual: Vec<f64>,
+    /// The coordinates the critic works in.
+    coordinates: CriticCoordinates,
+    /// Decoupled coordinates' scratch: `s̃`, `f̃`, the bound `c` (n equal
+    /// entries, for `Critic::set_bound`), the critic's `u` (n each) and the
+    /// identity input matrix (n × n).
+    s_dec: Vec<f64>,
+    f_dec: Vec<f64>,
+    bound_dec: Vec<f64>,
+    u_dec: Vec<f64>,
+    eye: Vec<f64>,
 }
 
 impl AdpCritic {
@@ -70,11 +98,22 @@ impl AdpCritic {
         let n = model.dof();
         critic.validate_for(n)?;
         crate::config::check("lambda", lambda, |v| v > 0.0, "> 0 1/s")?;
+        let coordinates = critic.coordinates;
         let critic = Critic::new(critic, n);
+        let mut eye = vec![0.0; n * n];
+        for i in 0..n {
+            eye[i * n + i] = 1.0;
+        }
         Ok(Self {
             data: Data::new(&model),
             limit: critic.bound().to_vec(),
-            residual: vec![0.0; n],
+            residual: critic.bound().to_vec(),
+            coordinates,
+            s_dec: vec![0.0; n],
+            f_dec: vec![0.0; n],
+            bound_dec: vec![0.0; n],
+            u_dec: vec![0.0; n],
+            eye,
             critic,
             lambda,
             dt,
@@ -119,6 +158,45 @@ impl AdpCritic {
     pub fn critic_mut(&mut self) -> &mut Critic {
         &mut self.critic
     }
+
+    /// One critic step in decoupled coordinates (see the type's docs), with
+    /// `data.mass_matrix` holding the Cholesky factor `L` in its lower
+    /// triangle, `s`, `f` in joint coordinates and `residual` the joint
+    /// bounds `Â_i`; writes `τ_c = U D u`.
+    fn decoupled_step(&mut self, tau: &mut [f64]) {
+        let n = self.n;
+        let l = &self.data.mass_matrix;
+        // s̃_k = Σ_{i≥k} U_ik s_i, f̃_k = Σ_{i≥k} U_ik f_i, U_ik = L_ik / L_kk.
+        for k in 0..n {
+            let lkk = l[(k, k)];
+            let (mut sk, mut fk) = (0.0, 0.0);
+            for i in k..n {
+                let u = l[(i, k)] / lkk;
+                sk += u * self.s[i];
+                fk += u * self.f[i];
+            }
+            self.s_dec[k] = sk;
+            self.f_dec[k] = fk;
+        }
+        // c = min_i Â_i / Σ_{j≤i} |(U D)_ij|, (U D)_ij = L_ij L_jj.
+        let mut c = f64::INFINITY;
+        for i in 0..n {
+            let row: f64 = (0..=i).map(|j| (l[(i, j)] * l[(j, j)]).abs()).sum();
+            c = c.min(self.residual[i] / row);
+        }
+        self.bound_dec.fill(c);
+        self.critic.set_bound(&self.bound_dec);
+        self.last = self.critic.step(
+            &self.s_dec,
+            &self.f_dec,
+            &self.eye,
+            self.dt,
+            &mut self.u_dec,
+        );
+        for (i, t) in tau.iter_mut().enumerate() {
+            *t = (0..=i).map(|k| l[(i, k)] * l[(k, k)] * self.u_dec[k]).sum();
+        }
+    }
 }
 
 impl InnerLoop for AdpCritic {
@@ -145,7 +223,9 @@ impl InnerLoop for AdpCritic {
                 self.gravity[i] = g[i].clamp(-top, top);
                 self.residual[i] = a - self.gravity[i].abs();
             }
-            self.critic.set_bound(&self.residual);
+            if self.coordinates == CriticCoordinates::Joint {
+                self.critic.set_bound(&self.residual);
+            }
         }
         model::bias_torques(&self.model, &mut self.data, &obs.q, &obs.qd);
         if self.gravity_feedforward {
@@ -172,13 +252,23 @@ impl InnerLoop for AdpCritic {
                 self.g[i * n + k] = self.col[i];
             }
         }
-        self.last = self.critic.step(&self.s, &self.f, &self.g, self.dt, tau);
+        match self.coordinates {
+            CriticCoordinates::Joint => {
+                self.last = self.critic.step(&self.s, &self.f, &self.g, self.dt, tau);
+            }
+            CriticCoordinates::Decoupled => self.decoupled_step(tau),
+        }
         if self.gravity_feedforward {
             for i in 0..n {
                 // |τ_c| ≤ A_i − |G̃_i|, so the clamp only catches the last
                 // ulp that rounding the two terms may add.
                 let a = self.limit[i];
                 tau[i] = (tau[i] + self.gravity[i]).clamp(-a, a);
+            }
+        } else if self.coordinates == CriticCoordinates::Decoupled {
+            // |τ_i| ≤ A_i by the choice of c; the clamp catches rounding.
+            for (t, &a) in tau.iter_mut().zip(&self.limit) {
+                *t = t.clamp(-a, a);
             }
         }
         let every = self.weight_log_every as u64;
@@ -240,5 +330,191 @@ impl InnerLoop for AdpCritic {
     fn drain_log(&mut self, out: &mut Vec<f64>) {
         out.extend_from_slice(&self.weight_log);
         self.weight_log.clear();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::control::inner::CriticBasis;
+
+    fn arm7() -> Arc<Model> {
+        let text = include_str!("../../../urdf/arm7.urdf");
+        let mut m = Model::from_urdf_str_with_tip(text, None, Some("tool")).unwrap();
+        m.gravity = nalgebra::Vector3::new(0.0, 0.0, -9.81);
+        Arc::new(m)
+    }
+
+    /// A small deterministic generator (xorshift), values in [−1, 1).
+    struct Rng(u64);
+    impl Rng {
+        fn next(&mut self) -> f64 {
+            self.0 ^= self.0 << 13;
+            self.0 ^= self.0 >> 7;
+            self.0 ^= self.0 << 17;
+            (self.0 >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+        }
+    }
+
+    fn config(model: &Model, coordinates: CriticCoordinates) -> CriticConfig {
+        CriticConfig {
+            torque_bound: model.effort_limits(),
+            basis: CriticBasis::Additive,
+            coordinates,
+            ..CriticConfig::default()
+        }
+    }
+
+    /// A state near the ready pose and a joint target that does not match it.
+    fn state(rng: &mut Rng, n: usize) -> (Observation, [Vec<f64>; 3]) {
+        let q0 = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785];
+        let mut obs = Observation::zeros(n);
+        for i in 0..n {
+            obs.q[i] = q0[i] + 0.4 * rng.next();
+            obs.qd[i] = 0.5 * rng.next();
+        }
+        let q_r: Vec<f64> = obs.q.iter().map(|q| q + 0.05 * rng.next()).collect();
+        let qd_r: Vec<f64> = (0..n).map(|_| 0.3 * rng.next()).collect();
+        let qdd_r: Vec<f64> = (0..n).map(|_| rng.next()).collect();
+        (obs, [q_r, qd_r, qdd_r])
+    }
+
+    /// The decoupled command, recomputed from its definition: `M = L Lᵀ`,
+    /// `U = L diag(L_kk)⁻¹`, `D = diag(L_kk²)`, `s̃ = Uᵀ s`, the critic's
+    /// `u` for `s̃` with input matrix `I` and bound
+    /// `c = min_i Â_i / Σ_j |L_ij| L_jj`, then `τ = G̃ + U D u`; and the
+    /// weights advance as the bare critic's do on `s̃`, `f̃ = Uᵀ f`, `I`,
+    /// with `f = −M⁻¹(C q̇ + G − G̃) − q̈_r + λ q̇_e`.
+    #[test]
+    fn decoupled_step_is_the_bare_critic_on_transformed_error_dynamics() {
+        let model = arm7();
+        let n = model.dof();
+        let mut rng = Rng(0x9e37_79b9_7f4a_7c15);
+        let w: Vec<f64> = (0..7 * n).map(|_| 0.5 * rng.next()).collect();
+        for _ in 0..20 {
+            let (obs, [q_r, qd_r, qdd_r]) = state(&mut rng, n);
+            let target = JointTarget {
+                q_r: &q_r,
+                qd_r: &qd_r,
+                qdd_r: &qdd_r,
+            };
+            let cfg = config(&model, CriticCoordinates::Decoupled);
+            let mut adp = AdpCritic::new(model.clone(), cfg.clone(), 10.0, 1e-3, 0)
+                .unwrap()
+                .with_gravity_feedforward(true);
+            adp.critic_mut().set_weights(&w);
+            let mut tau = vec![0.0; n];
+            adp.torque(&obs, &target, &mut tau);
+
+            let mut data = Data::new(&model);
+            let limit = model.effort_limits();
+            let grav: Vec<f64> = model::gravity_torques(&model, &mut data, &obs.q)
+                .iter()
+                .copied()
+                .collect();
+            let gt: Vec<f64> = (0..n)
+                .map(|i| grav[i].clamp(-0.95 * limit[i], 0.95 * limit[i]))
+                .collect();
+            let m = model::crba(&model, &mut data, &obs.q).clone();
+            let l = m.clone().cholesky().unwrap().l();
+            let c = (0..n)
+                .map(|i| {
+                    let row: f64 = (0..=i).map(|j| (l[(i, j)] * l[(j, j)]).abs()).sum();
+                    (limit[i] - gt[i].abs()) / row
+                })
+                .fold(f64::INFINITY, f64::min);
+            let s: Vec<f64> = (0..n)
+                .map(|i| obs.qd[i] - qd_r[i] + 10.0 * (obs.q[i] - q_r[i]))
+                .collect();
+            let st: Vec<f64> = (0..n)
+                .map(|k| (k..n).map(|i| l[(i, k)] / l[(k, k)] * s[i]).sum())
+                .collect();
+            let mut bare = Critic::new(
+                CriticConfig {
+                    torque_bound: vec![c],
+                    ..cfg
+                },
+                n,
+            );
+            bare.set_weights(&w);
+            let mut eye = vec![0.0; n * n];
+            for i in 0..n {
+                eye[i * n + i] = 1.0;
+            }
+            let bias: Vec<f64> = model::bias_torques(&model, &mut data, &obs.q, &obs.qd)
+                .iter()
+                .copied()
+                .collect();
+            let rhs = nalgebra::DVector::from_iterator(n, (0..n).map(|i| bias[i] - gt[i]));
+            let minv_b = m.clone().cholesky().unwrap().solve(&rhs);
+            let f: Vec<f64> = (0..n)
+                .map(|i| -minv_b[i] - qdd_r[i] + 10.0 * (obs.qd[i] - qd_r[i]))
+                .collect();
+            let ft: Vec<f64> = (0..n)
+                .map(|k| (k..n).map(|i| l[(i, k)] / l[(k, k)] * f[i]).sum())
+                .collect();
+            let mut u = vec![0.0; n];
+            bare.step(&st, &ft, &eye, 1e-3, &mut u);
+            for (j, (a, b)) in adp.critic.weights().iter().zip(bare.weights()).enumerate() {
+                assert!((a - b).abs() <= 1e-9 * (1.0 + b.abs()), "ŵ{j}: {a} vs {b}");
+            }
+            for i in 0..n {
+                let want: f64 = gt[i] + (0..=i).map(|k| l[(i, k)] * l[(k, k)] * u[k]).sum::<f64>();
+                assert!(
+                    (tau[i] - want).abs() <= 1e-9 * (1.0 + want.abs()),
+                    "joint {i}: {} vs {want}",
+                    tau[i]
+                );
+            }
+        }
+    }
+
+    /// Whatever the weights, the decoupled command stays within each
+    /// joint's bound, with the feed-forward and without, and large weights
+    /// drive some joint to within 1 % of it (the bound is not so
+    /// conservative that the critic has no authority).
+    #[test]
+    fn decoupled_torque_stays_within_the_bounds_and_reaches_them() {
+        let model = arm7();
+        let n = model.dof();
+        let limit = model.effort_limits();
+        let mut rng = Rng(0x2545_f491_4f6c_dd1d);
+        for ff in [false, true] {
+            let mut reached = false;
+            for _ in 0..50 {
+                let (obs, [q_r, qd_r, qdd_r]) = state(&mut rng, n);
+                let target = JointTarget {
+                    q_r: &q_r,
+                    qd_r: &qd_r,
+                    qdd_r: &qdd_r,
+                };
+                let cfg = config(&model, CriticCoordinates::Decoupled);
+                let mut adp = AdpCritic::new(model.clone(), cfg, 10.0, 1e-3, 0)
+                    .unwrap()
+                    .with_gravity_feedforward(ff);
+                let w: Vec<f64> = (0..7 * n).map(|_| 1e3 * rng.next()).collect();
+                adp.critic_mut().set_weights(&w);
+                let mut tau = vec![0.0; n];
+                adp.torque(&obs, &target, &mut tau);
+                for i in 0..n {
+                    assert!(
+                        tau[i].abs() <= limit[i],
+                        "joint {i}: {} > {}",
+                        tau[i],
+                        limit[i]
+                    );
+                    reached |= tau[i].abs() > 0.99 * limit[i];
+                }
+            }
+            assert!(reached, "feed-forward {ff}: no joint came near its bound");
+        }
+    }
+
+    #[test]
+    fn joint_coordinates_are_the_default() {
+        assert_eq!(
+            CriticConfig::default().coordinates,
+            CriticCoordinates::Joint
+        );
     }
 }

@@ -27,7 +27,7 @@
 
 mod settings;
 
-pub use settings::{CriticBasis, CriticConfig};
+pub use settings::{CriticBasis, CriticConfig, CriticCoordinates};
 
 /// `ln(1 − tanh² b)` without overflow (eq. 43–44):
 /// `ln 4 − 2|b| − 2 ln(1 + e^(−2|b|))`. Finite for any finite `b`.

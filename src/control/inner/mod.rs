@@ -14,7 +14,7 @@ pub mod critic;
 
 pub use adp::AdpCritic;
 pub use computed_torque::{ComputedTorque, ComputedTorqueConfig};
-pub use critic::{Critic, CriticBasis, CriticConfig, CriticStep};
+pub use critic::{Critic, CriticBasis, CriticConfig, CriticCoordinates, CriticStep};
 
 use super::Signal;
 use crate::plant::Observation;

@@ -50,6 +50,36 @@ impl CriticBasis {
     }
 }
 
+/// The coordinates of the error dynamics the critic works in
+/// (`critic.coordinates`).
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    Default,
+    serde::Serialize,
+    serde::Deserialize,
+    schemars::JsonSchema,
+)]
+#[serde(rename_all = "snake_case")]
+pub enum CriticCoordinates {
+    /// The paper's: the sliding variable `s` (rad/s) and the joint torques
+    /// `τ` (N·m) as they come, input matrix `g = M⁻¹`.
+    #[default]
+    Joint,
+    /// With `M(q) = U D Uᵀ` (`U` unit lower triangular, `D` diagonal,
+    /// from the Cholesky factor), every control step the critic
+    /// works on `s̃ = Uᵀ s` (rad/s) and commands `u = D⁻¹ U⁻¹ τ` (rad/s²),
+    /// so its error dynamics `ds̃/dt = Uᵀ f + u` are n decoupled
+    /// integrators: input matrix `I` on any arm, in any pose. The paper's
+    /// uniform `Q`, `R`, centres and `η` then weigh every joint alike. The
+    /// bound on `u_k` is chosen so that `|τ_i| ≤ A_i` still holds by
+    /// construction (see `AdpCritic`).
+    Decoupled,
+}
+
 /// Critic settings (paper Sec. 4.1 values as defaults). Scenario section `[critic]`.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
@@ -79,6 +109,11 @@ pub struct CriticConfig {
     pub f2: f64,
     /// Initial weights `ŵ(0)`, every entry, finite (default 0).
     pub w0: f64,
+    /// The coordinates of the error dynamics the critic works in: `joint`
+    /// (default, the paper's) or `decoupled` (input matrix `I` on any arm,
+    /// in any pose: for arms whose inertias are far from the paper's arm's
+    /// or differ widely between joints; docs/scheme.md §7).
+    pub coordinates: CriticCoordinates,
 }
 
 impl Default for CriticConfig {
@@ -94,6 +129,7 @@ impl Default for CriticConfig {
             f1: 1e-6,
             f2: 1e-8,
             w0: 0.0,
+            coordinates: CriticCoordinates::Joint,
         }
     }
 }
