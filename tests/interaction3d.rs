@@ -1,7 +1,11 @@
-//! The paper's scheme in 3-D: the shipped spatial scenarios on both plants,
-//! judged on the facts the issue names: first contact when the reference
-//! reaches the face, the law's steady penetration, tracking along the face,
-//! the tool's orientation, the torque bounds, and the two plants agreeing.
+//! The paper's scheme on other arms and faces: the shipped scenarios
+//! `arm7_wall.toml` (a wall along no world axis), `arm7_table.toml` (a table
+//! and a wipe) and `three_link_planar.toml` (a redundant planar arm at the
+//! paper's wall), with the ADP critic, on both plants, judged on the facts:
+//! first contact when the reference reaches the face, the law's steady
+//! penetration, tracking along the face, the tool's orientation, the torque
+//! bounds, and the two plants agreeing. Tolerances come from the scenario
+//! (the reference's contact time, the law's penetration), not from a run.
 
 use adpsim::analysis::{Summary, TaskOutcome};
 use adpsim::control::TaskFrame;
@@ -40,14 +44,27 @@ fn face_and_contact_time(s: &Scenario) -> (f64, f64) {
     (x0, (x0 / s.reference.x_start).ln() / s.reference.u_d)
 }
 
-/// The facts every spatial scenario must show on `kind`.
-fn holds_the_task(s: &Scenario, kind: PlantKind) -> Summary {
+/// The facts of a held task on `kind`: the run completes; first contact
+/// within `lag / (|U_d| x0)` of the time the reference reaches the face (the
+/// tip `lag` m off the reference along the normal at the approach speed
+/// `|U_d| x0 = 18 mm/s`); touch, lift-off as the modification starts,
+/// contact to the end (3 transitions); the law's steady penetration (x_d → 0:
+/// `K1 x = G_E (x0 − x)`) within 1 %; along the face better than
+/// `tangential` m RMS in contact; the tool's orientation, where one is held,
+/// within 0.01 rad; the torques at their bounds for at most `saturated` of
+/// the run and the commands never past them.
+fn holds_the_task(
+    s: &Scenario,
+    kind: PlantKind,
+    lag: f64,
+    tangential: f64,
+    saturated: f64,
+) -> Summary {
     let r = run(s, kind);
     let sum = r.summary;
     let what = format!("{} on {}", s.name, kind.as_str());
     assert!(sum.completed, "{what}: {:?}", sum.stop_reason);
     assert_eq!(sum.task, TaskOutcome::ContactHeld, "{what}");
-    // At the approach speed |U_d| x0 = 18 mm/s, a 0.2 mm lag is 10 ms.
     let (x0, tc) = face_and_contact_time(s);
     let onset = sum.contact_onset_s.unwrap();
     let expected = sum.contact_onset_predicted_s.unwrap();
@@ -55,11 +72,12 @@ fn holds_the_task(s: &Scenario, kind: PlantKind) -> Summary {
         (expected - tc).abs() < 1e-12,
         "{what}: the summary expects {expected} s"
     );
+    let slack = lag / (s.reference.u_d.abs() * x0);
     assert!(
-        (onset - tc).abs() <= 0.010,
-        "{what}: onset {onset} s, reference {tc} s"
+        (onset - tc).abs() <= slack,
+        "{what}: onset {onset} s, reference {tc} s ± {slack} s"
     );
-    // The law's steady penetration (x_d → 0: K1 x = G_E (x0 − x)) within 1 %.
+    assert_eq!(sum.contact_transitions, 3, "{what}");
     let (steady, predicted) = (
         sum.steady_penetration_m.unwrap(),
         sum.predicted_penetration_m.unwrap(),
@@ -71,12 +89,18 @@ fn holds_the_task(s: &Scenario, kind: PlantKind) -> Summary {
         (steady - predicted).abs() <= 0.01 * predicted,
         "{what}: steady {steady} m vs the law's {predicted} m"
     );
-    let tangential = sum.tracking_rms_tangential_m.unwrap();
-    assert!(tangential < 1e-3, "{what}: tangential RMS {tangential} m");
-    let orientation = sum.orientation_error_max_rad.unwrap();
+    let along = sum.tracking_rms_tangential_m.unwrap();
+    assert!(along < tangential, "{what}: tangential RMS {along} m");
+    if let Some(orientation) = sum.orientation_error_max_rad {
+        assert!(
+            orientation < 0.01,
+            "{what}: orientation error {orientation} rad"
+        );
+    }
     assert!(
-        orientation < 0.01,
-        "{what}: orientation error {orientation} rad"
+        sum.saturated_fraction <= saturated,
+        "{what}: saturated {}",
+        sum.saturated_fraction
     );
     let model = adpsim::setup::load_model(s).unwrap();
     for (i, (t, a)) in sum
@@ -90,37 +114,35 @@ fn holds_the_task(s: &Scenario, kind: PlantKind) -> Summary {
     sum
 }
 
-/// The two plants agree on the facts: first contact within 10 ms (0.2 mm
-/// of approach), steady penetration within 1 % (each is within 1 % of the law).
-fn the_plants_agree(s: &Scenario) -> [Summary; 2] {
-    let a = holds_the_task(s, PlantKind::Analytic);
-    let b = holds_the_task(s, PlantKind::Rapier);
+/// Both plants hold the task, and agree on the facts: first contact within
+/// the same `lag` of approach of each other, steady penetration within 1 %
+/// (each is within 1 % of the law).
+fn the_plants_agree(s: &Scenario, lag: f64, tangential: f64, saturated: f64) {
+    let a = holds_the_task(s, PlantKind::Analytic, lag, tangential, saturated);
+    let b = holds_the_task(s, PlantKind::Rapier, lag, tangential, saturated);
     let (oa, ob) = (a.contact_onset_s.unwrap(), b.contact_onset_s.unwrap());
-    assert!((oa - ob).abs() <= 0.010, "{oa} vs {ob}");
+    let (x0, _) = face_and_contact_time(s);
+    let slack = lag / (s.reference.u_d.abs() * x0);
+    assert!((oa - ob).abs() <= slack, "{oa} vs {ob} (± {slack} s)");
     let (pa, pb) = (
         a.steady_penetration_m.unwrap(),
         b.steady_penetration_m.unwrap(),
     );
     assert!((pa - pb).abs() <= 0.01 * pa, "{pa} vs {pb}");
-    [a, b]
 }
 
 #[test]
 fn the_arm_presses_a_tilted_wall_along_its_normal() {
-    let s = scenario("arm7_wall.toml", &["controller.kind=\"computed_torque\""]);
-    the_plants_agree(&s);
+    the_plants_agree(&scenario("arm7_wall.toml", &[]), 2e-4, 1e-4, 0.0);
 }
 
 #[test]
 fn the_arm_presses_a_table_and_wipes_a_line() {
-    let s = scenario("arm7_wall.toml", &[
-        "controller.kind=\"computed_torque\"",
-        "surface.normal=[0.0, 0.0, 1.0]",
-        "surface.point=[0.307, 0.0, 0.2237]",
-        "reference.origin=[0.307, 0.0, 0.187]",
-        "reference.tangent=[1.0, 0.0, 0.0]",
-        "reference.path={ kind = \"line\", start_s = 8.0, direction = [1.0, 0.0], length = 0.1, speed = 0.02 }",
-    ]);
+    let s = scenario("arm7_table.toml", &[]);
+    // x0 = 0.0367 m above the origin, as on the paper's wall.
+    let face = s.surface.point.unwrap()[2];
+    assert!((face - s.reference.origin[2] - 0.0367).abs() < 1e-12);
+    the_plants_agree(&s, 2e-4, 1e-4, 0.0);
     for kind in [PlantKind::Analytic, PlantKind::Rapier] {
         let r = run(&s, kind);
         let x = r.result.record.column("x").unwrap();
@@ -134,7 +156,25 @@ fn the_arm_presses_a_table_and_wipes_a_line() {
         );
         assert!((xr[xr.len() - 1] - last).abs() < 1e-3);
     }
-    the_plants_agree(&s);
+}
+
+#[test]
+fn the_redundant_planar_arm_holds_the_papers_wall() {
+    // Its untrained start saturates briefly, as the paper's arm does (0.2 %).
+    the_plants_agree(&scenario("three_link_planar.toml", &[]), 5e-4, 5e-4, 0.005);
+}
+
+/// In the paper's joint coordinates the critic loses both arms
+/// (docs/findings.md §13): arm7 diverges, the three-link arm never reaches
+/// the wall.
+#[test]
+fn the_papers_joint_coordinates_lose_the_other_arms() {
+    let s = scenario("arm7_table.toml", &["critic.coordinates=\"joint\""]);
+    let sum = run(&s, PlantKind::Analytic).summary;
+    assert!(!sum.completed, "joint coordinates held: {sum:?}");
+    assert!(sum.saturated_fraction > 0.3, "{}", sum.saturated_fraction);
+    let s = scenario("three_link_planar.toml", &["critic.coordinates=\"joint\""]);
+    assert_eq!(run(&s, PlantKind::Analytic).summary.contact_onset_s, None);
 }
 
 /// Coulomb friction on the face, the same law on both plants: while the tool
@@ -142,15 +182,15 @@ fn the_arm_presses_a_table_and_wipes_a_line() {
 #[test]
 fn wiping_with_friction_feels_mu_times_the_normal_force() {
     let mu = 0.3;
-    let s = scenario("arm7_wall.toml", &[
-        "controller.kind=\"computed_torque\"",
-        "surface.normal=[0.0, 0.0, 1.0]",
-        "surface.point=[0.307, 0.0, 0.2237]",
-        "surface.friction=0.3",
-        "reference.origin=[0.307, 0.0, 0.187]",
-        "reference.tangent=[1.0, 0.0, 0.0]",
-        "reference.path={ kind = \"line\", start_s = 8.0, direction = [1.0, 0.0], length = 0.1, speed = 0.02 }",
-    ]);
+    // The computed-torque baseline: both plants then follow nearly the same
+    // path, so the friction's effect on the torques can be compared.
+    let s = scenario(
+        "arm7_table.toml",
+        &[
+            "controller.kind=\"computed_torque\"",
+            "surface.friction=0.3",
+        ],
+    );
     let mut ratios = Vec::new();
     let mut effect: Vec<Vec<f64>> = Vec::new();
     for kind in [PlantKind::Analytic, PlantKind::Rapier] {
