@@ -193,6 +193,16 @@ fn a_bad_value_is_a_row_and_the_sweep_goes_on() {
         .map(|l| l.split(',').nth(k).unwrap())
         .collect();
     assert_eq!(statuses, ["error", "ok"], "{csv}");
+    // And what happened to the contact task: nothing for the failed run.
+    let k = header.iter().position(|h| *h == "task").unwrap();
+    let tasks: Vec<&str> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(k).unwrap())
+        .collect();
+    assert_eq!(tasks[0], "");
+    assert_eq!(tasks[1], o.rows[1].task);
+    assert!(!tasks[1].is_empty());
 }
 
 #[test]

@@ -250,6 +250,17 @@ impl TaskOutcome {
         matches!(self, TaskOutcome::ContactHeld | TaskOutcome::NoSurface)
     }
 
+    /// Its `summary.json` spelling (`contact_held`, …).
+    pub fn as_str(self) -> &'static str {
+        match self {
+            TaskOutcome::NoSurface => "no_surface",
+            TaskOutcome::NeverTouched => "never_touched",
+            TaskOutcome::ContactHeld => "contact_held",
+            TaskOutcome::ContactLost => "contact_lost",
+            TaskOutcome::ContactUnsteady => "contact_unsteady",
+        }
+    }
+
     /// A short phrase for the printed summary.
     pub fn describe(self) -> &'static str {
         match self {

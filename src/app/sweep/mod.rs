@@ -242,6 +242,10 @@ pub struct RunRow {
     pub status: RunStatus,
     /// Stop reason or error message (empty when ok).
     pub message: String,
+    /// What happened to the contact task (`summary.json`'s `task`), empty
+    /// when the run produced no summary.
+    #[serde(default)]
+    pub task: String,
     /// The numbers (NaN when the run did not produce them; `null` in JSON).
     #[serde(serialize_with = "nan_as_null", deserialize_with = "null_as_nan")]
     pub numbers: Vec<f64>,
@@ -284,6 +288,11 @@ pub const NUMBER_COLUMNS: &[&str] = &[
     "weights_norm_final",
     "weights_rate_final",
     "workspace_clamped_steps",
+    "tracking_rms_z_m",
+    "tracking_rms_normal_m",
+    "tracking_rms_tangential_m",
+    "orientation_error_max_rad",
+    "contact_onset_predicted_s",
 ];
 
 fn numbers(s: &Summary) -> Vec<f64> {
@@ -306,6 +315,11 @@ fn numbers(s: &Summary) -> Vec<f64> {
         s.weights_norm_final,
         s.weights_rate_final,
         s.workspace_clamped_steps as f64,
+        s.tracking_rms_m.map_or(f64::NAN, |v| v[2]),
+        s.tracking_rms_normal_m.unwrap_or(f64::NAN),
+        s.tracking_rms_tangential_m.unwrap_or(f64::NAN),
+        s.orientation_error_max_rad.unwrap_or(f64::NAN),
+        s.contact_onset_predicted_s.unwrap_or(f64::NAN),
     ]
 }
 
@@ -346,11 +360,12 @@ fn run_one(
     let sets = run_sets(sweep, run);
     let resolved = Scenario::from_toml_str(base, &sets);
     let scenario = identity(&resolved, base, &sets);
-    let row = |status: RunStatus, message: String, numbers: Vec<f64>| RunRow {
+    let row = |status: RunStatus, message: String, task: &str, numbers: Vec<f64>| RunRow {
         index: run.index,
         values: values.clone(),
         status,
         message,
+        task: task.to_string(),
         numbers,
         scenario: scenario.clone(),
     };
@@ -398,6 +413,7 @@ fn run_one(
             let out = row(
                 status,
                 r.summary.stop_reason.clone().unwrap_or_default(),
+                r.summary.task.as_str(),
                 numbers(&r.summary),
             );
             // The run's own files, as `adpsim run` writes them; `row.json`
@@ -413,6 +429,7 @@ fn run_one(
             let out = row(
                 RunStatus::Error,
                 e.to_string(),
+                "",
                 vec![f64::NAN; NUMBER_COLUMNS.len()],
             );
             let _ =
@@ -595,12 +612,13 @@ fn csv_field(s: &str) -> String {
     }
 }
 
-/// Write `sweep.csv`: `run`, the swept keys, `status`, `message`, the numbers.
+/// Write `sweep.csv`: `run`, the swept keys, `status`, `message`, `task`,
+/// the numbers.
 pub fn write_csv(path: &Path, keys: &[String], rows: &[RunRow]) -> std::io::Result<()> {
     crate::sim::write_atomic(path, |w| {
         let mut header = vec!["run".to_string()];
         header.extend(keys.iter().cloned());
-        header.extend(["status".to_string(), "message".to_string()]);
+        header.extend(["status", "message", "task"].map(String::from));
         header.extend(NUMBER_COLUMNS.iter().map(|s| s.to_string()));
         writeln!(
             w,
@@ -616,6 +634,7 @@ pub fn write_csv(path: &Path, keys: &[String], rows: &[RunRow]) -> std::io::Resu
             f.extend(r.values.iter().map(|v| csv_field(v)));
             f.push(r.status.as_str().to_string());
             f.push(csv_field(&r.message));
+            f.push(r.task.clone());
             f.extend(r.numbers.iter().map(|v| v.to_string()));
             writeln!(w, "{}", f.join(","))?;
         }
