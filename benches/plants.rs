@@ -152,7 +152,7 @@ fn shipped(name: &str) -> Scenario {
 /// null space → critic with gravity fed forward) on a fixed observation in
 /// contact: the arm at its start pose, moving a little.
 fn controller_arm7(c: &mut Criterion) {
-    let s = shipped("arm7_wall");
+    let s = shipped("arm7_table");
     let model = adpsim::setup::load_model(&s).unwrap();
     let k = adpsim::setup::optimal_gain(&s).unwrap();
     let mut built =
@@ -203,9 +203,9 @@ fn run_20s(c: &mut Criterion, group: &str, s: &Scenario) {
     g.finish();
 }
 
-/// The 20 s run of the 7-joint arm against the tilted wall.
+/// The 20 s run of the 7-joint arm pressing the table and wiping.
 fn arm7_scenario(c: &mut Criterion) {
-    run_20s(c, "scenario_20s_arm7_wall", &shipped("arm7_wall"));
+    run_20s(c, "scenario_20s_arm7_table", &shipped("arm7_table"));
 }
 
 fn paper_scenario(c: &mut Criterion) {
