@@ -244,16 +244,17 @@ impl InnerLoop for AdpCritic {
         for i in 0..n {
             self.f[i] -= self.col[i];
         }
-        for k in 0..n {
-            self.col.fill(0.0);
-            self.col[k] = 1.0;
-            linalg::cholesky_solve(&self.data.mass_matrix, &mut self.col);
-            for i in 0..n {
-                self.g[i * n + k] = self.col[i];
-            }
-        }
         match self.coordinates {
             CriticCoordinates::Joint => {
+                // g = M⁻¹, column by column (decoupled coordinates need none).
+                for k in 0..n {
+                    self.col.fill(0.0);
+                    self.col[k] = 1.0;
+                    linalg::cholesky_solve(&self.data.mass_matrix, &mut self.col);
+                    for i in 0..n {
+                        self.g[i * n + k] = self.col[i];
+                    }
+                }
                 self.last = self.critic.step(&self.s, &self.f, &self.g, self.dt, tau);
             }
             CriticCoordinates::Decoupled => self.decoupled_step(tau),
