@@ -926,3 +926,64 @@ fn clik_refuses_out_of_range_settings_by_name() {
     }
     assert!(ClikConfig::default().validate().is_ok());
 }
+
+/// The stack on a turned face, with fixed inputs: arm7 at its start pose,
+/// a constant force along the tilted wall's normal with contact from step
+/// 100. Its world `x_r` is the optimal modifier alone, fed `F·n` and the
+/// reference in task coordinates, mapped back through the task frame; the
+/// tangential coordinates stay where the reference holds them.
+#[test]
+fn the_stack_on_a_turned_face_is_the_modifier_in_the_task_frame() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/arm7_wall.toml");
+    let s = Scenario::load(Some(std::path::Path::new(path)), &[]).unwrap();
+    let m = adpsim::setup::load_model(&s).unwrap();
+    let k = adpsim::setup::optimal_gain(&s).unwrap();
+    let mut ctrl = build_controller(&s, &m, Purpose::Task { k }).unwrap();
+    let frame = adpsim::setup::task_frame(&s);
+    let n = frame.normal;
+    let mut outer = OptimalModifier::new(
+        k,
+        ModifierSettings::from_config(&s.admittance, s.timing.control_period),
+    )
+    .unwrap();
+    let mut o = obs_at(&s.robot.q0, &[0.0; 7]);
+    let mut tau = [0.0; 7];
+    for step in 0..300 {
+        o.t = step as f64 * s.timing.control_period;
+        o.contact = step >= 100;
+        // 0.02 N pushing out along n, plus a sideways part the law ignores.
+        o.force = if o.contact {
+            n * 0.02 + frame.t1 * 0.005
+        } else {
+            nalgebra::Vector3::zeros()
+        };
+        let c = ctrl.as_controller();
+        c.compute(&o, &mut tau);
+        let sig = signals(c);
+        let (c_d, cd_dot) = s.reference.at(o.t);
+        let mo = outer.step(&OuterInput {
+            t: o.t,
+            x_d: c_d,
+            xd_dot: cd_dot,
+            force: frame.components(&o.force),
+            contact: o.contact,
+        });
+        let want = frame.point(mo.x_r);
+        let got = nalgebra::Vector3::new(sig("x_r"), sig("y_r"), sig("z_r"));
+        assert!((got - want).norm() < 1e-15, "step {step}: {got} vs {want}");
+        // Along the face x_r stays at the held (y, z) = (0, 0).
+        let c = frame.coords(&got);
+        assert!(
+            c[1].abs() < 1e-15 && c[2].abs() < 1e-15,
+            "step {step}: {c:?}"
+        );
+        assert_eq!(sig("modified"), if o.contact { 1.0 } else { 0.0 });
+        assert!(sig("orientation_error").is_finite());
+        assert!(tau.iter().zip(m.effort_limits()).all(|(t, a)| t.abs() <= a));
+    }
+    // The force along n moved x_r out of the wall: c_n above x_d's.
+    let sig = signals(ctrl.as_controller());
+    let c = frame.coords(&nalgebra::Vector3::new(sig("x_r"), sig("y_r"), sig("z_r")));
+    let (c_d, _) = s.reference.at(299.0 * s.timing.control_period);
+    assert!(c[0] > c_d[0], "{} vs {}", c[0], c_d[0]);
+}
