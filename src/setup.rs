@@ -189,12 +189,7 @@ pub fn load_model(s: &Scenario) -> Result<Arc<Model>, SetupError> {
         ("reference.x_start", s.reference.x_start),
     ] {
         let p = frame.point([x, s.reference.y, s.reference.z]);
-        let d = p - space.centre;
-        let r = if space.planar {
-            d.x.hypot(d.y)
-        } else {
-            d.x.hypot(d.y).hypot(d.z)
-        };
+        let r = space.distance(&p);
         let (inner, reach) = space.radii;
         if s.controller.kind != ControllerKind::OpenLoop && !(inner..=reach).contains(&r) {
             return bad(

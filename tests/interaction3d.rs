@@ -8,7 +8,6 @@
 //! (the reference's contact time, the law's penetration), not from a run.
 
 use adpsim::analysis::{Summary, TaskOutcome};
-use adpsim::control::TaskFrame;
 use adpsim::experiment;
 use adpsim::plant::PlantKind;
 use adpsim::scenario::Scenario;
@@ -34,13 +33,7 @@ fn run(s: &Scenario, kind: PlantKind) -> experiment::TaskRun {
 /// reference `c_n = x_start e^(U_d t)` reaches it.
 fn face_and_contact_time(s: &Scenario) -> (f64, f64) {
     let f = s.surface.surface().unwrap();
-    let frame = TaskFrame::new(
-        Vector3::from(s.reference.origin),
-        Vector3::from(f.normal),
-        s.reference.tangent.map(Vector3::from),
-    )
-    .unwrap();
-    let x0 = frame.coords(&Vector3::from(f.point))[0];
+    let x0 = adpsim::setup::task_frame(s).coords(&Vector3::from(f.point))[0];
     (x0, (x0 / s.reference.x_start).ln() / s.reference.u_d)
 }
 

@@ -4,6 +4,7 @@
 
 use super::AppError;
 use crate::model::Model;
+use crate::plant::Surface;
 use crate::render::{FrameSink, FrameState, Renderer, Timeline};
 use crate::scenario::Scenario;
 use crate::sim::Record;
@@ -48,67 +49,46 @@ pub fn timeline(
     let col = |n: &str| record.column(n);
     let t = col("t")?;
     let zeros = || vec![0.0; t.len()];
-    let turned = normal.filter(|n| !(n[1] == 0.0 && n[2] == 0.0 && n[0] > 0.0));
-    if let Some(n) = turned {
-        let along = |names: [&str; 3]| -> Option<Vec<f64>> {
-            let c: Vec<Vec<f64>> = names.iter().map(|k| col(k).ok()).collect::<Option<_>>()?;
-            Some(
-                (0..t.len())
-                    .map(|i| c[0][i] * n[0] + c[1][i] * n[1] + c[2][i] * n[2])
-                    .collect(),
-            )
-        };
-        let force_x = along(["fx", "fy", "fz"]).unwrap_or_else(zeros);
-        let force_norm = {
-            let f: Vec<Vec<f64>> = ["fx", "fy", "fz"]
-                .iter()
-                .map(|k| col(k).unwrap_or_else(|_| zeros()))
-                .collect();
-            (0..t.len())
-                .map(|i| (f[0][i].powi(2) + f[1][i].powi(2) + f[2][i].powi(2)).sqrt())
-                .collect()
-        };
-        // A planar task has no z_r: its tip's own height.
-        let zr = if record.column("z_r").is_ok() {
-            "z_r"
-        } else {
-            "z"
-        };
-        let error_x = along(["x", "y", "z"])
-            .zip(along(["x_r", "y_r", zr]))
-            .map(|(p, r)| p.iter().zip(&r).map(|(a, b)| a - b).collect());
-        let end = t.last().copied().unwrap_or(0.0);
-        return Ok(Timeline {
-            surface_rest_x: col("surface_x")
-                .ok()
-                .and_then(|s| s.into_iter().find(|v| v.is_finite())),
-            span: [from.min(end), end],
-            t,
-            force_x,
-            force_norm,
-            error_x,
-            contact: col("contact")
-                .ok()
-                .map(|c| c.iter().map(|v| *v > 0.5).collect()),
-            turned: true,
-        });
-    }
-    let fx = col("fx").unwrap_or_else(|_| zeros());
+    let turned = normal.filter(|n| !Surface::is_x_normal(n));
     let force_norm = col(crate::analysis::FORCE_NORM).unwrap_or_else(|_| {
-        let (fy, fz) = (
-            col("fy").unwrap_or_else(|_| zeros()),
-            col("fz").unwrap_or_else(|_| zeros()),
-        );
+        let f: Vec<Vec<f64>> = ["fx", "fy", "fz"]
+            .iter()
+            .map(|k| col(k).unwrap_or_else(|_| zeros()))
+            .collect();
         (0..t.len())
-            .map(|i| (fx[i] * fx[i] + fy[i] * fy[i] + fz[i] * fz[i]).sqrt())
+            .map(|i| (f[0][i] * f[0][i] + f[1][i] * f[1][i] + f[2][i] * f[2][i]).sqrt())
             .collect()
     });
-    let error_x = col("x-x_r").ok().or_else(|| {
-        col("x")
-            .ok()
-            .zip(col("x_r").ok())
-            .map(|(x, xr)| x.iter().zip(&xr).map(|(a, b)| a - b).collect())
-    });
+    let (fx, error_x) = match turned {
+        Some(n) => {
+            // Along the turned face's normal, from the components.
+            let along = |names: [&str; 3]| -> Option<Vec<f64>> {
+                let c: Vec<Vec<f64>> = names.iter().map(|k| col(k).ok()).collect::<Option<_>>()?;
+                Some(
+                    (0..t.len())
+                        .map(|i| c[0][i] * n[0] + c[1][i] * n[1] + c[2][i] * n[2])
+                        .collect(),
+                )
+            };
+            // A planar task has no z_r: its tip's own height.
+            let zr = if col("z_r").is_ok() { "z_r" } else { "z" };
+            (
+                along(["fx", "fy", "fz"]).unwrap_or_else(zeros),
+                along(["x", "y", "z"])
+                    .zip(along(["x_r", "y_r", zr]))
+                    .map(|(p, r)| p.iter().zip(&r).map(|(a, b)| a - b).collect()),
+            )
+        }
+        None => (
+            col("fx").unwrap_or_else(|_| zeros()),
+            col("x-x_r").ok().or_else(|| {
+                col("x")
+                    .ok()
+                    .zip(col("x_r").ok())
+                    .map(|(x, xr)| x.iter().zip(&xr).map(|(a, b)| a - b).collect())
+            }),
+        ),
+    };
     let contact = col("contact")
         .ok()
         .map(|c| c.iter().map(|v| *v > 0.5).collect());
@@ -125,7 +105,7 @@ pub fn timeline(
         force_norm,
         error_x,
         contact,
-        turned: false,
+        turned: turned.is_some(),
     })
 }
 

@@ -97,6 +97,12 @@ impl Surface {
         vt * (-self.friction * normal_force / speed)
     }
 
+    /// Whether `normal` is the paper's wall's, along `+x` (drawn and
+    /// plotted as the paper's wall; any other is a turned face).
+    pub fn is_x_normal(normal: &[f64; 3]) -> bool {
+        normal[1] == 0.0 && normal[2] == 0.0 && normal[0] > 0.0
+    }
+
     /// The unit normal `n`.
     pub fn n(&self) -> Vector3<f64> {
         Vector3::from(self.normal)

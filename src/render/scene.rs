@@ -360,10 +360,10 @@ impl Scene {
     /// the face's rest offset along the normal.
     fn turned_face(&self) -> Option<(nalgebra::Rotation3<f64>, Vector3<f64>, f64)> {
         let (point, normal) = self.cfg.face?;
-        let n = Vector3::from(normal);
-        if n.y == 0.0 && n.z == 0.0 && n.x > 0.0 {
+        if crate::plant::Surface::is_x_normal(&normal) {
             return None;
         }
+        let n = Vector3::from(normal);
         let r = nalgebra::Rotation3::rotation_between(&Vector3::x(), &n).unwrap_or_else(|| {
             nalgebra::Rotation3::from_axis_angle(&Vector3::z_axis(), std::f64::consts::PI)
         });

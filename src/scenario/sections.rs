@@ -210,12 +210,6 @@ impl SurfaceSection {
         self.law().offset()
     }
 
-    /// Whether the face is the paper's wall orientation, normal +x.
-    pub fn is_x_wall(&self) -> bool {
-        let n = Vector3::from(self.normal);
-        n.y == 0.0 && n.z == 0.0 && n.x > 0.0
-    }
-
     fn law(&self) -> Surface {
         let n = Vector3::from(self.normal);
         let len = n.norm();

@@ -94,6 +94,19 @@ pub struct Workspace {
     pub planar: bool,
 }
 
+impl Workspace {
+    /// How far `p` (world, m) is from the centre: in the `x–y` plane for a
+    /// planar arm.
+    pub fn distance(&self, p: &Vector3<f64>) -> f64 {
+        let d = p - self.centre;
+        if self.planar {
+            d.x.hypot(d.y)
+        } else {
+            d.x.hypot(d.y).hypot(d.z)
+        }
+    }
+}
+
 /// Pull a reference point `p` (world, m) that lies outside the workspace
 /// back onto it, radially about its centre; a clamped reference gets zero
 /// rate. Returns `(p, ṗ, clamped)`. A non-finite `p` is clamped to `c +
@@ -104,11 +117,7 @@ pub fn clamp_to_workspace(
     w: &Workspace,
 ) -> (Vector3<f64>, Vector3<f64>, bool) {
     let d = p - w.centre;
-    let radius = if w.planar {
-        d.x.hypot(d.y)
-    } else {
-        d.x.hypot(d.y).hypot(d.z)
-    };
+    let radius = w.distance(&p);
     let (lo, hi) = w.radii;
     if (lo..=hi).contains(&radius) {
         return (p, v, false);

@@ -98,7 +98,7 @@ impl Renderer {
         self.cfg
             .face
             .map(|f| f.1)
-            .filter(|n| !(n[1] == 0.0 && n[2] == 0.0 && n[0] > 0.0))
+            .filter(|n| !crate::plant::Surface::is_x_normal(n))
     }
 
     fn draw_overlays(&self, img: &mut RgbaImage, frame: &FrameState) {
