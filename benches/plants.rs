@@ -159,7 +159,7 @@ fn controller_arm7(c: &mut Criterion) {
         adpsim::setup::build_controller(&s, &model, adpsim::setup::Purpose::Task { k }).unwrap();
     let ctrl = built.as_controller();
     let mut obs = adpsim::plant::Observation::zeros(7);
-    obs.q = s.robot.q0.clone();
+    obs.q = s.robot.q0.clone().unwrap();
     obs.qd = vec![0.01, -0.02, 0.01, 0.02, -0.01, 0.01, 0.0];
     obs.force = nalgebra::Vector3::from(s.surface.normal) * 0.01;
     obs.contact = true;

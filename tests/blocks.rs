@@ -784,9 +784,9 @@ fn stack_matches_its_blocks(purpose: Purpose) {
         Purpose::Probing => s.learning.probe.clone(),
     };
     let (xd0, _) = s.reference.at(0.0);
-    let q_r0 = inverse_kinematics(&m, [xd0[0], xd0[1]], &s.robot.q0).unwrap();
+    let q_r0 = inverse_kinematics(&m, [xd0[0], xd0[1]], s.robot.q0.as_deref().unwrap()).unwrap();
     let mut clik = Clik::new(m.clone(), s.clik, dt, q_r0).unwrap();
-    let mut o = obs_at(&s.robot.q0, &[0.0, 0.0]);
+    let mut o = obs_at(s.robot.q0.as_deref().unwrap(), &[0.0, 0.0]);
     let mut tau = [0.0; 2];
     for k in 0..300 {
         o.t = k as f64 * dt;
@@ -946,7 +946,7 @@ fn the_stack_on_a_turned_face_is_the_modifier_in_the_task_frame() {
         ModifierSettings::from_config(&s.admittance, s.timing.control_period),
     )
     .unwrap();
-    let mut o = obs_at(&s.robot.q0, &[0.0; 7]);
+    let mut o = obs_at(s.robot.q0.as_deref().unwrap(), &[0.0; 7]);
     let mut tau = [0.0; 7];
     for step in 0..300 {
         o.t = step as f64 * s.timing.control_period;

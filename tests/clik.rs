@@ -672,7 +672,7 @@ fn the_papers_two_rows_are_solved_in_closed_form_bit_for_bit() {
     let s = adpsim::scenario::Scenario::default();
     let m = adpsim::setup::load_model(&s).unwrap();
     let cfg = ClikConfig::default();
-    let mut q = s.robot.q0.clone();
+    let mut q = s.robot.q0.clone().unwrap();
     let mut c = Clik::new(m.clone(), cfg, DT, q.clone()).unwrap();
     assert!(!c.has_null_space_term());
     let mut d = Data::new(&m);

@@ -32,7 +32,12 @@ fn scene() -> (Scenario, Arc<Model>) {
 
 /// The joint angles that put the end effector at `(x0 − DEPTH, 0.5)`.
 fn pose_inside(s: &Scenario, model: &Model, depth: f64) -> Vec<f64> {
-    inverse_kinematics(model, [s.surface.x0 - depth, 0.5], &s.robot.q0).unwrap()
+    inverse_kinematics(
+        model,
+        [s.surface.x0 - depth, 0.5],
+        s.robot.q0.as_deref().unwrap(),
+    )
+    .unwrap()
 }
 
 /// What the model says at `q`: `G(q)`, the x row of the point Jacobian,
@@ -72,8 +77,8 @@ fn qd(o: &Observation) -> DVector<f64> {
 /// The analytic plant at rest at `q0`, surface on.
 fn analytic_at(s: &Scenario, model: &Arc<Model>, q0: &[f64]) -> Box<dyn Plant + Send> {
     let mut s = s.clone();
-    s.robot.q0 = q0.to_vec();
-    s.robot.qd0 = vec![0.0; q0.len()];
+    s.robot.q0 = Some(q0.to_vec());
+    s.robot.qd0 = Some(vec![0.0; q0.len()]);
     adpsim::setup::build_plant(&s, PlantKind::Analytic, model).unwrap()
 }
 
@@ -175,8 +180,8 @@ fn rapier_push(
 ) -> (DVector<f64>, DVector<f64>) {
     let (mut s, model) = scene();
     // Start 10 mm outside, at rest, and press in (as tests/rapier_plant.rs).
-    s.robot.q0 = pose_inside(&s, &model, -0.01);
-    s.robot.qd0 = vec![0.0; 2];
+    s.robot.q0 = Some(pose_inside(&s, &model, -0.01));
+    s.robot.qd0 = Some(vec![0.0; 2]);
     let q_ref = pose_inside(&s, &model, DEPTH);
     let mut plant = adpsim::setup::build_plant(&s, PlantKind::Rapier, &model).unwrap();
     let dt = s.timing.control_period;

@@ -49,7 +49,7 @@ fn integrate(
         // The demo profile peaks at 4 N·m on joint 0: far below any clamp.
         torque_limit: vec![1e3; 2],
         surface: None,
-        q0: s.robot.q0.clone(),
+        q0: s.robot.q0.clone().unwrap(),
         qd0: qd0.to_vec(),
         joint_friction: Vec::new(),
         link_collisions: false,

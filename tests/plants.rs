@@ -114,7 +114,7 @@ fn hold_at(
     all.extend_from_slice(sets);
     let s = scenario(&all);
     let model = adpsim::setup::load_model(&s).unwrap();
-    let q_ref = inverse_kinematics(&model, p, &s.robot.q0).unwrap();
+    let q_ref = inverse_kinematics(&model, p, s.robot.q0.as_deref().unwrap()).unwrap();
     let mut sets_q0: Vec<String> = all.iter().map(|v| v.to_string()).collect();
     sets_q0.push(format!("robot.q0=[{}, {}]", q_ref[0], q_ref[1]));
     let s = Scenario::from_toml_str("", &sets_q0).unwrap();
@@ -234,7 +234,8 @@ fn pushing_in_at_constant_speed_shows_the_damping_term() {
         ]);
         let model = adpsim::setup::load_model(&s).unwrap();
         let start = x0 - 0.002;
-        let q_start = inverse_kinematics(&model, [start, 0.5], &s.robot.q0).unwrap();
+        let q_start =
+            inverse_kinematics(&model, [start, 0.5], s.robot.q0.as_deref().unwrap()).unwrap();
         let s = Scenario::from_toml_str(
             &s.to_toml(),
             &[format!("robot.q0=[{}, {}]", q_start[0], q_start[1])],
@@ -385,7 +386,7 @@ fn out_of_range_plant_settings_are_refused_with_their_key() {
         control_period: 1e-3,
         torque_limit: model.effort_limits(),
         surface: None,
-        q0: s.robot.q0.clone(),
+        q0: s.robot.q0.clone().unwrap(),
         qd0: vec![0.0; 2],
         joint_friction: Vec::new(),
         link_collisions: false,
@@ -788,7 +789,7 @@ fn the_summary_takes_the_force_along_the_normal() {
     let s = scenario(&[]);
     let model = adpsim::setup::load_model(&s).unwrap();
     let mut d = Data::new(&model);
-    model::forward_kinematics(&model, &mut d, &s.robot.q0);
+    model::forward_kinematics(&model, &mut d, s.robot.q0.as_deref().unwrap());
     let tip = d.ee_position;
     let sets = [
         "controller.kind=\"computed_torque\"".to_string(),

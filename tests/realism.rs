@@ -407,8 +407,12 @@ fn computed_torque_alone_cancels_the_dynamics_on_the_reference() {
     let m = model();
     let k = adpsim::setup::optimal_gain(&s).unwrap();
     let xd0 = s.reference.at(0.0).0;
-    let q_r0 =
-        adpsim::control::clik::inverse_kinematics(&m, [xd0[0], xd0[1]], &s.robot.q0).unwrap();
+    let q_r0 = adpsim::control::clik::inverse_kinematics(
+        &m,
+        [xd0[0], xd0[1]],
+        s.robot.q0.as_deref().unwrap(),
+    )
+    .unwrap();
     let first = |obs: &Observation| {
         let mut built =
             adpsim::setup::build_controller(&s, &m, adpsim::setup::Purpose::Task { k }).unwrap();

@@ -21,7 +21,7 @@ fn shipped_paper_toml_equals_the_builtin_default() {
 #[test]
 fn defaults_are_the_papers_values() {
     let s = Scenario::default();
-    assert_eq!(s.robot.q0, [0.08211, 1.897]);
+    assert_eq!(s.robot.q0, Some(vec![0.08211, 1.897]));
     // The bound comes from the URDF's effort limits: 6 N·m (Table 1).
     assert_eq!(s.robot.torque_limit, None);
     let m = adpsim::setup::load_model(&s).unwrap();

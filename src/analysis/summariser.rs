@@ -385,6 +385,7 @@ impl Summariser {
             duration_s: p.duration_s,
             control_period_s: dt,
             steps: r.steps,
+            q0_solved_rad: p.q0_solved.clone(),
             completed: r.completed,
             stop_reason: r.stop_reason.clone(),
             max_abs_torque: self.max_abs_torque,

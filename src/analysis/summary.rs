@@ -24,6 +24,9 @@ pub struct SummaryParams {
     pub joints: usize,
     /// Actuator bound `A` per joint, N·m, n.
     pub torque_limit: Vec<f64>,
+    /// The start pose, rad, n, when inverse kinematics solved it
+    /// (`robot.q0` omitted); `None` when the scenario gave it.
+    pub q0_solved: Option<Vec<f64>>,
     /// Surface face `x0`, m: its normal coordinate `(point − o)·n` in the task frame.
     pub surface_x0: f64,
     /// The surface's unit normal (`[1, 0, 0]` for the paper's wall): the
@@ -118,6 +121,11 @@ pub struct Summary {
     pub control_period_s: f64,
     /// Control steps taken.
     pub steps: u64,
+    /// The start pose `q(0)`, rad (m for a slide), per joint, solved by
+    /// inverse kinematics because the scenario omitted `robot.q0`; absent
+    /// when the scenario gave it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub q0_solved_rad: Option<Vec<f64>>,
     /// Reached the end.
     pub completed: bool,
     /// Why not.

@@ -156,6 +156,15 @@ pub fn describe(s: &Summary) -> String {
             format!(", STOPPED: {}", s.stop_reason.clone().unwrap_or_default())
         }
     );
+    if let Some(q0) = &s.q0_solved_rad {
+        o += &format!(
+            "  start pose q(0) = [{}] (robot.q0 omitted: solved by inverse kinematics of x_d(0))\n",
+            q0.iter()
+                .map(|v| format!("{v:.5}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
     o += &format!(
         "  K_e = [{:.5}, {:.5}] (K_e^opt = [{:.5}, {:.5}])\n",
         s.ke[0], s.ke[1], s.ke_opt[0], s.ke_opt[1]

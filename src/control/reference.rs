@@ -53,14 +53,16 @@ pub struct ReferenceConfig {
 )]
 #[serde(rename_all = "snake_case")]
 pub enum OrientationChoice {
-    /// `none` for a planar arm (the paper's: CLIK tracks the point alone),
-    /// `start` for a spatial one.
+    /// `none` for a planar arm (the paper's: CLIK tracks the point alone);
+    /// for a spatial one `start`, or `normal` when `robot.q0` is omitted
+    /// (solved by inverse kinematics).
     #[default]
     Auto,
     /// Track the point alone; the orientation is free (a redundant arm's
     /// null space keeps its posture).
     None,
-    /// Hold the tool's orientation at the start pose `robot.q0`.
+    /// Hold the tool's orientation at the start pose `robot.q0` (which must
+    /// then be given).
     Start,
     /// Point the tool's z axis into the surface (along `−n`), turned from
     /// the start orientation by the smallest rotation.

@@ -234,6 +234,11 @@ pub struct Model {
     pub ee: EndEffector,
     /// Gravity, world frame, m/s². Default `(0, 0, −9.81)`.
     pub gravity: Vector3<f64>,
+    /// The start pose `q(0)`, rad (m for a slide), `n`. From the URDF: the
+    /// middle of each joint's range (0 for a joint without limits);
+    /// `setup::load_model` sets `robot.q0`, or solves it by inverse
+    /// kinematics from there.
+    pub q0: Vec<f64>,
 }
 
 impl Model {

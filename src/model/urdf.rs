@@ -561,7 +561,12 @@ pub(super) fn build(
             .expect("the tip's collision elements were gathered");
         shapes.collisions.remove(k);
     }
+    let q0 = joints
+        .iter()
+        .map(|j| j.limits.map_or(0.0, |(lo, hi)| 0.5 * (lo + hi)))
+        .collect();
     Ok(Model {
+        q0,
         name: robot.name.clone(),
         root_link: root.to_string(),
         locked,

@@ -15,11 +15,20 @@ pub struct RobotSection {
     /// Franka Panda with a gripper, used with `tip = "tool"`).
     /// Default `two_link_planar` (the paper's arm, Table 1).
     pub urdf: String,
-    /// Initial joint angles, rad, one per moving joint, finite and inside the
-    /// URDF limits. Default `[0.08211, 1.897]` (paper).
-    pub q0: Vec<f64>,
-    /// Initial joint rates, rad/s, one per moving joint, finite. Default zeros.
-    pub qd0: Vec<f64>,
+    /// Initial joint angles, rad (m for a slide), one per moving joint,
+    /// finite and inside the URDF limits. Omitted from a `[robot]` table:
+    /// solved by inverse kinematics of the start pose (the tool at the
+    /// desired trajectory's start `x_d(0)`, with the orientation the task
+    /// holds), from the middle of each joint's range, inside the limits; the
+    /// run says so (`summary.json`'s `q0_solved_rad`). The built-in default
+    /// (no `[robot]` table) is the paper's `[0.08211, 1.897]`, that solution
+    /// for its arm rounded to 4 digits.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub q0: Option<Vec<f64>>,
+    /// Initial joint rates, rad/s (m/s for a slide), one per moving joint,
+    /// finite. Omitted from a `[robot]` table: zeros. Default `[0, 0]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub qd0: Option<Vec<f64>>,
     /// Actuator bound `A`, N·m (N for a slide), > 0: one number for every
     /// joint, or a list with one per joint. Default unset: each joint's URDF
     /// `<limit effort>` (6 N·m on the paper's arm); a joint with none is an
@@ -52,8 +61,8 @@ impl Default for RobotSection {
     fn default() -> Self {
         Self {
             urdf: "two_link_planar".into(),
-            q0: vec![0.08211, 1.897],
-            qd0: vec![0.0, 0.0],
+            q0: Some(vec![0.08211, 1.897]),
+            qd0: Some(vec![0.0, 0.0]),
             torque_limit: None,
             tip: None,
             gravity: [0.0, 0.0, -9.81],
@@ -74,8 +83,12 @@ impl RobotSection {
             }
             None => {}
         }
-        check_each("q0", &self.q0, |_| true, "a finite angle, rad")?;
-        check_each("qd0", &self.qd0, |_| true, "a finite rate, rad/s")?;
+        if let Some(q0) = &self.q0 {
+            check_each("q0", q0, |_| true, "a finite angle, rad")?;
+        }
+        if let Some(qd0) = &self.qd0 {
+            check_each("qd0", qd0, |_| true, "a finite rate, rad/s")?;
+        }
         check_each("gravity", &self.gravity, |_| true, "finite, m/s²")?;
         match self.package_paths.iter().position(|p| p.trim().is_empty()) {
             Some(i) => Err(InvalidSetting::new(

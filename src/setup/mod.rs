@@ -8,33 +8,25 @@ use crate::control::clik::{inverse_kinematics, inverse_kinematics_pose, Clik, Ta
 use crate::control::inner::CriticConfig;
 use crate::control::inner::{AdpCritic, ComputedTorque, InnerLoop};
 use crate::control::outer::{
-    FixedAdmittance, ModifierSettings, OptimalModifier, OuterLoop, Passthrough, Workspace,
+    FixedAdmittance, ModifierSettings, OptimalModifier, OuterLoop, Passthrough,
 };
 use crate::control::stack::TaskSetup;
 use crate::control::OrientationChoice;
 use crate::control::{ControlError, Controller, HoldPose, SinusoidTorque, Stack, TaskFrame};
-use crate::model::{Model, ModelError, PackagePaths};
+use crate::model::{Model, ModelError};
 use crate::plant::{
     AnalyticPlant, Imperfect, Plant, PlantConfig, PlantError, PlantKind, RapierPlant,
 };
-use crate::scenario::{ControllerKind, Scenario, TargetKind, TorqueLimit};
+use crate::scenario::{ControllerKind, Scenario, TargetKind};
 use crate::sim::{CancelToken, RunOptions};
 use nalgebra::Vector3;
-use std::path::PathBuf;
 use std::sync::Arc;
 
-/// The URDFs shipped inside the library, by name.
-pub const BUILTIN_URDFS: &[(&str, &str)] = &[
-    (
-        "two_link_planar",
-        include_str!("../urdf/two_link_planar.urdf"),
-    ),
-    (
-        "three_link_planar",
-        include_str!("../urdf/three_link_planar.urdf"),
-    ),
-    ("arm7", include_str!("../urdf/arm7.urdf")),
-];
+mod robot;
+pub use robot::{
+    body_names, load_model, package_paths, resolve_urdf, resolve_urdf_with_packages, start_pose,
+    workspace, BUILTIN_URDFS,
+};
 
 /// Why a scenario could not be built into a run.
 #[derive(Debug, thiserror::Error)]
@@ -53,164 +45,24 @@ pub enum SetupError {
         /// What would be accepted.
         expected: String,
     },
+    /// `robot.q0` is omitted and inverse kinematics found no start pose.
+    #[error(
+        "`robot.q0` is omitted and no start pose within the joint limits puts the tool at \
+         x_d(0) = ({:.4}, {:.4}, {:.4}) m: {why}; give `robot.q0`, or move the reference",
+        target[0], target[1], target[2]
+    )]
+    StartPose {
+        /// The desired trajectory's start, world, m.
+        target: [f64; 3],
+        /// How inverse kinematics missed.
+        why: ControlError,
+    },
     /// The plant rejected its configuration.
     #[error(transparent)]
     Plant(#[from] PlantError),
     /// A controller block could not be built.
     #[error("controller: {0}")]
     Control(#[from] ControlError),
-}
-
-/// A URDF path, or a built-in arm's name; `tip` ends the chain at that
-/// link (`None`: the description's one obvious end). `package://` meshes
-/// are looked for in `ROS_PACKAGE_PATH`, then above the file.
-pub fn resolve_urdf(name: &str, tip: Option<&str>) -> Result<Model, SetupError> {
-    resolve_urdf_with_packages(name, tip, &PackagePaths::from_env(Vec::new()))
-}
-
-/// [`resolve_urdf`] looking for `package://` meshes in `packages`, then
-/// above the file.
-pub fn resolve_urdf_with_packages(
-    name: &str,
-    tip: Option<&str>,
-    packages: &PackagePaths,
-) -> Result<Model, SetupError> {
-    let path = PathBuf::from(name);
-    if path.exists() || name.ends_with(".urdf") || name.contains(std::path::MAIN_SEPARATOR) {
-        return Ok(Model::from_urdf_file_with_packages(&path, tip, packages)?);
-    }
-    match BUILTIN_URDFS.iter().find(|(n, _)| *n == name) {
-        Some((_, text)) => Ok(Model::from_urdf_str_with_packages(
-            text, None, tip, packages,
-        )?),
-        None => Err(SetupError::OutOfRange {
-            key: "robot.urdf".into(),
-            value: name.into(),
-            expected: format!(
-                "an existing URDF file or a built-in arm ({})",
-                BUILTIN_URDFS
-                    .iter()
-                    .map(|(n, _)| *n)
-                    .collect::<Vec<_>>()
-                    .join(", ")
-            ),
-        }),
-    }
-}
-
-/// Read the URDF the scenario names and check the robot-dependent values
-/// against it (sizes of `q0`/`qd0`, joint limits, the reference in reach).
-/// Its `package://` meshes are looked for in `ROS_PACKAGE_PATH`, then in
-/// `robot.package_paths`, then above the file; one not found is no error
-/// here (only rendering needs it).
-pub fn load_model(s: &Scenario) -> Result<Arc<Model>, SetupError> {
-    let mut model =
-        resolve_urdf_with_packages(&s.robot.urdf, s.robot.tip.as_deref(), &package_paths(s))?;
-    model.gravity = nalgebra::Vector3::from(s.robot.gravity);
-    let n = model.dof();
-    let bad = |key: String, value: String, expected: String| {
-        Err(SetupError::OutOfRange {
-            key,
-            value,
-            expected,
-        })
-    };
-    if s.robot.q0.len() != n {
-        return bad(
-            "robot.q0".into(),
-            format!("{:?}", s.robot.q0),
-            format!("{n} angles (the URDF has {n} joints)"),
-        );
-    }
-    if s.robot.qd0.len() != n {
-        return bad(
-            "robot.qd0".into(),
-            format!("{:?}", s.robot.qd0),
-            format!("{n} rates (the URDF has {n} joints)"),
-        );
-    }
-    // The actuator bounds load straight into the model: `robot.torque_limit`
-    // overrides the URDF's effort limits.
-    let limits: Vec<Option<f64>> = match &s.robot.torque_limit {
-        None => model.joints.iter().map(|j| j.effort_limit).collect(),
-        Some(TorqueLimit::All(a)) => vec![Some(*a); n],
-        Some(TorqueLimit::PerJoint(a)) if a.len() == n => a.iter().map(|v| Some(*v)).collect(),
-        Some(TorqueLimit::PerJoint(a)) => {
-            return bad(
-                "robot.torque_limit".into(),
-                format!("{a:?}"),
-                format!("one number, or {n} (the URDF has {n} joints)"),
-            )
-        }
-    };
-    for (j, a) in model.joints.iter_mut().zip(limits) {
-        match a {
-            Some(a) => j.effort_limit = Some(a),
-            None => {
-                return bad(
-                    "robot.torque_limit".into(),
-                    "unset".into(),
-                    format!(
-                        "a bound for joint `{}`, which has no <limit effort> in the URDF \
-                         (a number for every joint, or one per joint)",
-                        j.name
-                    ),
-                )
-            }
-        }
-    }
-    for (i, (j, q)) in model.joints.iter().zip(&s.robot.q0).enumerate() {
-        if let Some((lo, hi)) = j.limits {
-            if *q < lo || *q > hi {
-                return bad(
-                    format!("robot.q0[{i}]"),
-                    q.to_string(),
-                    format!("within joint `{}` limits [{lo}, {hi}] rad", j.name),
-                );
-            }
-        }
-    }
-    // The desired trajectory runs along the normal from c_n = x_start to
-    // c_n = 0 at the held tangential point: both ends (and so the segment,
-    // the reachable shell being convex outward) in reach.
-    let frame = task_frame(s);
-    let space = workspace(&model, 0.0);
-    let task =
-        s.controller.target == TargetKind::Task && s.controller.kind != ControllerKind::OpenLoop;
-    if space.planar && frame.normal.z != 0.0 && task && s.surface.enabled {
-        return bad(
-            "surface.normal".into(),
-            format!("{:?}", s.surface.normal),
-            "a normal in the plane of the planar arm (z = 0): its tip moves in x–y only".into(),
-        );
-    }
-    for (key, x) in [
-        ("reference.y", 0.0),
-        ("reference.x_start", s.reference.x_start),
-    ] {
-        let p = frame.point([x, s.reference.y, s.reference.z]);
-        let r = space.distance(&p);
-        let (inner, reach) = space.radii;
-        if s.controller.kind != ControllerKind::OpenLoop && !(inner..=reach).contains(&r) {
-            return bad(
-                key.into(),
-                format!("x_d = ({}, {}, {}) m, {r:.4} m from the base", p.x, p.y, p.z),
-                format!(
-                    "a desired trajectory within the arm's reach, {inner:.4}–{reach:.4} m from the base"
-                ),
-            );
-        }
-    }
-    for (i, t) in s.open_loop.terms.iter().enumerate() {
-        if t.joint >= n {
-            return bad(
-                format!("open_loop.terms[{i}].joint"),
-                t.joint.to_string(),
-                format!("0..{n}"),
-            );
-        }
-    }
-    Ok(Arc::new(model))
 }
 
 /// The task frame of the scenario: about `reference.origin`, normal
@@ -248,7 +100,8 @@ pub fn reference(s: &Scenario) -> Result<crate::control::ReferenceConfig, SetupE
 }
 
 /// The tool orientation a spatial task holds (`reference.orientation`), world
-/// frame; `None` for a planar arm or `none`.
+/// frame, from the start pose `model.q0`; `None` for a planar arm or `none`.
+/// `auto` is `start` with `robot.q0` given, `normal` with it solved.
 pub fn held_orientation(
     s: &Scenario,
     model: &Model,
@@ -258,12 +111,12 @@ pub fn held_orientation(
         return None;
     }
     let mut data = crate::model::Data::new(model);
-    crate::model::forward_kinematics(model, &mut data, &s.robot.q0);
+    crate::model::forward_kinematics(model, &mut data, start_pose(s, model));
     let start = data.ee_rotation;
     match s.reference.orientation {
         OrientationChoice::None => None,
-        OrientationChoice::Auto | OrientationChoice::Start => Some(start),
-        OrientationChoice::Normal => {
+        OrientationChoice::Auto | OrientationChoice::Start if s.robot.q0.is_some() => Some(start),
+        OrientationChoice::Auto | OrientationChoice::Start | OrientationChoice::Normal => {
             // The smallest turn taking the tool's z axis onto −n (a half turn
             // about the tool's x axis when they are opposite).
             let z = start * Vector3::z();
@@ -279,17 +132,6 @@ pub fn held_orientation(
     }
 }
 
-/// The arm's reachable region about its first joint, less `margin` (m)
-/// at both radii: in the `x–y` plane for a planar arm.
-pub fn workspace(model: &Model, margin: f64) -> Workspace {
-    let (inner_r, reach) = model.reach_radii();
-    Workspace {
-        centre: model.joints[0].origin.translation.vector,
-        radii: (inner_r + margin, (reach - margin).max(inner_r + margin)),
-        planar: crate::model::is_planar(model),
-    }
-}
-
 /// `[critic]` with the torque bound `A` set to the model's actuator bounds
 /// (the actuator's bound is the critic's).
 pub fn critic_config(s: &Scenario, model: &Model) -> CriticConfig {
@@ -299,20 +141,18 @@ pub fn critic_config(s: &Scenario, model: &Model) -> CriticConfig {
     }
 }
 
-/// Where the scenario's `package://` meshes are looked for:
-/// `ROS_PACKAGE_PATH`, then `robot.package_paths`.
-pub fn package_paths(s: &Scenario) -> PackagePaths {
-    PackagePaths::from_env(s.robot.package_paths.iter().map(PathBuf::from).collect())
-}
-
 /// The settings both plants share.
 pub fn plant_config(s: &Scenario, model: &Model) -> PlantConfig {
     PlantConfig {
         control_period: s.timing.control_period,
         torque_limit: model.effort_limits(),
         surface: s.surface.surface(),
-        q0: s.robot.q0.clone(),
-        qd0: s.robot.qd0.clone(),
+        q0: start_pose(s, model).to_vec(),
+        qd0: s
+            .robot
+            .qd0
+            .clone()
+            .unwrap_or_else(|| vec![0.0; model.dof()]),
         joint_friction: if s.actuator.joint_friction > 0.0 {
             vec![s.actuator.joint_friction; model.dof()]
         } else {
@@ -320,26 +160,6 @@ pub fn plant_config(s: &Scenario, model: &Model) -> PlantConfig {
         },
         link_collisions: s.robot.link_collisions,
     }
-}
-
-/// Each body's name for the reports: the links whose collision shapes it
-/// carries (`a+b`), or, with none, its joint's name.
-pub fn body_names(model: &Model) -> Vec<String> {
-    (0..model.dof())
-        .map(|b| {
-            let mut links: Vec<&str> = Vec::new();
-            for c in model.collisions.iter().filter(|c| c.body == Some(b)) {
-                if !links.contains(&c.link.as_str()) {
-                    links.push(&c.link);
-                }
-            }
-            if links.is_empty() {
-                format!("body of joint `{}`", model.joints[b].name)
-            } else {
-                links.join("+")
-            }
-        })
-        .collect()
 }
 
 /// Build the plant of the given kind, wrapped in the sensor and actuator
@@ -480,7 +300,7 @@ pub fn build_controller(
     };
     if s.controller.target == TargetKind::Hold {
         return Ok(TaskController::Hold(Box::new(HoldPose::new(
-            s.robot.q0.clone(),
+            start_pose(s, model).to_vec(),
             inner,
         ))));
     }
@@ -502,13 +322,13 @@ pub fn build_controller(
     let pd0 = frame.point(cd0);
     let held = held_orientation(s, model, &frame);
     let (clik, orientation) = if space.planar {
-        let q_r0 = inverse_kinematics(model, [pd0.x, pd0.y], &s.robot.q0)?;
+        let q_r0 = inverse_kinematics(model, [pd0.x, pd0.y], start_pose(s, model))?;
         (Clik::new(model.clone(), s.clik, dt, q_r0)?, None)
     } else {
         let task = TaskSpace::Spatial {
             orientation: held.is_some(),
         };
-        let q_r0 = inverse_kinematics_pose(model, task, pd0.into(), held, &s.robot.q0)?;
+        let q_r0 = inverse_kinematics_pose(model, task, pd0.into(), held, start_pose(s, model))?;
         let clik = Clik::with_task(model.clone(), s.clik, task, dt, q_r0)?;
         (clik, held.map(|r| (r, model.clone())))
     };
@@ -583,6 +403,7 @@ impl Setup {
             control_period_s: s.timing.control_period,
             joints: model.dof(),
             torque_limit: model.effort_limits(),
+            q0_solved: s.robot.q0.is_none().then(|| model.q0.clone()),
             surface_x0: task_frame(s).coords(&Vector3::from(
                 s.surface
                     .surface()
