@@ -4,14 +4,17 @@
 //! plant's own stepping under the same torques replayed open loop.
 //!
 //! `cargo bench --bench anchor [-- --repeats N] [--torques FILE] [--only PLANT]
-//! [--rapier-iterations N]`
+//! [--rapier-iterations N] [--scenario FILE]`
 //! prints one `anchor NAME SECONDS` line per measurement (the best of N,
 //! the measurements interleaved so that a slow spell of the machine hits
 //! them alike) and, with `--torques`, writes the analytic closed loop's
-//! applied torques (one `τ0 τ1` row per control period) for MuJoCo to
-//! replay.
+//! applied torques (one `τ0 τ1 …` row per control period) for MuJoCo to
+//! replay; with `--angles FILE`, its joint angles `q0 q1 …` at each period's
+//! start (MuJoCo's servo follows them for the 7-joint arm, whose open-loop
+//! replay under gravity drifts off the path).
 //!
-//! - `closed_loop/PLANT`: `experiment::run_task` of the paper scenario
+//! - `closed_loop/PLANT`: `experiment::run_task` of the paper scenario, or
+//!   of `--scenario FILE` (`scenarios/arm7_table.toml` for the 7-joint arm)
 //!   (plant, controller, sensor, the kept record, the online summary; no
 //!   files, no plots).
 //! - `plant_only/PLANT`: the same plant stepped 20 000 times with the
@@ -33,13 +36,19 @@ fn main() {
     };
     let repeats: usize = value("--repeats").map_or(5, |v| v.parse().expect("--repeats N"));
     let torques_out = value("--torques");
+    let angles_out = value("--angles");
     // `--only analytic|rapier` (for profiling one plant).
     let only = value("--only");
     // `--rapier-iterations N` (for choosing the default).
     let iterations =
         value("--rapier-iterations").map(|v| v.parse().expect("--rapier-iterations N"));
 
-    let mut s = Scenario::default();
+    let mut s = match value("--scenario") {
+        Some(path) => {
+            Scenario::load(Some(std::path::Path::new(&path)), &[]).expect("--scenario FILE")
+        }
+        None => Scenario::default(),
+    };
     s.output.plots = false;
     if let Some(it) = iterations {
         s.rapier.solver_iterations = it;
@@ -51,34 +60,49 @@ fn main() {
         .filter(|k| only.as_deref().is_none_or(|o| o == k.as_str()))
         .collect();
 
-    // The applied torques of each plant's closed loop, n per period.
-    let applied: Vec<Vec<f64>> = kinds
+    // The applied torques of each plant's closed loop, n per period, and
+    // where it ended, q(T).
+    let mut angles = Vec::new();
+    let (applied, q_end): (Vec<Vec<f64>>, Vec<Vec<f64>>) = kinds
         .iter()
         .map(|&kind| {
             let run = task::run_task(&s, kind, &model, k, None, &CancelToken::new(), None).unwrap();
             assert!(run.summary.completed);
             let rec = &run.result.record;
-            let cols: Vec<Vec<f64>> = (0..model.dof())
-                .map(|i| rec.column(&format!("tau{i}")).unwrap())
-                .collect();
-            (0..rec.rows())
+            let col = |name: String| rec.column(&name).unwrap();
+            let cols: Vec<Vec<f64>> = (0..model.dof()).map(|i| col(format!("tau{i}"))).collect();
+            let q: Vec<Vec<f64>> = (0..model.dof()).map(|i| col(format!("q{i}"))).collect();
+            let q_end = q.iter().map(|c| *c.last().unwrap()).collect();
+            if angles.is_empty() {
+                angles = (0..rec.rows())
+                    .flat_map(|r| q.iter().map(move |c| c[r]))
+                    .collect();
+            }
+            let torques = (0..rec.rows())
                 .flat_map(|r| cols.iter().map(move |c| c[r]))
-                .collect()
+                .collect();
+            (torques, q_end)
         })
-        .collect();
-    if let Some(path) = &torques_out {
-        let n = model.dof();
-        let text: String = applied[0]
+        .unzip();
+    let n = model.dof();
+    let rows = |values: &[f64]| -> String {
+        values
             .chunks(n)
             .map(|row| {
                 let cells: Vec<String> = row.iter().map(|v| format!("{v:e}")).collect();
                 cells.join(" ") + "\n"
             })
-            .collect();
-        std::fs::write(path, text).expect("write the torques");
+            .collect()
+    };
+    if let Some(path) = &torques_out {
+        std::fs::write(path, rows(&applied[0])).expect("write the torques");
+    }
+    if let Some(path) = &angles_out {
+        std::fs::write(path, rows(&angles)).expect("write the angles");
     }
 
     let mut best = vec![f64::INFINITY; 2 * kinds.len()];
+    let mut drift = vec![0.0; kinds.len()];
     for _ in 0..repeats {
         for (j, &kind) in kinds.iter().enumerate() {
             let t = Instant::now();
@@ -92,12 +116,23 @@ fn main() {
             for tau in applied[j].chunks(n) {
                 plant.step(tau).unwrap();
             }
-            black_box(plant.observation().q[0]);
+            let q = plant.observation().q.clone();
             best[2 * j + 1] = best[2 * j + 1].min(t.elapsed().as_secs_f64());
+            // How far the replay drifted from the closed loop's path (open
+            // loop under gravity drifts; the timing then covers other work).
+            drift[j] = q_end[j]
+                .iter()
+                .zip(&q)
+                .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
         }
     }
     for (j, kind) in kinds.iter().enumerate() {
         println!("anchor closed_loop/{} {:.6}", kind.as_str(), best[2 * j]);
         println!("anchor plant_only/{} {:.6}", kind.as_str(), best[2 * j + 1]);
+        println!(
+            "replay plant_only/{} ends {:.3e} rad from the closed loop's q(T)",
+            kind.as_str(),
+            drift[j]
+        );
     }
 }
