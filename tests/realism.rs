@@ -897,9 +897,13 @@ fn a_force_bias_shifts_the_contact_equilibrium_as_the_law_says() {
     // Law (16) reads F + b: K1 x = −(F + b) − K2 x_d with F = G_E (x0 − x),
     // so the equilibrium moves out of the surface by b / (G_E − K1). Both
     // runs average over the same window, so what the prediction leaves out
-    // (x_d not yet 0, the tracking error) cancels in the difference.
+    // (x_d not yet 0, the tracking error) cancels in the difference. The
+    // computed-torque inner loop tracks x_r alike in both runs; the untrained
+    // critic's tracking error differs between runs by tens of µm, more than
+    // the 1 % of the 1.4 mm shift judged here.
     let penetration = |sets: &[&str]| {
-        let sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+        let mut sets: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+        sets.push("controller.kind=\"computed_torque\"".into());
         let s = Scenario::from_toml_str("", &sets).unwrap();
         let m = adpsim::setup::load_model(&s).unwrap();
         let k = adpsim::setup::optimal_gain(&s).unwrap();
