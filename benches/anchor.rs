@@ -19,6 +19,12 @@
 //!   files, no plots).
 //! - `plant_only/PLANT`: the same plant stepped 20 000 times with the
 //!   applied torques of that plant's closed loop, nothing else.
+//! - `with_controller/PLANT`: as `plant_only`, with the scenario's
+//!   controller computing its command from each observation (the command
+//!   dropped, the torques replayed): the plant and the controller, without
+//!   the runner, the record and the summary. So `with_controller −
+//!   plant_only` is the controller's time on the run's own states, and
+//!   `closed_loop − with_controller` the loop's (sensor, record, summary).
 
 use adpsim::experiment as task;
 use adpsim::plant::PlantKind;
@@ -101,14 +107,14 @@ fn main() {
         std::fs::write(path, rows(&angles)).expect("write the angles");
     }
 
-    let mut best = vec![f64::INFINITY; 2 * kinds.len()];
+    let mut best = vec![f64::INFINITY; 3 * kinds.len()];
     let mut drift = vec![0.0; kinds.len()];
     for _ in 0..repeats {
         for (j, &kind) in kinds.iter().enumerate() {
             let t = Instant::now();
             let run = task::run_task(&s, kind, &model, k, None, &CancelToken::new(), None).unwrap();
             black_box(run.summary.steady_penetration_m);
-            best[2 * j] = best[2 * j].min(t.elapsed().as_secs_f64());
+            best[3 * j] = best[3 * j].min(t.elapsed().as_secs_f64());
 
             let mut plant = adpsim::setup::build_plant(&s, kind, &model).unwrap();
             let n = model.dof();
@@ -117,7 +123,20 @@ fn main() {
                 plant.step(tau).unwrap();
             }
             let q = plant.observation().q.clone();
-            best[2 * j + 1] = best[2 * j + 1].min(t.elapsed().as_secs_f64());
+            best[3 * j + 1] = best[3 * j + 1].min(t.elapsed().as_secs_f64());
+            let mut plant = adpsim::setup::build_plant(&s, kind, &model).unwrap();
+            let mut ctrl =
+                adpsim::setup::build_controller(&s, &model, adpsim::setup::Purpose::Task { k })
+                    .unwrap();
+            let ctrl = ctrl.as_controller();
+            let mut command = vec![0.0; n];
+            let t = Instant::now();
+            for tau in applied[j].chunks(n) {
+                ctrl.compute(plant.observation(), &mut command);
+                plant.step(tau).unwrap();
+            }
+            black_box(&command);
+            best[3 * j + 2] = best[3 * j + 2].min(t.elapsed().as_secs_f64());
             // How far the replay drifted from the closed loop's path (open
             // loop under gravity drifts; the timing then covers other work).
             drift[j] = q_end[j]
@@ -127,8 +146,13 @@ fn main() {
         }
     }
     for (j, kind) in kinds.iter().enumerate() {
-        println!("anchor closed_loop/{} {:.6}", kind.as_str(), best[2 * j]);
-        println!("anchor plant_only/{} {:.6}", kind.as_str(), best[2 * j + 1]);
+        println!("anchor closed_loop/{} {:.6}", kind.as_str(), best[3 * j]);
+        println!("anchor plant_only/{} {:.6}", kind.as_str(), best[3 * j + 1]);
+        println!(
+            "anchor with_controller/{} {:.6}",
+            kind.as_str(),
+            best[3 * j + 2]
+        );
         println!(
             "replay plant_only/{} ends {:.3e} rad from the closed loop's q(T)",
             kind.as_str(),

@@ -17,7 +17,9 @@ Runs, in one process tree pinned to one core:
   2. `cargo bench --bench anchor` (benches/anchor.rs): adpsim's closed loop
      and plant-only stepping on both plants, the best of --repeats;
   3. MuJoCo again (a drift of the machine between 1 and 3 shows).
-Prints the ratios the issue on speed sets targets for:
+Prints the ratios the issue on speed sets targets for, each plant alone
+against MuJoCo, and where each closed loop's time goes per step (the plant,
+the controller on the run's own states, the loop around them):
   - analytic closed loop / MuJoCo bare physics      (target < 0.5)
   - Rapier closed loop / MuJoCo bare physics        (target < 3)
   - Rapier closed loop / Rapier plant-only stepping (target < 1.05)
@@ -253,7 +255,18 @@ def main():
         "rapier_closed_loop_over_mujoco": adp["closed_loop/rapier"] / mj,
         "rapier_closed_loop_over_plant_only": adp["closed_loop/rapier"] / adp["plant_only/rapier"],
         "analytic_closed_loop_over_plant_only": adp["closed_loop/analytic"] / adp["plant_only/analytic"],
+        "analytic_plant_only_over_mujoco": adp["plant_only/analytic"] / mj,
+        "rapier_plant_only_over_mujoco": adp["plant_only/rapier"] / mj,
     }
+    # Where the closed loop's time goes, per 1 ms step (20 000 steps): the
+    # plant, the controller on the run's own states, and the loop around
+    # them (sensor, record, summary).
+    steps = controls.shape[0]
+    split = {}
+    for p in ("analytic", "rapier"):
+        plant, both, closed = (adp[f"{w}/{p}"] for w in ("plant_only", "with_controller", "closed_loop"))
+        split[p] = {"plant_us": plant / steps * 1e6, "controller_us": (both - plant) / steps * 1e6,
+                    "loop_us": (closed - both) / steps * 1e6, "loop_over_plant": (closed - both) / plant}
     print(f"arm: {a.arm}; machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, pinned to core {a.core}")
     print(f"mujoco {mujoco.__version__}: bare physics 20 s  {before * 1e3:.1f} ms before, {after * 1e3:.1f} ms after; "
           f"the ball first touches the plate at {touch} (adpsim's closed loop: {contact}); "
@@ -266,9 +279,16 @@ def main():
     print(f"| Rapier closed loop / MuJoCo | {ratios['rapier_closed_loop_over_mujoco']:.2f} | < 3 |")
     print(f"| Rapier closed loop / Rapier plant only | {ratios['rapier_closed_loop_over_plant_only']:.3f} | < 1.05 |")
     print(f"| analytic closed loop / analytic plant only | {ratios['analytic_closed_loop_over_plant_only']:.3f} | — |")
+    print(f"| analytic plant only / MuJoCo | {ratios['analytic_plant_only_over_mujoco']:.2f} | — |")
+    print(f"| Rapier plant only / MuJoCo | {ratios['rapier_plant_only_over_mujoco']:.2f} | — |")
+    print(f"MuJoCo's bare step: {mj / steps * 1e6:.2f} µs")
+    print("| per 1 ms step | plant | controller | loop (sensor, record, summary) | loop / plant |")
+    print("|---|---|---|---|---|")
+    for p, v in split.items():
+        print(f"| {p} | {v['plant_us']:.2f} µs | {v['controller_us']:.2f} µs | {v['loop_us']:.2f} µs | {v['loop_over_plant'] * 100:.1f} % |")
     if a.json:
         with open(a.json, "w") as f:
-            json.dump({"arm": a.arm, "mujoco_s": [before, after], "adpsim_s": adp, "ratios": ratios,
+            json.dump({"arm": a.arm, "mujoco_s": [before, after], "adpsim_s": adp, "ratios": ratios, "per_step": split,
                        "mujoco_version": mujoco.__version__, "mujoco_touch": touch,
                        "mujoco_max_angle_off_rad": off}, f, indent=1)
 

@@ -214,8 +214,12 @@ impl InnerLoop for AdpCritic {
             self.s[i] = qde + lambda * qe;
             self.f[i] = -target.qdd_r[i] + lambda * qde;
         }
+        // One forward kinematics at q serves G(q), C q̇ + G and M(q).
+        model::forward_kinematics(&self.model, &mut self.data, &obs.q);
+        let gravity = self.model.gravity;
         if self.gravity_feedforward {
-            let g = model::gravity_torques(&self.model, &mut self.data, &obs.q);
+            model::rnea_after_fk(&self.model, &mut self.data, None, None, gravity);
+            let g = &self.data.tau;
             for i in 0..n {
                 // G̃_i within ±(1 − ρ) A_i; the critic gets the rest of A_i.
                 let a = self.limit[i];
@@ -227,7 +231,7 @@ impl InnerLoop for AdpCritic {
                 self.critic.set_bound(&self.residual);
             }
         }
-        model::bias_torques(&self.model, &mut self.data, &obs.q, &obs.qd);
+        model::rnea_after_fk(&self.model, &mut self.data, Some(&obs.qd), None, gravity);
         if self.gravity_feedforward {
             // C q̇ + G less the G̃ the feed-forward cancels.
             for i in 0..n {
