@@ -61,8 +61,13 @@ pub fn learn_gain(
             result.stop_reason.clone().unwrap_or_default()
         )));
     }
-    let (data, x0_hat) =
-        interval_data(&result.record, &s.learning, s.timing.control_period, coords)?;
+    let (data, x0_hat) = interval_data(
+        &result.record,
+        &s.learning,
+        s.timing.control_period,
+        coords,
+        &setup::task_frame(s),
+    )?;
     if x0_hat.is_none() {
         return Err(fail(
             "the end effector never touched the surface during probing".into(),

@@ -4,6 +4,7 @@
 use adpsim::analysis::interval_data;
 use adpsim::control::admittance::pi::policy_iteration;
 use adpsim::control::admittance::{Coordinates, LearningConfig};
+use adpsim::control::TaskFrame;
 use adpsim::experiment::learn_gain;
 use adpsim::plant::PlantKind;
 use adpsim::scenario::Scenario;
@@ -66,7 +67,14 @@ fn probing_data_give_k_opt_where_the_surface_law_is_the_design_model() {
         }
     }
     // Absolute coordinates of the shifted record: ξ1 = x − x0.
-    let (data, _) = interval_data(&rec, &s.learning, DT, Coordinates::Absolute).unwrap();
+    let (data, _) = interval_data(
+        &rec,
+        &s.learning,
+        DT,
+        Coordinates::Absolute,
+        &TaskFrame::world(),
+    )
+    .unwrap();
     let pi = policy_iteration(&data, &d.q_e(), &d.r_e(), &DMatrix::zeros(1, 2), 1e-8, 50).unwrap();
     let k = [pi.k[(0, 0)], pi.k[(0, 1)]];
     let err = max_abs_diff(k, k_opt);
@@ -238,7 +246,14 @@ fn contact_pattern(k: usize) -> bool {
 #[test]
 fn interval_data_counts_intervals_from_first_contact_and_skips_lost_ends() {
     let rec = record(100, contact_pattern);
-    let (data, x0_hat) = interval_data(&rec, &learning(true), DT, Coordinates::Contact).unwrap();
+    let (data, x0_hat) = interval_data(
+        &rec,
+        &learning(true),
+        DT,
+        Coordinates::Contact,
+        &TaskFrame::world(),
+    )
+    .unwrap();
     // The first row that reads contact.
     assert_eq!(x0_hat, Some(x_of(20)));
     // Intervals of 10 rows from row 20: [20,30] [30,40] [40,50] used;
@@ -299,7 +314,14 @@ fn interval_data_counts_intervals_from_first_contact_and_skips_lost_ends() {
 #[test]
 fn interval_data_in_absolute_coordinates_and_with_end_samples_only() {
     let rec = record(100, contact_pattern);
-    let (data, x0_hat) = interval_data(&rec, &learning(false), DT, Coordinates::Absolute).unwrap();
+    let (data, x0_hat) = interval_data(
+        &rec,
+        &learning(false),
+        DT,
+        Coordinates::Absolute,
+        &TaskFrame::world(),
+    )
+    .unwrap();
     assert_eq!(x0_hat, Some(x_of(20)));
     assert_eq!(data.intervals(), 4);
     // Absolute: ξ1 = x. End samples only: the trapezoid over [t20, t30] is
@@ -325,7 +347,14 @@ fn interval_data_in_absolute_coordinates_and_with_end_samples_only() {
 #[test]
 fn interval_data_without_contact_is_empty() {
     let rec = record(100, |_| false);
-    let (data, x0_hat) = interval_data(&rec, &learning(true), DT, Coordinates::Contact).unwrap();
+    let (data, x0_hat) = interval_data(
+        &rec,
+        &learning(true),
+        DT,
+        Coordinates::Contact,
+        &TaskFrame::world(),
+    )
+    .unwrap();
     assert_eq!(x0_hat, None);
     assert_eq!(data.intervals(), 0);
     // A record without the columns names the missing one.
@@ -333,7 +362,14 @@ fn interval_data_without_contact_is_empty() {
         names: vec!["t".into(), "x".into()],
         values: vec![0.0, 0.0],
     };
-    let err = interval_data(&bad, &learning(true), DT, Coordinates::Contact).unwrap_err();
+    let err = interval_data(
+        &bad,
+        &learning(true),
+        DT,
+        Coordinates::Contact,
+        &TaskFrame::world(),
+    )
+    .unwrap_err();
     assert!(err.to_string().contains("x_d"), "{err}");
 }
 
@@ -345,7 +381,58 @@ fn interval_data_skips_intervals_where_the_force_is_clipped() {
     let w = rec.names.len();
     let fx = rec.require("fx").unwrap();
     rec.values[45 * w + fx] = 0.0;
-    let (data, _) = interval_data(&rec, &learning(true), DT, Coordinates::Contact).unwrap();
+    let (data, _) = interval_data(
+        &rec,
+        &learning(true),
+        DT,
+        Coordinates::Contact,
+        &TaskFrame::world(),
+    )
+    .unwrap();
     // [20,30] … [80,90]: seven intervals, less the clipped one.
     assert_eq!(data.intervals(), 6);
+}
+
+/// On a turned face the probing episode and the fit work along the face's
+/// normal: `x` is `(p − o)·n`, `F` is `F·n`. The table (normal +z) and the
+/// tilted wall then learn `K_e^opt` in contact coordinates to 1e−3 on both
+/// plants, as the paper's wall does (the same first-contact offset bounds
+/// it), and `x̂0` is the face's normal coordinate less at most one period's
+/// travel along `n`. Reading world `x` instead (the tip moves along the
+/// table, not into it), the fit has no contact law to find.
+#[test]
+fn probing_learns_k_opt_along_a_turned_faces_normal() {
+    for file in ["arm7_table.toml", "arm7_wall.toml"] {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("scenarios")
+            .join(file);
+        let s = Scenario::load(Some(&path), &[]).unwrap();
+        let model = adpsim::setup::load_model(&s).unwrap();
+        let k_opt = adpsim::setup::optimal_gain(&s).unwrap();
+        let frame = adpsim::setup::task_frame(&s);
+        let face = frame.coords(&nalgebra::Vector3::from(s.surface.point.unwrap()))[0];
+        for kind in [PlantKind::Analytic, PlantKind::Rapier] {
+            let what = format!("{file} on {}", kind.as_str());
+            let (g, run) =
+                learn_gain(&s, kind, &model, Coordinates::Contact, &CancelToken::new()).unwrap();
+            assert!(
+                max_abs_diff(g.k, k_opt) < 1e-3,
+                "{what}: K_e^pro = {:?} vs {k_opt:?}",
+                g.k
+            );
+            assert_eq!((g.rank, g.rank_needed), (5, 5), "{what}");
+            let c = |n: &str| run.record.column(n).unwrap();
+            let (vx, vy, vz) = (c("vx"), c("vy"), c("vz"));
+            let vmax = (0..vx.len()).fold(0.0f64, |m, i| {
+                let v = nalgebra::Vector3::new(vx[i], vy[i], vz[i]);
+                m.max(frame.components(&v)[0].abs())
+            });
+            let offset = face - g.first_contact_x.unwrap();
+            assert!(
+                (0.0..=vmax * s.timing.control_period).contains(&offset),
+                "{what}: x0 − x̂0 = {offset} vs |ẋ·n| dt = {}",
+                vmax * s.timing.control_period
+            );
+        }
+    }
 }

@@ -4,7 +4,9 @@
 use super::AnalysisError;
 use crate::control::admittance::pi::IntervalData;
 use crate::control::admittance::{Coordinates, LearningConfig};
+use crate::control::TaskFrame;
 use crate::sim::Record;
+use nalgebra::Vector3;
 use serde::Serialize;
 
 /// What the policy iteration learnt, and from what.
@@ -26,7 +28,8 @@ pub struct LearnedGain {
     pub iterations: usize,
     /// `‖p̂^(k) − p̂^(k−1)‖` per iteration.
     pub residuals: Vec<f64>,
-    /// `x̂0`, the first-contact position (m), used by `contact` coordinates.
+    /// `x̂0`, the tip's normal coordinate `(p − o)·n` at first contact (m;
+    /// its `x` on the paper's wall), used by `contact` coordinates.
     pub first_contact_x: Option<f64>,
     /// `‖K_e^pro − K_e^opt‖_max`.
     pub distance_to_opt: f64,
@@ -34,20 +37,50 @@ pub struct LearnedGain {
 
 /// Interval data of eq. (12) from a probing record (control period `dt`,
 /// s): intervals of `learning.sample_period` in which every sample reads
-/// contact with a force that pushes, from the first contact on; and `x̂0`, the position at first
-/// contact (`None`: no contact).
+/// contact with a force that pushes, from the first contact on; and `x̂0`,
+/// the position at first contact (`None`: no contact).
+///
+/// The design model (7)–(8) is the normal axis of `frame`: `x` is the tip's
+/// normal coordinate `(p − o)·n`, `x_d` the desired one, `F` the sensed
+/// force along `n` (on the paper's wall, the world frame: the `x`, `x_d`
+/// and `fx` columns as they are). A column a planar arm does not record
+/// (`z_d`) counts as 0.
 pub fn interval_data(
     record: &Record,
     learning: &LearningConfig,
     dt: f64,
     coords: Coordinates,
+    frame: &TaskFrame,
 ) -> Result<(IntervalData, Option<f64>), AnalysisError> {
-    let (x, xd, f, contact) = (
-        record.column("x")?,
-        record.column("x_d")?,
-        record.column("fx")?,
-        record.column("contact")?,
-    );
+    let rows = record.rows();
+    let (x, xd, f) = if frame.is_world() {
+        (
+            record.column("x")?,
+            record.column("x_d")?,
+            record.column("fx")?,
+        )
+    } else {
+        let col = |name: &str| record.column(name);
+        let or_zero = |name: &str| record.column(name).unwrap_or_else(|_| vec![0.0; rows]);
+        let along = |v: [Vec<f64>; 3], point: bool| -> Vec<f64> {
+            (0..rows)
+                .map(|i| {
+                    let w = Vector3::new(v[0][i], v[1][i], v[2][i]);
+                    if point {
+                        frame.coords(&w)[0]
+                    } else {
+                        frame.components(&w)[0]
+                    }
+                })
+                .collect()
+        };
+        (
+            along([col("x")?, col("y")?, col("z")?], true),
+            along([col("x_d")?, col("y_d")?, or_zero("z_d")], true),
+            along([col("fx")?, col("fy")?, col("fz")?], false),
+        )
+    };
+    let contact = record.column("contact")?;
     let per = ((learning.sample_period / dt).round() as usize).max(1);
     let first = contact.iter().position(|&c| c > 0.5);
     let x0_hat = first.map(|i| x[i]);
@@ -58,7 +91,6 @@ pub fn interval_data(
     let mut data = IntervalData::new(2, 1);
     let mut xs = Vec::new();
     let mut us = Vec::new();
-    let rows = x.len();
     let mut k = first.unwrap_or(rows);
     while k + per < rows {
         // Law (48) is linear only while the surface pushes: an interval with
