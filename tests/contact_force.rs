@@ -256,3 +256,72 @@ fn rapier_gravity_torque_alone_lets_the_force_accelerate_the_arm() {
         "rapier gravity only: q̈ ≈ {free} vs M⁻¹JᵀF = {force_alone}"
     );
 }
+
+/// `surface.size`: past the face's edge nothing pushes, on either plant.
+/// The tip 10 mm behind the paper's wall at `y = 0.5`: a face 1.2 m wide
+/// (`|y| ≤ 0.6`) pushes it (with the law's `G_E · 0.01` on the analytic
+/// plant); one 0.6 m wide
+/// (`|y| ≤ 0.3`, the ball's 2 cm radius well clear of the edge) does not
+/// touch it.
+#[test]
+fn a_tip_beside_a_finite_face_feels_nothing_on_either_plant() {
+    let (s, model) = scene();
+    let q = pose_inside(&s, &model, DEPTH);
+    for (width, touches) in [(1.2, true), (0.6, false)] {
+        for kind in [PlantKind::Analytic, PlantKind::Rapier] {
+            let mut s = s.clone();
+            s.surface.size = [width, 0.4];
+            s.robot.q0 = Some(q.clone());
+            s.robot.qd0 = Some(vec![0.0; 2]);
+            let mut plant = adpsim::setup::build_plant(&s, kind, &model).unwrap();
+            plant.step(&[0.0, 0.0]).unwrap();
+            let o = plant.observation();
+            let what = format!("{} m wide on {}", width, kind.as_str());
+            assert_eq!(o.contact, touches, "{what}");
+            if touches && kind == PlantKind::Analytic {
+                // The law at 10 mm (the tip moves by µm in one period).
+                let want = s.surface.stiffness * DEPTH;
+                assert!(
+                    (o.force.x - want).abs() < 0.05 * want,
+                    "{what}: {}",
+                    o.force.x
+                );
+            } else if touches {
+                // Rapier resolves the start's 10 mm overlap by an impulse:
+                // it pushes, along +x.
+                assert!(o.force.x > 0.0, "{what}: {:?}", o.force);
+            } else {
+                assert_eq!(o.force.norm(), 0.0, "{what}");
+            }
+        }
+    }
+}
+
+/// The face's tangents are the task frame's default ones, and `covers`
+/// is the rectangle `size` spans along them (a table: `t_1 = y`, `t_2 = −x`).
+#[test]
+fn a_face_covers_the_rectangle_its_size_spans_along_its_tangents() {
+    use adpsim::plant::Surface;
+    use nalgebra::Vector3;
+    for n in [
+        Vector3::x(),
+        Vector3::z(),
+        Vector3::new(1.0, 1.0, 0.0).normalize(),
+        Vector3::new(0.1, 0.95, 0.3).normalize(),
+    ] {
+        let frame = adpsim::control::TaskFrame::new(Vector3::zeros(), n, None).unwrap();
+        let (t1, t2) = Surface::tangents_of(&frame.normal);
+        assert_eq!((t1, t2), (frame.t1, frame.t2), "{n:?}");
+        assert!(t1.dot(&n).abs() < 1e-15 && (t1.norm() - 1.0).abs() < 1e-15);
+    }
+    let table = Surface {
+        point: [0.3, 0.0, 0.2],
+        normal: [0.0, 0.0, 1.0],
+        size: [0.5, 0.2],
+        ..Surface::default()
+    };
+    assert_eq!(table.tangents(), (Vector3::y(), -Vector3::x()));
+    let at = |x: f64, y: f64| table.covers(&Vector3::new(x, y, 0.19));
+    assert!(at(0.3, 0.0) && at(0.3, 0.249) && at(0.399, 0.0) && at(0.201, -0.249));
+    assert!(!at(0.3, 0.251) && !at(0.401, 0.0) && !at(0.199, 0.0));
+}

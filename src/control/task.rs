@@ -57,11 +57,9 @@ impl TaskFrame {
             let l = t.norm();
             (l > 1e-6 * v.norm()).then(|| if l == 1.0 { t } else { t / l })
         };
-        let fallback = if n.y.abs() > 0.9 {
-            Vector3::x()
-        } else {
-            Vector3::y()
-        };
+        // With no tangent given, the face's own (so that the task's t_1 and
+        // the plate's sides agree).
+        let fallback = crate::plant::Surface::tangent_hint(&n);
         let t1 = tangent.and_then(project).or_else(|| project(fallback))?;
         Some(Self {
             origin,

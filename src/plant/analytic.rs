@@ -167,7 +167,7 @@ impl AnalyticPlant {
         self.obs.ee_position = x;
         self.obs.ee_velocity = v;
         let (f, contact, sx) = match &self.cfg.surface {
-            Some(s) => {
+            Some(s) if s.covers(&x) => {
                 let d = s.distance(&x);
                 let fn_ = s.force(d, v.dot(&s.n()));
                 let mut f = s.n() * fn_;
@@ -176,6 +176,8 @@ impl AnalyticPlant {
                 }
                 (f, d <= 0.0, s.offset())
             }
+            // Beside the face: nothing to touch.
+            Some(s) => (Vector3::zeros(), false, s.offset()),
             None => (Vector3::zeros(), false, f64::INFINITY),
         };
         self.obs.force = f;
@@ -198,7 +200,7 @@ impl AnalyticPlant {
 
 /// Law (48) acting on the links' contact shapes, each at its deepest point
 /// into the surface (its support point along −n), the surface being the
-/// half-space `p·n ≤ face`.
+/// region behind the face `p·n ≤ face` and over it ([`Surface::covers`]).
 struct LinkContact<'a> {
     model: &'a Model,
     surface: Option<&'a Surface>,
@@ -221,9 +223,9 @@ impl LinkContact<'_> {
             let pose = data.body_pose[b] * shape.origin;
             let p = shape.shape.support_point(&pose, &-n).coords;
             let depth = p.dot(&n) - self.face;
-            // As for the tip, the surface is the half-space behind the face
-            // (on Rapier it is a finite plate: see docs/robots.md).
-            if depth > 0.0 {
+            // As for the tip, the surface is the slab behind the face, as
+            // wide as the face (on Rapier the plate is 2 cm thick).
+            if depth > 0.0 || !s.covers(&p) {
                 continue;
             }
             // Serial chain: body b is moved by joints 0..=b. Column i of the
@@ -267,14 +269,14 @@ fn prepare(
     // The tip's force along the normal, through the point Jacobian's
     // projection on it.
     let (normal, f, surface) = match links.surface {
-        Some(s) => {
+        Some(s) if s.covers(&data.ee_position) => {
             let nv = s.n();
             let ddot: f64 = (0..n)
                 .map(|i| data.jacobian.column(i).dot(&nv) * qd[i])
                 .sum();
             (nv, s.force(s.distance(&data.ee_position), ddot), Some(s))
         }
-        None => (Vector3::zeros(), 0.0, None),
+        _ => (Vector3::zeros(), 0.0, None),
     };
     if f != 0.0 {
         for i in 0..n {

@@ -30,10 +30,11 @@ use crate::model::ModelError;
 use nalgebra::Vector3;
 
 /// The environment's surface: a plane face through `point` with unit
-/// `normal` (out of the material, toward the robot), and law (48) along the
-/// normal. With `d = (p − point)·n` the signed distance of a point `p` from
-/// the face, the surface pushes with `F = max(0, −C_E ḋ − G_E d) n` when
-/// `d ≤ 0`, else not at all. The paper's wall is `point = [x0, 0, 0]`,
+/// `normal` (out of the material, toward the robot), `size` across, and law
+/// (48) along the normal. With `d = (p − point)·n` the signed distance of a
+/// point `p` from the face, the surface pushes with `F = max(0, −C_E ḋ −
+/// G_E d) n` when `d ≤ 0` and `p` lies over the face ([`Surface::covers`]),
+/// else not at all. The paper's wall is `point = [x0, 0, 0]`,
 /// `normal = [1, 0, 0]` ([`Surface::wall`]): `F = max(0, −C_E ẋ − G_E (x −
 /// x0))` along +x for `x ≤ x0`.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -50,6 +51,10 @@ pub struct Surface {
     /// Coulomb friction coefficient `μ` of the face, ≥ 0 (default 0: none).
     #[serde(default)]
     pub friction: f64,
+    /// The face's extent along its tangents `(t_1, t_2)` ([`Surface::tangents`]),
+    /// m, > 0: a rectangle centred on `point` (default [`Surface::SIZE`]).
+    #[serde(default = "Surface::default_size")]
+    pub size: [f64; 2],
 }
 
 impl Default for Surface {
@@ -59,13 +64,46 @@ impl Default for Surface {
 }
 
 impl Surface {
-    /// Half the Rapier plate's extent along its first tangent (y for the
-    /// paper's wall), m: it spans `[−1.5, 1.5]`. The analytic plant's
-    /// surface is the whole half-space.
-    pub const HALF_WIDTH: f64 = 1.5;
-    /// Half the Rapier plate's extent along its second tangent (z for the
-    /// paper's wall), m: it spans `[−0.2, 0.2]`.
-    pub const HALF_HEIGHT: f64 = 0.2;
+    /// The face's default extent along `(t_1, t_2)`, m: 3 m by 0.4 m (along
+    /// `y` and `z` on the paper's wall, `|y| ≤ 1.5`, `|z| ≤ 0.2`).
+    pub const SIZE: [f64; 2] = [3.0, 0.4];
+
+    fn default_size() -> [f64; 2] {
+        Self::SIZE
+    }
+
+    /// The face's tangents `(t_1, t_2)` for the unit normal `n`: `t_1` is
+    /// world `ŷ` projected onto the face (world `x̂` when `n` is within 25°
+    /// of `ŷ`), normalised; `t_2 = n × t_1`. The paper's wall has `(ŷ, ẑ)`.
+    pub fn tangents_of(n: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
+        let v = Self::tangent_hint(n);
+        let t = v - n * v.dot(n);
+        let l = t.norm();
+        let t1 = if l == 1.0 { t } else { t / l };
+        (t1, n.cross(&t1))
+    }
+
+    /// The world axis [`Surface::tangents_of`] projects onto the face.
+    pub fn tangent_hint(n: &Vector3<f64>) -> Vector3<f64> {
+        if n.y.abs() > 0.9 {
+            Vector3::x()
+        } else {
+            Vector3::y()
+        }
+    }
+
+    /// [`Surface::tangents_of`] this face's normal.
+    pub fn tangents(&self) -> (Vector3<f64>, Vector3<f64>) {
+        Self::tangents_of(&self.n())
+    }
+
+    /// Whether `p` lies over the face: its offsets from `point` along the
+    /// tangents within half the `size`.
+    pub fn covers(&self, p: &Vector3<f64>) -> bool {
+        let r = p - Vector3::from(self.point);
+        let (t1, t2) = self.tangents();
+        r.dot(&t1).abs() <= 0.5 * self.size[0] && r.dot(&t2).abs() <= 0.5 * self.size[1]
+    }
 
     /// The paper's wall: the face `x = x0`, normal +x, the material at
     /// `x ≤ x0`.
@@ -76,6 +114,7 @@ impl Surface {
             stiffness,
             damping,
             friction: 0.0,
+            size: Self::SIZE,
         }
     }
 
@@ -120,7 +159,8 @@ impl Surface {
         p.dot(&self.n()) - self.offset()
     }
 
-    /// Range checks (keys `point`, `normal`, `stiffness`, `damping`).
+    /// Range checks (keys `point`, `normal`, `stiffness`, `damping`,
+    /// `friction`, `size`).
     pub fn validate(&self) -> Result<(), crate::config::InvalidSetting> {
         use crate::config::{check, check_each};
         check_each("point", &self.point, |_| true, "a finite point, m")?;
@@ -135,7 +175,8 @@ impl Surface {
         }
         check("stiffness", self.stiffness, |v| v >= 0.0, "≥ 0 N/m")?;
         check("damping", self.damping, |v| v >= 0.0, "≥ 0 N·s/m")?;
-        check("friction", self.friction, |v| v >= 0.0, "≥ 0")
+        check("friction", self.friction, |v| v >= 0.0, "≥ 0")?;
+        check_each("size", &self.size, |v| v > 0.0, "> 0 m")
     }
 
     /// Law (48) along the normal: the force's size, N, on a point at

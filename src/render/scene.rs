@@ -364,9 +364,9 @@ impl Scene {
             return None;
         }
         let n = Vector3::from(normal);
-        let r = nalgebra::Rotation3::rotation_between(&Vector3::x(), &n).unwrap_or_else(|| {
-            nalgebra::Rotation3::from_axis_angle(&Vector3::z_axis(), std::f64::consts::PI)
-        });
+        // As the Rapier plate: x along n, y and z along the face's tangents.
+        let (t1, t2) = crate::plant::Surface::tangents_of(&n);
+        let r = nalgebra::Rotation3::from_basis_unchecked(&[n, t1, t2]);
         let p = Vector3::from(point);
         Some((r, p, p.dot(&n)))
     }

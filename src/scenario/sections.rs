@@ -181,6 +181,12 @@ pub struct SurfaceSection {
     /// `−μ F_n` along its sliding direction (regularised below 1 mm/s), the
     /// same law on both plants. Default 0 (the paper's frictionless wall).
     pub friction: f64,
+    /// The face's extent, m, both > 0: a rectangle centred on the face's
+    /// point, `[along t_1, along t_2]`, where `t_1` is world `y` projected
+    /// onto the face (world `x` when the normal is within 25° of `y`) and
+    /// `t_2 = n × t_1`. Past its edges nothing pushes, on both plants.
+    /// Default `[3, 0.4]` (the paper's wall: `|y| ≤ 1.5`, `|z| ≤ 0.2`).
+    pub size: [f64; 2],
 }
 
 impl Default for SurfaceSection {
@@ -194,6 +200,7 @@ impl Default for SurfaceSection {
             point: None,
             normal: s.normal,
             friction: s.friction,
+            size: s.size,
         }
     }
 }
@@ -237,6 +244,7 @@ impl SurfaceSection {
             stiffness: self.stiffness,
             damping: self.damping,
             friction: self.friction,
+            size: self.size,
         }
     }
 }

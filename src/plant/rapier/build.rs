@@ -352,8 +352,9 @@ fn link_collider(shape: &LinkShape) -> Result<ColliderBuilder, PlantError> {
     })
 }
 
-/// The plate: a box of mass `mass` turned so that its local +x is the
-/// surface normal `n`, whose +x face rests `r` behind the surface's face
+/// The plate: a box of mass `mass`, `size` across, turned so that its local
+/// +x is the surface normal `n` and its y, z the face's tangents, whose +x
+/// face rests `r` behind the surface's face
 /// (on the plane through `point − r n`), on a prismatic joint along `n` to
 /// a fixed ground body, held at rest by a force-based position motor with
 /// stiffness `G_E` and damping `C_E` (none when both are 0); weightless,
@@ -366,13 +367,15 @@ fn build_plate(world: &mut PhysicsWorld, s: &Surface, r: f64, mass: f64) -> Plat
     let face_point = point - n * r;
     let centre_rest = face_point - n * (0.5 * PLATE_THICKNESS);
     let face_rest = s.offset() - r;
-    let turn = Rotation::from_rotation_arc(Vector::X, n);
+    // The box's x along n, its y and z along the face's tangents.
+    let (t1, t2) = s.tangents();
+    let turn = Rotation::from_mat3(&rapier3d_f64::math::Matrix::from_cols(
+        n,
+        to_vec(&t1),
+        to_vec(&t2),
+    ));
     let ground = world.bodies.insert(RigidBodyBuilder::fixed());
-    let (hx, hy, hz) = (
-        0.5 * PLATE_THICKNESS,
-        Surface::HALF_WIDTH,
-        Surface::HALF_HEIGHT,
-    );
+    let (hx, hy, hz) = (0.5 * PLATE_THICKNESS, 0.5 * s.size[0], 0.5 * s.size[1]);
     let box_inertia = Vector::new(
         mass / 3.0 * (hy * hy + hz * hz),
         mass / 3.0 * (hx * hx + hz * hz),
