@@ -844,11 +844,12 @@ fn regression_inspect_gives_a_slide_no_angular_jacobian() {
 
 #[test]
 fn a_link_touching_the_surface_is_reported() {
-    // arm7 holding its ready pose with the wall's face at x = 0.07 m: on
-    // the analytic plant the surface is the half-space x ≤ 0.07 m, which
-    // the first link's column (radius 6 cm about the z axis) and the links
-    // above it, up to link5 (bodies 0–4), reach into; the hand's links, out
-    // at x ≈ 0.3 m, do not.
+    // arm7 holding its ready pose with the wall's face at x = 0.07 m, 2 m
+    // tall (|z| ≤ 1 m, over the whole arm): on the analytic plant the
+    // surface is the region x ≤ 0.07 m behind it, which the first link's
+    // column (radius 6 cm about the z axis) and the links above it, up to
+    // link5 (bodies 0–4), reach into; the hand's links, out at x ≈ 0.3 m,
+    // do not.
     let dir = tmp("elbow");
     let out = adpsim()
         .args([
@@ -862,6 +863,8 @@ fn a_link_touching_the_surface_is_reported() {
             "surface.enabled=true",
             "--set",
             "surface.x0=0.08",
+            "--set",
+            "surface.size=[3.0, 2.0]",
             "--set",
             "robot.link_collisions=true",
             "--out",

@@ -213,6 +213,7 @@ fn exercise_urdf(text: &str) -> Result<(), String> {
             damping: 1.0,
             // Stepped with friction too: the tip slides on the turned face.
             friction: 0.5,
+            size: Surface::SIZE,
         };
         for (surface, link_collisions) in [(None, false), (Some(turned), true)] {
             let cfg = PlantConfig {
