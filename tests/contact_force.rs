@@ -314,6 +314,24 @@ fn a_face_covers_the_rectangle_its_size_spans_along_its_tangents() {
         assert_eq!((t1, t2), (frame.t1, frame.t2), "{n:?}");
         assert!(t1.dot(&n).abs() < 1e-15 && (t1.norm() - 1.0).abs() < 1e-15);
     }
+    // Near y the face takes world x: a wall facing −y has t_1 = x, t_2 =
+    // n × x = z. The switch is at |n_y| > 0.9 (25.8°); 0.9 itself takes y.
+    assert_eq!(
+        Surface::tangents_of(&-Vector3::y()),
+        (Vector3::x(), Vector3::z())
+    );
+    let tilted = Vector3::new(0.1, 0.95, 0.3).normalize();
+    let (t1, _) = Surface::tangents_of(&tilted);
+    let x_on_face = (Vector3::x() - tilted * tilted.x).normalize();
+    assert!((t1 - x_on_face).norm() < 1e-15, "{t1:?}");
+    assert_eq!(
+        Surface::tangent_hint(&Vector3::new(0.0, 0.9, 0.0)),
+        Vector3::y()
+    );
+    assert_eq!(
+        Surface::tangent_hint(&Vector3::new(0.0, -0.9001, 0.0)),
+        Vector3::x()
+    );
     let table = Surface {
         point: [0.3, 0.0, 0.2],
         normal: [0.0, 0.0, 1.0],
