@@ -5,7 +5,8 @@
 //!
 //! `cargo bench --bench anchor [-- --repeats N] [--torques FILE] [--only PLANT]
 //! [--rapier-iterations N] [--scenario FILE]`
-//! prints one `anchor NAME SECONDS` line per measurement (the best of N,
+//! prints `model M_q0 …` and `model G_q0 …` (the model's `M` and `G` at the
+//! start pose), then one `anchor NAME SECONDS` line per measurement (the best of N,
 //! the measurements interleaved so that a slow spell of the machine hits
 //! them alike) and, with `--torques`, writes the analytic closed loop's
 //! applied torques (one `τ0 τ1 …` row per control period) for MuJoCo to
@@ -61,6 +62,23 @@ fn main() {
     }
     let model = adpsim::setup::load_model(&s).unwrap();
     let k = adpsim::setup::optimal_gain(&s).unwrap();
+    // The model at the start pose, for the anchor to check that MuJoCo read
+    // the same arm: `M(q0)` row-major, `G(q0)`.
+    let mut data = adpsim::model::Data::new(&model);
+    let q0 = adpsim::setup::start_pose(&s, &model).to_vec();
+    let g: Vec<f64> = adpsim::model::gravity_torques(&model, &mut data, &q0)
+        .iter()
+        .copied()
+        .collect();
+    let m = adpsim::model::crba(&model, &mut data, &q0).transpose();
+    let line = |v: &[f64]| {
+        v.iter()
+            .map(|x| format!("{x:e}"))
+            .collect::<Vec<_>>()
+            .join(" ")
+    };
+    println!("model M_q0 {}", line(m.as_slice()));
+    println!("model G_q0 {}", line(&g));
     let kinds: Vec<PlantKind> = [PlantKind::Analytic, PlantKind::Rapier]
         .into_iter()
         .filter(|k| only.as_deref().is_none_or(|o| o == k.as_str()))

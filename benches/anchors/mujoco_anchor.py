@@ -81,9 +81,10 @@ PLATE_HALF = [0.01, 1.5, 0.2]
 PLATE_MASS = 1e-4
 ARM7_SCENARIO = "scenarios/arm7_table.toml"
 # Open-loop torques alone let the 7-joint arm drift off adpsim's path under
-# gravity (it meets the table at 1.4 s, not 4.2 s, and ends 3 rad off): a
-# joint servo on adpsim's angles keeps it within 0.03 rad of the path (the
-# table met at 4.18 s), at a cost MuJoCo's actuator stage pays anyway (the
+# gravity (it never meets the table, and ends 3.7 rad off): a joint servo on
+# adpsim's angles keeps it within 0.03 rad of the path (the table met at
+# 5.2 s rather than 4.2 s: on the slow approach the servo's lag holds the
+# tool about 1 cm high), at a cost MuJoCo's actuator stage pays anyway (the
 # bare rollout's time moved by < 5 % with it). N·m/rad, N·m·s/rad.
 SERVO_KP, SERVO_DAMPING = 100.0, 5.0
 
@@ -100,6 +101,9 @@ def arm7_model(root, servo=(SERVO_KP, SERVO_DAMPING)):
         urdf = f.read()
     # adpsim locks the joints off the chain to the tool (the fingers) at 0.
     spec = mujoco.MjSpec.from_string(urdf.replace('type="prismatic"', 'type="fixed"'))
+    # The URDF's <inertial> only: with "auto", MuJoCo gives the inertial-less
+    # tool link its spheres' mass (55 g more on link 7).
+    spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE
     spec.option.timestep = 0.001
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_EULER
     spec.option.gravity = sc["robot"]["gravity"]
@@ -239,11 +243,25 @@ def main():
         before, traj = mujoco_time(model, data, q0, controls, a.repeats)
         res = subprocess.run(cmd + [str(a.repeats)], cwd=root, check=True, capture_output=True, text=True)
         after, _ = mujoco_time(model, data, q0, controls, a.repeats)
-    adp = {}
+    adp, ours = {}, {}
     for line in res.stdout.splitlines():
         if line.startswith("anchor "):
             _, name, secs = line.split()
             adp[name] = float(secs)
+        elif line.startswith("model "):
+            _, name, *values = line.split()
+            ours[name] = np.array([float(v) for v in values])
+    # The same arm: MuJoCo's M(q0) and G(q0) against adpsim's (two
+    # implementations of CRBA and RNEA from the same URDF).
+    nq = len(q0)
+    data.qpos[:] = 0.0
+    data.qpos[:nq] = q0
+    data.qvel[:] = 0.0
+    mujoco.mj_forward(model, data)
+    m_mj = np.zeros((model.nv, model.nv))
+    mujoco.mj_fullM(model, data, m_mj)
+    assert np.allclose(m_mj[:nq, :nq].ravel(), ours["M_q0"], rtol=0, atol=1e-9), (m_mj, ours["M_q0"])
+    assert np.allclose(data.qfrc_bias[:nq], ours["G_q0"], rtol=0, atol=1e-9), (data.qfrc_bias, ours["G_q0"])
     # adpsim's closed loop touches when the reference reaches the face.
     touch = first_touch(model, traj)
     nq = q_adp.shape[1]
