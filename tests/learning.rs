@@ -15,6 +15,18 @@ use nalgebra::DMatrix;
 /// The control period of the default scenario and of the hand-made records, s.
 const DT: f64 = 1e-3;
 
+/// `interval_data` on the paper's wall (the world frame), `DT` apart.
+fn on_the_wall(
+    rec: &Record,
+    learning: &LearningConfig,
+    coords: Coordinates,
+) -> Result<
+    (adpsim::control::admittance::pi::IntervalData, Option<f64>),
+    adpsim::analysis::AnalysisError,
+> {
+    interval_data(rec, learning, DT, coords, &TaskFrame::world())
+}
+
 fn max_abs_diff(a: [f64; 2], b: [f64; 2]) -> f64 {
     (a[0] - b[0]).abs().max((a[1] - b[1]).abs())
 }
@@ -67,14 +79,7 @@ fn probing_data_give_k_opt_where_the_surface_law_is_the_design_model() {
         }
     }
     // Absolute coordinates of the shifted record: ξ1 = x − x0.
-    let (data, _) = interval_data(
-        &rec,
-        &s.learning,
-        DT,
-        Coordinates::Absolute,
-        &TaskFrame::world(),
-    )
-    .unwrap();
+    let (data, _) = on_the_wall(&rec, &s.learning, Coordinates::Absolute).unwrap();
     let pi = policy_iteration(&data, &d.q_e(), &d.r_e(), &DMatrix::zeros(1, 2), 1e-8, 50).unwrap();
     let k = [pi.k[(0, 0)], pi.k[(0, 1)]];
     let err = max_abs_diff(k, k_opt);
@@ -246,14 +251,7 @@ fn contact_pattern(k: usize) -> bool {
 #[test]
 fn interval_data_counts_intervals_from_first_contact_and_skips_lost_ends() {
     let rec = record(100, contact_pattern);
-    let (data, x0_hat) = interval_data(
-        &rec,
-        &learning(true),
-        DT,
-        Coordinates::Contact,
-        &TaskFrame::world(),
-    )
-    .unwrap();
+    let (data, x0_hat) = on_the_wall(&rec, &learning(true), Coordinates::Contact).unwrap();
     // The first row that reads contact.
     assert_eq!(x0_hat, Some(x_of(20)));
     // Intervals of 10 rows from row 20: [20,30] [30,40] [40,50] used;
@@ -314,14 +312,7 @@ fn interval_data_counts_intervals_from_first_contact_and_skips_lost_ends() {
 #[test]
 fn interval_data_in_absolute_coordinates_and_with_end_samples_only() {
     let rec = record(100, contact_pattern);
-    let (data, x0_hat) = interval_data(
-        &rec,
-        &learning(false),
-        DT,
-        Coordinates::Absolute,
-        &TaskFrame::world(),
-    )
-    .unwrap();
+    let (data, x0_hat) = on_the_wall(&rec, &learning(false), Coordinates::Absolute).unwrap();
     assert_eq!(x0_hat, Some(x_of(20)));
     assert_eq!(data.intervals(), 4);
     // Absolute: ξ1 = x. End samples only: the trapezoid over [t20, t30] is
@@ -347,14 +338,7 @@ fn interval_data_in_absolute_coordinates_and_with_end_samples_only() {
 #[test]
 fn interval_data_without_contact_is_empty() {
     let rec = record(100, |_| false);
-    let (data, x0_hat) = interval_data(
-        &rec,
-        &learning(true),
-        DT,
-        Coordinates::Contact,
-        &TaskFrame::world(),
-    )
-    .unwrap();
+    let (data, x0_hat) = on_the_wall(&rec, &learning(true), Coordinates::Contact).unwrap();
     assert_eq!(x0_hat, None);
     assert_eq!(data.intervals(), 0);
     // A record without the columns names the missing one.
@@ -362,14 +346,7 @@ fn interval_data_without_contact_is_empty() {
         names: vec!["t".into(), "x".into()],
         values: vec![0.0, 0.0],
     };
-    let err = interval_data(
-        &bad,
-        &learning(true),
-        DT,
-        Coordinates::Contact,
-        &TaskFrame::world(),
-    )
-    .unwrap_err();
+    let err = on_the_wall(&bad, &learning(true), Coordinates::Contact).unwrap_err();
     assert!(err.to_string().contains("x_d"), "{err}");
 }
 
@@ -381,14 +358,7 @@ fn interval_data_skips_intervals_where_the_force_is_clipped() {
     let w = rec.names.len();
     let fx = rec.require("fx").unwrap();
     rec.values[45 * w + fx] = 0.0;
-    let (data, _) = interval_data(
-        &rec,
-        &learning(true),
-        DT,
-        Coordinates::Contact,
-        &TaskFrame::world(),
-    )
-    .unwrap();
+    let (data, _) = on_the_wall(&rec, &learning(true), Coordinates::Contact).unwrap();
     // [20,30] … [80,90]: seven intervals, less the clipped one.
     assert_eq!(data.intervals(), 6);
 }

@@ -43,8 +43,8 @@ pub struct LearnedGain {
 /// The design model (7)–(8) is the normal axis of `frame`: `x` is the tip's
 /// normal coordinate `(p − o)·n`, `x_d` the desired one, `F` the sensed
 /// force along `n` (on the paper's wall, the world frame: the `x`, `x_d`
-/// and `fx` columns as they are). A column a planar arm does not record
-/// (`z_d`) counts as 0.
+/// and `fx` columns, to the bit). A tangential column the record lacks
+/// (`z_d` for a planar arm) counts as 0.
 pub fn interval_data(
     record: &Record,
     learning: &LearningConfig,
@@ -53,33 +53,24 @@ pub fn interval_data(
     frame: &TaskFrame,
 ) -> Result<(IntervalData, Option<f64>), AnalysisError> {
     let rows = record.rows();
-    let (x, xd, f) = if frame.is_world() {
-        (
-            record.column("x")?,
-            record.column("x_d")?,
-            record.column("fx")?,
-        )
-    } else {
-        let col = |name: &str| record.column(name);
-        let or_zero = |name: &str| record.column(name).unwrap_or_else(|_| vec![0.0; rows]);
-        let along = |v: [Vec<f64>; 3], point: bool| -> Vec<f64> {
-            (0..rows)
-                .map(|i| {
-                    let w = Vector3::new(v[0][i], v[1][i], v[2][i]);
-                    if point {
-                        frame.coords(&w)[0]
-                    } else {
-                        frame.components(&w)[0]
-                    }
-                })
-                .collect()
-        };
-        (
-            along([col("x")?, col("y")?, col("z")?], true),
-            along([col("x_d")?, col("y_d")?, or_zero("z_d")], true),
-            along([col("fx")?, col("fy")?, col("fz")?], false),
-        )
+    let col = |name: &str| record.column(name);
+    let or_zero = |name: &str| record.column(name).unwrap_or_else(|_| vec![0.0; rows]);
+    // Along n: a point's normal coordinate, or a vector's normal component.
+    let along = |v: [Vec<f64>; 3], point: bool| -> Vec<f64> {
+        (0..rows)
+            .map(|i| {
+                let w = Vector3::new(v[0][i], v[1][i], v[2][i]);
+                if point {
+                    frame.coords(&w)[0]
+                } else {
+                    frame.components(&w)[0]
+                }
+            })
+            .collect()
     };
+    let x = along([col("x")?, or_zero("y"), or_zero("z")], true);
+    let xd = along([col("x_d")?, or_zero("y_d"), or_zero("z_d")], true);
+    let f = along([col("fx")?, or_zero("fy"), or_zero("fz")], false);
     let contact = record.column("contact")?;
     let per = ((learning.sample_period / dt).round() as usize).max(1);
     let first = contact.iter().position(|&c| c > 0.5);

@@ -6,7 +6,7 @@
 //! side does not depend on time; each stage costs one forward-kinematics,
 //! RNEA and CRBA pass and one Cholesky solve.
 
-use super::{Actuator, Integrator, Observation, Plant, PlantConfig, PlantError, Surface};
+use super::{Actuator, FaceRect, Integrator, Observation, Plant, PlantConfig, PlantError, Surface};
 use crate::config::{check_count, InvalidSetting};
 use crate::model::{self, linalg, Data, LinkShape, Model};
 use nalgebra::Vector3;
@@ -75,6 +75,8 @@ pub struct AnalyticPlant {
     damping: Vec<f64>,
     /// The links' contact shapes; empty with link collisions off.
     shapes: Vec<LinkShape>,
+    /// The surface's rectangle, worked out once.
+    rect: Option<FaceRect>,
     obs: Observation,
     steps: u64,
 }
@@ -107,6 +109,7 @@ impl AnalyticPlant {
         };
         let mut plant = Self {
             shapes,
+            rect: cfg.surface.as_ref().map(Surface::rect),
             data: Data::new(&model),
             actuator: Actuator {
                 limit: cfg.torque_limit.clone(),
@@ -142,7 +145,7 @@ impl AnalyticPlant {
         let n = self.model.dof();
         let links = LinkContact {
             model: &self.model,
-            surface: self.cfg.surface.as_ref(),
+            surface: self.cfg.surface.as_ref().zip(self.rect.as_ref()),
             shapes: &self.shapes,
             face: self.face(),
         };
@@ -166,8 +169,8 @@ impl AnalyticPlant {
         self.obs.qd.copy_from_slice(qd);
         self.obs.ee_position = x;
         self.obs.ee_velocity = v;
-        let (f, contact, sx) = match &self.cfg.surface {
-            Some(s) if s.covers(&x) => {
+        let (f, contact, sx) = match self.cfg.surface.as_ref().zip(self.rect.as_ref()) {
+            Some((s, rect)) if rect.covers(&x) => {
                 let d = s.distance(&x);
                 let fn_ = s.force(d, v.dot(&s.n()));
                 let mut f = s.n() * fn_;
@@ -177,7 +180,7 @@ impl AnalyticPlant {
                 (f, d <= 0.0, s.offset())
             }
             // Beside the face: nothing to touch.
-            Some(s) => (Vector3::zeros(), false, s.offset()),
+            Some((s, _)) => (Vector3::zeros(), false, s.offset()),
             None => (Vector3::zeros(), false, f64::INFINITY),
         };
         self.obs.force = f;
@@ -203,7 +206,8 @@ impl AnalyticPlant {
 /// region behind the face `p·n ≤ face` and over it ([`Surface::covers`]).
 struct LinkContact<'a> {
     model: &'a Model,
-    surface: Option<&'a Surface>,
+    /// The surface and its rectangle.
+    surface: Option<(&'a Surface, &'a FaceRect)>,
     shapes: &'a [LinkShape],
     /// Offset of the face along the normal, m.
     face: f64,
@@ -215,7 +219,9 @@ impl LinkContact<'_> {
     /// return the touching bodies as a bit mask (see
     /// [`Observation::link_contacts`]).
     fn add_forces(&self, data: &Data, qd: &[f64], rhs: &mut [f64]) -> u64 {
-        let Some(s) = self.surface else { return 0 };
+        let Some((s, rect)) = self.surface else {
+            return 0;
+        };
         let n = s.n();
         let mut mask = 0u64;
         for shape in self.shapes {
@@ -225,7 +231,7 @@ impl LinkContact<'_> {
             let depth = p.dot(&n) - self.face;
             // As for the tip, the surface is the slab behind the face, as
             // wide as the face (on Rapier the plate is 2 cm thick).
-            if depth > 0.0 || !s.covers(&p) {
+            if depth > 0.0 || !rect.covers(&p) {
                 continue;
             }
             // Serial chain: body b is moved by joints 0..=b. Column i of the
@@ -269,7 +275,7 @@ fn prepare(
     // The tip's force along the normal, through the point Jacobian's
     // projection on it.
     let (normal, f, surface) = match links.surface {
-        Some(s) if s.covers(&data.ee_position) => {
+        Some((s, rect)) if rect.covers(&data.ee_position) => {
             let nv = s.n();
             let ddot: f64 = (0..n)
                 .map(|i| data.jacobian.column(i).dot(&nv) * qd[i])
@@ -343,7 +349,7 @@ impl Plant for AnalyticPlant {
         let m = &*self.model;
         let links = LinkContact {
             model: m,
-            surface: self.cfg.surface.as_ref(),
+            surface: self.cfg.surface.as_ref().zip(self.rect.as_ref()),
             shapes: &self.shapes,
             face: self.face(),
         };

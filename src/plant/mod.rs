@@ -100,9 +100,19 @@ impl Surface {
     /// Whether `p` lies over the face: its offsets from `point` along the
     /// tangents within half the `size`.
     pub fn covers(&self, p: &Vector3<f64>) -> bool {
-        let r = p - Vector3::from(self.point);
+        self.rect().covers(p)
+    }
+
+    /// The face's rectangle with its tangents worked out, for a plant that
+    /// asks [`FaceRect::covers`] every step.
+    pub fn rect(&self) -> FaceRect {
         let (t1, t2) = self.tangents();
-        r.dot(&t1).abs() <= 0.5 * self.size[0] && r.dot(&t2).abs() <= 0.5 * self.size[1]
+        FaceRect {
+            point: Vector3::from(self.point),
+            t1,
+            t2,
+            half: [0.5 * self.size[0], 0.5 * self.size[1]],
+        }
     }
 
     /// The paper's wall: the face `x = x0`, normal +x, the material at
@@ -187,6 +197,28 @@ impl Surface {
         } else {
             0.0
         }
+    }
+}
+
+/// A face's rectangle ([`Surface::rect`]): its point, tangents and half
+/// sizes.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FaceRect {
+    /// The face's point (its centre), world, m.
+    pub point: Vector3<f64>,
+    /// First tangent, unit.
+    pub t1: Vector3<f64>,
+    /// Second tangent, unit.
+    pub t2: Vector3<f64>,
+    /// Half the extent along `t1`, `t2`, m.
+    pub half: [f64; 2],
+}
+
+impl FaceRect {
+    /// Whether `p` lies over the face ([`Surface::covers`]).
+    pub fn covers(&self, p: &Vector3<f64>) -> bool {
+        let r = p - self.point;
+        r.dot(&self.t1).abs() <= self.half[0] && r.dot(&self.t2).abs() <= self.half[1]
     }
 }
 

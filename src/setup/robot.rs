@@ -195,7 +195,8 @@ pub fn start_pose<'a>(s: &'a Scenario, model: &'a Model) -> &'a [f64] {
 /// start `x_d(0)` and the orientation the task holds, by inverse kinematics
 /// from `model.q0` (the middle of each joint's range), inside the limits.
 fn solve_start_pose(s: &Scenario, model: &Model) -> Result<Vec<f64>, SetupError> {
-    if s.reference.orientation == OrientationChoice::Start && !crate::model::is_planar(model) {
+    let planar = crate::model::is_planar(model);
+    if s.reference.orientation == OrientationChoice::Start && !planar {
         return Err(SetupError::OutOfRange {
             key: "reference.orientation".into(),
             value: "\"start\"".into(),
@@ -208,7 +209,7 @@ fn solve_start_pose(s: &Scenario, model: &Model) -> Result<Vec<f64>, SetupError>
     let (cd0, _) = s.reference.at(0.0);
     let pd0 = frame.point(cd0);
     let held = held_orientation(s, model, &frame);
-    let task = if crate::model::is_planar(model) {
+    let task = if planar {
         TaskSpace::Planar { orientation: false }
     } else {
         TaskSpace::Spatial {
