@@ -229,6 +229,17 @@ fn the_online_summary_equals_a_direct_computation_over_the_stored_rows() {
         saturated += tau.iter().filter(|v| v.abs() >= 0.99 * a).count();
     }
     assert_eq!(sum.saturated_fraction, saturated as f64 / (2 * rows) as f64);
+    // The command's second difference over 4, RMS over the final window.
+    let cmd = [c("tau_cmd0"), c("tau_cmd1")];
+    let mut chatter = [0.0; 2];
+    for &i in &window {
+        for j in 0..2 {
+            let d = (cmd[j][i] - 2.0 * cmd[j][i - 1] + cmd[j][i - 2]) / 4.0;
+            chatter[j] += d * d;
+        }
+    }
+    let chatter = chatter.map(|v| (v / window.len() as f64).sqrt());
+    assert_eq!(sum.command_chatter_nm, Some(chatter.to_vec()));
     // The weights at the end and a second before.
     let log = &run.result.log;
     let w = log.names.len();

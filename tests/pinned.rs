@@ -96,7 +96,7 @@ fn run_outputs_are_pinned(plant: &str, pins: [u64; 3]) {
 fn the_paper_run_on_the_analytic_plant_is_pinned() {
     run_outputs_are_pinned(
         "analytic",
-        [0x32a7e4490752a17f, 0xf680a99296dfa941, 0xac9e197bb620bbe6],
+        [0x32a7e4490752a17f, 0xf680a99296dfa941, 0x8b107800f8c00fc4],
     );
 }
 
@@ -104,7 +104,7 @@ fn the_paper_run_on_the_analytic_plant_is_pinned() {
 fn the_paper_run_on_the_rapier_plant_is_pinned() {
     run_outputs_are_pinned(
         "rapier",
-        [0x48838e36ac7ed244, 0x2b683d6db585ef2c, 0xa43508a95be408ff],
+        [0x48838e36ac7ed244, 0x2b683d6db585ef2c, 0xac30db2196ac84d4],
     );
 }
 

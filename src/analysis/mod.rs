@@ -18,7 +18,7 @@ pub use learning::{interval_data, LearnedGain};
 pub use summariser::Summariser;
 pub use summary::{
     cost9, cost9_running, summarise, LinkContact, Summary, SummaryParams, TaskOutcome,
-    SATURATION_WARNING, STEADY_WINDOW_S,
+    CHATTER_WARNING, SATURATION_WARNING, STEADY_WINDOW_S,
 };
 
 use crate::sim::MissingSignal;

@@ -78,6 +78,12 @@ pub struct Summariser {
     /// Link contacts: the bodies seen touching (mask), the first time, the
     /// rows with any.
     links: (u64, Option<f64>, usize),
+    /// The last two rows' commands, `τ_{k−1}` then `τ_{k−2}` (n each), once
+    /// seen.
+    cmd_prev: (Option<Vec<f64>>, Option<Vec<f64>>),
+    /// Rows that may fall in the final window, flat: `t`, then per joint
+    /// `((τ_k − 2 τ_{k−1} + τ_{k−2}) / 4)²` (stride n + 1).
+    chatter: std::collections::VecDeque<f64>,
 }
 
 impl Summariser {
@@ -114,6 +120,8 @@ impl Summariser {
             log_width: 0,
             log_recent: std::collections::VecDeque::new(),
             links: (0, None, 0),
+            cmd_prev: (None, None),
+            chatter: std::collections::VecDeque::new(),
         }
     }
 
@@ -185,6 +193,7 @@ impl Summariser {
     }
 
     fn row(&mut self, c: &Columns, row: &[f64]) {
+        self.chatter_row(c, row, row[c.t]);
         let p = &self.p;
         let dt = p.control_period_s;
         let i = self.rows;
@@ -299,6 +308,37 @@ impl Summariser {
         self.rows += 1;
     }
 
+    /// The command's second difference (see `Summary::command_chatter_nm`)
+    /// into the final-window buffer.
+    fn chatter_row(&mut self, c: &Columns, row: &[f64], t: f64) {
+        let n = c.tau_cmd.len();
+        let stride = n + 1;
+        while self
+            .chatter
+            .front()
+            .is_some_and(|&t0| t0 < t - STEADY_WINDOW_S)
+        {
+            self.chatter.drain(..stride);
+        }
+        let (p1, p2) = &mut self.cmd_prev;
+        if let (Some(a), Some(b)) = (p1.as_ref(), p2.as_ref()) {
+            self.chatter.push_back(t);
+            for (j, &k) in c.tau_cmd.iter().enumerate() {
+                let d = (row[k] - 2.0 * a[j] + b[j]) / 4.0;
+                // A non-finite command stops the run; it is not chatter.
+                self.chatter
+                    .push_back(if d.is_finite() { d * d } else { 0.0 });
+            }
+        }
+        // τ_{k−1} becomes τ_{k−2}; the buffer is reused once both exist.
+        let mut older = p2.take().unwrap_or_else(|| vec![0.0; n]);
+        for (v, &k) in older.iter_mut().zip(&c.tau_cmd) {
+            *v = row[k];
+        }
+        *p2 = p1.take();
+        *p1 = Some(older);
+    }
+
     /// The summary of the rows seen, `r` the run they came from (its steps,
     /// stop and wall time), `clamped` the outer loop's workspace-clamp
     /// count, `learned` what taught the gain; the error names a signal the
@@ -352,6 +392,23 @@ impl Summariser {
                 (et / cnt).sqrt(),
             )
         });
+        // Over the final window (every buffered row when the run is
+        // shorter than it).
+        let chatter = {
+            let stride = n + 1;
+            let from = window.map_or(f64::NEG_INFINITY, |[a, _]| a);
+            let mut sum = vec![0.0; n];
+            let mut cnt = 0usize;
+            for k in (0..self.chatter.len()).step_by(stride) {
+                if self.chatter[k] >= from {
+                    cnt += 1;
+                    for (j, s) in sum.iter_mut().enumerate() {
+                        *s += self.chatter[k + 1 + j];
+                    }
+                }
+            }
+            (cnt > 0).then(|| sum.iter().map(|s| (s / cnt as f64).sqrt()).collect())
+        };
         let cost_critic = match c.critic {
             Some(_) if self.log_width > 1 => Some(self.cost_critic),
             _ => None,
@@ -388,9 +445,11 @@ impl Summariser {
             q0_solved_rad: p.q0_solved.clone(),
             completed: r.completed,
             stop_reason: r.stop_reason.clone(),
+            torque_limit_nm: p.torque_limit.clone(),
             max_abs_torque: self.max_abs_torque,
             max_abs_torque_command: self.max_abs_torque_command,
             saturated_fraction: self.saturated as f64 / (rows * n).max(1) as f64,
+            command_chatter_nm: chatter,
             contact_onset_s: self.onset.map(|(_, t)| t),
             contact_onset_predicted_s: {
                 let (x_start, u_d) = p.reference_start;

@@ -130,6 +130,9 @@ pub struct Summary {
     pub completed: bool,
     /// Why not.
     pub stop_reason: Option<String>,
+    /// The actuators' bounds `A_i`, N·m, per joint: what
+    /// `saturated_fraction` and `command_chatter_nm` are judged against.
+    pub torque_limit_nm: Vec<f64>,
     /// Largest applied `|τ_i|`, N·m, per joint.
     pub max_abs_torque: Vec<f64>,
     /// Largest commanded `|τ_i|` (before the actuator's clamp), N·m, per
@@ -137,6 +140,15 @@ pub struct Summary {
     pub max_abs_torque_command: Vec<f64>,
     /// Fraction of (step, joint) samples with `|τ| ≥ 0.99 A`.
     pub saturated_fraction: f64,
+    /// The commanded torque's oscillation at half the control rate, per
+    /// joint, N·m: the RMS of `(τ_k − 2 τ_{k−1} + τ_{k−2}) / 4` over the
+    /// last [`STEADY_WINDOW_S`] seconds (the whole run if shorter). A
+    /// sampled loop whose gain is too high for its period flips its command
+    /// every period, `τ_k = τ̄ + a (−1)^k`, and this reads `a`; a command
+    /// that varies smoothly reads its second derivative times `dt²/4`,
+    /// orders below. Absent with fewer than three rows.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub command_chatter_nm: Option<Vec<f64>>,
     /// First time the sensor read contact, s.
     pub contact_onset_s: Option<f64>,
     /// When the desired trajectory reaches the face, `ln(x0 / x_start) /
@@ -234,6 +246,28 @@ pub const STEADY_WINDOW_S: f64 = 5.0;
 /// Fraction of torque samples at the bound above which a run is said to
 /// have saturated (its verdict warns).
 pub const SATURATION_WARNING: f64 = 0.05;
+
+/// [`Summary::command_chatter_nm`] as a fraction of a joint's torque limit
+/// above which the run is said to chatter (its verdict warns): a command
+/// flipping by 1 % of the bound every period, sustained over the final
+/// window, is the sampled loop oscillating, not a task's torque.
+pub const CHATTER_WARNING: f64 = 0.01;
+
+impl Summary {
+    /// The joints whose command chatters ([`CHATTER_WARNING`]), with the
+    /// amplitude, N·m.
+    pub fn chattering_joints(&self) -> Vec<(usize, f64)> {
+        let Some(c) = &self.command_chatter_nm else {
+            return Vec::new();
+        };
+        c.iter()
+            .zip(&self.torque_limit_nm)
+            .enumerate()
+            .filter(|(_, (&a, &lim))| a > CHATTER_WARNING * lim)
+            .map(|(i, (&a, _))| (i, a))
+            .collect()
+    }
+}
 
 /// What happened to the contact task, from the sensor's contact flag.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]

@@ -87,8 +87,9 @@ enum Command {
         #[arg(long)]
         force: bool,
         /// Exit with 2 when the run completed but failed its task (contact not
-        /// held at the end, torques saturated more than 5 % of the time, or,
-        /// with `robot.link_collisions`, a link touched the surface).
+        /// held at the end, torques saturated more than 5 % of the time, the
+        /// torque command chattering over the final 5 s, or, with
+        /// `robot.link_collisions`, a link touched the surface).
         #[arg(long)]
         strict: bool,
     },
@@ -297,6 +298,7 @@ fn dispatch(cli: Cli) -> Result<ExitCode, AppError> {
             println!("  wrote {}", out.display());
             let task_failed = !summary.task.succeeded()
                 || summary.saturated_fraction > crate::analysis::SATURATION_WARNING
+                || !summary.chattering_joints().is_empty()
                 || summary
                     .link_contact
                     .as_ref()

@@ -179,8 +179,9 @@ pub fn describe(s: &Summary) -> String {
         s.contact_transitions,
         s.peak_force_n
     );
+    let chatter = s.chattering_joints();
     o += &format!(
-        "  task: {}{}\n",
+        "  task: {}{}{}\n",
         s.task.describe(),
         if s.saturated_fraction > SATURATION_WARNING {
             format!(
@@ -189,6 +190,18 @@ pub fn describe(s: &Summary) -> String {
             )
         } else {
             String::new()
+        },
+        if chatter.is_empty() {
+            String::new()
+        } else {
+            format!(
+                "; torque command CHATTERS at half the control rate over the last {STEADY_WINDOW_S} s ({})",
+                chatter
+                    .iter()
+                    .map(|(j, a)| format!("joint {j} ±{a:.3} N·m"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )
         }
     );
     if let Some(l) = &s.link_contact {

@@ -293,6 +293,7 @@ pub const NUMBER_COLUMNS: &[&str] = &[
     "tracking_rms_tangential_m",
     "orientation_error_max_rad",
     "contact_onset_predicted_s",
+    "command_chatter_max_nm",
 ];
 
 fn numbers(s: &Summary) -> Vec<f64> {
@@ -320,6 +321,9 @@ fn numbers(s: &Summary) -> Vec<f64> {
         s.tracking_rms_tangential_m.unwrap_or(f64::NAN),
         s.orientation_error_max_rad.unwrap_or(f64::NAN),
         s.contact_onset_predicted_s.unwrap_or(f64::NAN),
+        s.command_chatter_nm
+            .as_ref()
+            .map_or(f64::NAN, |c| c.iter().cloned().fold(0.0, f64::max)),
     ]
 }
 
