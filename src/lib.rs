@@ -32,7 +32,7 @@
 //! let mut run = setup::Setup::task(&s, PlantKind::Analytic, &model, k, &CancelToken::new())?;
 //! let result = sim::run(run.plant.as_mut(), run.controller.as_controller(), &run.options);
 //! let summary = analysis::summarise(&run.summary, &result, 0, None)?;
-//! assert!(summary.completed && summary.steps == 1000);
+//! assert!(summary.completed && summary.steps == 2000); // 1 s of 0.5 ms periods
 //! assert_eq!(run.controller.nodes(), 49); // the critic's 7 × 7 grid
 //! assert_eq!(result.log.names.len(), 1 + 49); // its weight log: t, w0 … w48
 //! assert!(summary.contact_onset_s.is_none()); // the surface is reached at 4.2 s

@@ -14,12 +14,14 @@ fn scenario(sets: &[&str]) -> Scenario {
     Scenario::from_toml_str("", &sets).unwrap()
 }
 
-/// An open-loop run of `terms` (`τ_j = a sin(2π f t + φ)`), 6 s, no surface.
+/// An open-loop run of `terms` (`τ_j = a sin(2π f t + φ)`), 6 s at 1 ms, no
+/// surface.
 fn open_loop(terms: &str) -> Summary {
     let s = scenario(&[
         "controller.kind=\"open_loop\"",
         &format!("open_loop.terms={terms}"),
         "timing.duration=6",
+        "timing.control_period=0.001",
         "surface.enabled=false",
     ]);
     let model = adpsim::setup::load_model(&s).unwrap();
@@ -76,6 +78,7 @@ fn a_still_joint_reads_zero_and_a_short_run_is_read_whole() {
         "controller.kind=\"open_loop\"",
         "open_loop.terms=[{joint = 0, amplitude = 0.3, frequency = 500.0, phase = 1.5707963267948966}]",
         "timing.duration=2",
+        "timing.control_period=0.001",
         "surface.enabled=false",
     ]);
     let model = adpsim::setup::load_model(&s).unwrap();
@@ -111,6 +114,8 @@ fn run_reports_chatter_and_strict_fails_it() {
             "open_loop.terms=[{joint = 1, amplitude = 0.3, frequency = 500.0, phase = 1.5707963267948966}]",
             "--set",
             "timing.duration=1",
+            "--set",
+            "timing.control_period=0.001",
             "--set",
             "surface.enabled=false",
             "--set",

@@ -1,5 +1,7 @@
 //! The command line, as a user runs it.
 
+mod common;
+
 use std::path::PathBuf;
 use std::process::Command;
 
@@ -126,8 +128,8 @@ fn run_writes_its_files_and_a_bad_value_writes_nothing() {
     let csv = std::fs::read_to_string(dir.join("timeseries.csv")).unwrap();
     assert_eq!(
         csv.lines().count(),
-        1 + 500,
-        "header + every 10th of 5000 steps"
+        1 + common::steps(5.0) / 10,
+        "header + every 10th step of 5 s"
     );
     let header = csv.lines().next().unwrap();
     // Labels carry units; what is constant for the planar arm is not written.
@@ -160,7 +162,7 @@ fn run_writes_its_files_and_a_bad_value_writes_nothing() {
         serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
     assert_eq!(summary["completed"], true);
     assert_eq!(summary["plant"], "analytic");
-    assert_eq!(summary["steps"], 5000);
+    assert_eq!(summary["steps"], common::steps(5.0));
     for key in [
         "duration_s",
         "control_period_s",
@@ -469,7 +471,7 @@ fn a_run_owns_its_folder() {
         .unwrap()
         .lines()
         .count();
-    assert_eq!(rows, 1 + 200);
+    assert_eq!(rows, 1 + common::steps(0.2));
     // A folder with files adpsim did not write is never touched.
     std::fs::write(dir.join("notes.txt"), b"mine").unwrap();
     let foreign = run(&["--force"]);
@@ -676,7 +678,7 @@ fn the_arrow_timeseries_holds_the_csv_columns_and_values_bit_for_bit() {
         }
     }
     assert_eq!(columns[0].len(), rows.len());
-    assert_eq!(rows.len(), 1000usize.div_ceil(3));
+    assert_eq!(rows.len(), common::steps(1.0).div_ceil(3));
     for (r, row) in rows.iter().enumerate() {
         for (c, v) in row.iter().enumerate() {
             assert_eq!(

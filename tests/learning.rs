@@ -15,7 +15,7 @@ use nalgebra::DMatrix;
 /// The control period of the default scenario and of the hand-made records, s.
 const DT: f64 = 1e-3;
 
-/// `interval_data` on the paper's wall (the world frame), `DT` apart.
+/// `interval_data` on the paper's wall (the world frame).
 fn on_the_wall(
     rec: &Record,
     learning: &LearningConfig,
@@ -24,7 +24,11 @@ fn on_the_wall(
     (adpsim::control::admittance::pi::IntervalData, Option<f64>),
     adpsim::analysis::AnalysisError,
 > {
-    interval_data(rec, learning, DT, coords, &TaskFrame::world())
+    // The record's own period: the paper's probing episode runs at the
+    // scenario's, the synthetic records below at `DT`.
+    let t = rec.column("t").unwrap();
+    let dt = if t.len() > 1 { t[1] - t[0] } else { DT };
+    interval_data(rec, learning, dt, coords, &TaskFrame::world())
 }
 
 fn max_abs_diff(a: [f64; 2], b: [f64; 2]) -> f64 {
@@ -49,9 +53,10 @@ fn probing_record(s: &Scenario) -> Record {
 /// (48)'s `max(0, ·)` (the surface never pulls); and `ξ2 = x_d` obeys
 /// `ẋ_d = U_d x_d` exactly. The policy iteration is off-policy (the probe's
 /// input does not matter), so on such data it returns `K_e^opt` up to the
-/// error of the integrals of (12): the trapezoid rule on 1 ms steps, whose
-/// relative error for the fastest part of the signal (the 3.3 Hz probe) is
-/// `(ω dt)²/12 ≈ 4e−5`, and ode3's at 1 ms, far smaller. 1e−4 (against
+/// error of the integrals of (12): the trapezoid rule on the 0.5 ms control
+/// steps, whose relative error for the fastest part of the signal (the
+/// 3.3 Hz probe) is `(ω dt)²/12 ≈ 1e−5`, and ode3's at that step, far
+/// smaller. 1e−4 (against
 /// |K| ≈ 0.4–0.7) bounds it.
 ///
 /// The shift by the true `x0` and the removal of intervals whose ends read

@@ -284,3 +284,48 @@ fn a_streamed_run_summarises_as_a_kept_one() {
     };
     assert_eq!(json(&streamed.summary), json(&kept.summary));
 }
+
+/// The paper's start pose with `q0[1]` moved by `k` units in the last place.
+fn nudged(k: i64) -> Scenario {
+    let mut s = Scenario::default();
+    let q0 = s.robot.q0.as_mut().unwrap();
+    q0[1] = f64::from_bits((q0[1].to_bits() as i64 + k) as u64);
+    s
+}
+
+/// Regression: at the 1 kHz period the paper's default once had, starts one
+/// unit in the last place from `q0` (a perturbation below any physical
+/// meaning) ended, more often than not, with the learnt critic's gain past
+/// what the sampled loop holds: the command flipped by 2–6 N·m every
+/// period in steady contact, and the facts then moved (penetration up to
+/// 7 % off the law on Rapier, extra lift-offs), while the default start
+/// happened to be calm (docs/findings.md, "The untrained transient is
+/// sensitive to round-off"). The facts are the scheme's only if every such
+/// neighbour keeps them: at the default period each one here passes the
+/// paper's checks, does not chatter, and lands on the same steady
+/// penetration to 1e−5 of it (a fiftieth of the 0.5 % the law is held to).
+#[test]
+fn the_paper_facts_hold_for_starts_one_ulp_apart_without_chatter() {
+    for kind in [PlantKind::Analytic, PlantKind::Rapier] {
+        let mut pens = Vec::new();
+        for k in [-3, -1, 2, 4] {
+            let s = nudged(k);
+            let model = adpsim::setup::load_model(&s).unwrap();
+            let ke = adpsim::setup::optimal_gain(&s).unwrap();
+            let sum = experiment::run_task(&s, kind, &model, ke, None, &CancelToken::new(), None)
+                .unwrap()
+                .summary;
+            check_paper_facts(kind, &sum);
+            assert!(
+                sum.chattering_joints().is_empty(),
+                "{kind:?}, q0[1] {k} ulp away: {:?}",
+                sum.command_chatter_nm
+            );
+            pens.push(sum.steady_penetration_m.unwrap());
+        }
+        let (lo, hi) = pens
+            .iter()
+            .fold((f64::MAX, 0.0f64), |(a, b), &v| (a.min(v), b.max(v)));
+        assert!((hi - lo) / lo < 1e-5, "{kind:?}: {pens:?}");
+    }
+}

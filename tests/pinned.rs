@@ -96,7 +96,7 @@ fn run_outputs_are_pinned(plant: &str, pins: [u64; 3]) {
 fn the_paper_run_on_the_analytic_plant_is_pinned() {
     run_outputs_are_pinned(
         "analytic",
-        [0x32a7e4490752a17f, 0xf680a99296dfa941, 0x8b107800f8c00fc4],
+        [0x92dc861a080aedf8, 0xebf50045dbde3a66, 0xa43913da51ac860c],
     );
 }
 
@@ -104,7 +104,7 @@ fn the_paper_run_on_the_analytic_plant_is_pinned() {
 fn the_paper_run_on_the_rapier_plant_is_pinned() {
     run_outputs_are_pinned(
         "rapier",
-        [0x48838e36ac7ed244, 0x2b683d6db585ef2c, 0xac30db2196ac84d4],
+        [0x755b984e629107df, 0x9c7011cf51236d8b, 0x44577683c6962669],
     );
 }
 
@@ -115,7 +115,7 @@ fn the_reproduction_report_is_pinned() {
     let ok = check(
         "report.md",
         report_hash(&out.join("report.md")),
-        0x49647d474c0abdbd,
+        0x8ffd0e0fd885dfac,
     );
     let _ = std::fs::remove_dir_all(&out);
     assert!(ok, "report.md moved (see the line above)");

@@ -1,5 +1,7 @@
 //! The same cases on both plants, through the `Plant` trait and the runner.
 
+mod common;
+
 use adpsim::control::clik::inverse_kinematics;
 use adpsim::control::{JointPd, SinusoidTorque};
 use adpsim::model::{self, Data};
@@ -69,7 +71,7 @@ fn open_loop_profile_agrees_between_plants_at_every_step() {
         };
         let r = sim::run(plant.as_mut(), &mut c, &opts);
         assert!(r.completed);
-        assert_eq!(r.steps, 2000);
+        assert_eq!(r.steps, common::steps(2.0) as u64);
         runs.push(r);
     }
     let (max, rms) = adpsim::analysis::joint_difference(&runs[0], &runs[1], 2).unwrap();
@@ -339,8 +341,8 @@ fn a_non_finite_command_stops_the_run() {
         let mut plant = adpsim::setup::build_plant(&s, kind, &model).unwrap();
         let r = sim::run(plant.as_mut(), &mut NanAfter(0.25), &RunOptions::default());
         assert!(!r.completed);
-        assert_eq!(r.steps, 250);
-        assert_eq!(r.record.rows(), 250);
+        assert_eq!(r.steps, common::steps(0.25) as u64);
+        assert_eq!(r.record.rows(), common::steps(0.25));
         assert!(r
             .stop_reason
             .unwrap()

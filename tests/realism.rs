@@ -1,6 +1,8 @@
 //! Sensor and actuator imperfections, the baselines, reproducibility of
 //! noisy runs and Ctrl-C.
 
+mod common;
+
 use adpsim::experiment as task;
 use adpsim::plant::PlantKind;
 use adpsim::plant::{
@@ -143,7 +145,8 @@ fn force_noise_has_its_std_bias_its_mean_and_the_filter_its_variance_ratio() {
     )
     .unwrap();
     let r = readings(&mut p, 40_000);
-    let alpha: f64 = 1.0 - (-1e-3f64 / tau).exp();
+    let dt = Scenario::default().timing.control_period;
+    let alpha: f64 = 1.0 - (-dt / tau).exp();
     let (_, s) = mean_std(&r[1000..].iter().map(|v| v[0]).collect::<Vec<_>>());
     let expect = sigma * (alpha / (2.0 - alpha)).sqrt();
     assert!(
@@ -777,7 +780,7 @@ fn timeseries_streams_while_running_and_matches_the_record_byte_for_byte() {
     assert_eq!(a, std::fs::read(&lib).unwrap());
     assert_eq!(
         String::from_utf8(a.clone()).unwrap().lines().count(),
-        1 + 3000usize.div_ceil(7)
+        1 + common::steps(3.0).div_ceil(7)
     );
     // The size announced before long runs: right to within a third.
     let columns = String::from_utf8(a.clone())
@@ -788,7 +791,7 @@ fn timeseries_streams_while_running_and_matches_the_record_byte_for_byte() {
         .split(',')
         .count();
     let (rows, bytes) = adpsim::app::run::timeseries_size_estimate(&s, columns);
-    assert_eq!(rows as usize, 3000usize.div_ceil(7));
+    assert_eq!(rows as usize, common::steps(3.0).div_ceil(7));
     let ratio = a.len() as f64 / bytes;
     assert!(
         (0.67..1.5).contains(&ratio),

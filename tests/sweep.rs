@@ -1,5 +1,7 @@
 //! Sweeps: parallel equals serial, shards merge to the whole, resume skips.
 
+mod common;
+
 use adpsim::app::sweep::{merge, run_sweep, RunStatus, SweepFile, SweepOptions};
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
@@ -277,7 +279,10 @@ fn a_resumed_sweep_reruns_the_runs_whose_scenario_changed() {
     let again = run_sweep(&edited, &dir, opts(2, (0, 1)), &stop, &cancel).unwrap();
     assert_eq!((again.executed, again.skipped, again.stale), (8, 0, 8));
     assert!(
-        again.rows.iter().all(|r| r.numbers[0] == 1000.0),
+        again
+            .rows
+            .iter()
+            .all(|r| r.numbers[0] == common::steps(1.0) as f64),
         "steps of a 1 s run"
     );
     // A grid value edited: only the runs it touches rerun.

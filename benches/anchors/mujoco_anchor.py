@@ -2,7 +2,7 @@
 """MuJoCo anchor for adpsim's speed (docs/performance.md, "Against MuJoCo").
 
 Runs, in one process tree pinned to one core:
-  1. MuJoCo's bare physics of the arm and plate, Euler, 1 ms, 20 s, through
+  1. MuJoCo's bare physics of the arm and plate, Euler, at the scenario's control period, 20 s, through
      `mujoco.rollout`, replaying as open-loop controls the torques adpsim's
      analytic closed loop applied (so MuJoCo moves the arm the same way and
      meets the plate); the best of --repeats. Two arms (--arm):
@@ -47,10 +47,14 @@ from mujoco import rollout
 # rapier.plate_mass; 2 cm thick, |y| <= 1.5 m, |z| <= 0.2 m as on Rapier).
 X0, R = 0.0367, 0.02
 FACE = X0 - R
+# The control period of scenarios/paper.toml (the built-in default): MuJoCo
+# steps at it too, one step per replayed torque row.
+with open(os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "scenarios", "paper.toml"), "rb") as _f:
+    DT = tomllib.load(_f)["timing"]["control_period"]
 MJCF = f"""
 <mujoco model="paper_arm_and_plate">
   <compiler angle="radian" inertiafromgeom="false"/>
-  <option timestep="0.001" integrator="Euler" gravity="0 0 -9.81"/>
+  <option timestep="{DT}" integrator="Euler" gravity="0 0 -9.81"/>
   <worldbody>
     <body name="link1">
       <joint name="joint1" type="hinge" axis="0 0 1" range="-3.14159 3.14159"/>
@@ -104,7 +108,7 @@ def arm7_model(root, servo=(SERVO_KP, SERVO_DAMPING)):
     # The URDF's <inertial> only: with "auto", MuJoCo gives the inertial-less
     # tool link its spheres' mass (55 g more on link 7).
     spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE
-    spec.option.timestep = 0.001
+    spec.option.timestep = sc.get("timing", {}).get("control_period", DT)
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_EULER
     spec.option.gravity = sc["robot"]["gravity"]
     for g in spec.geoms:
@@ -206,7 +210,7 @@ def first_touch(model, traj):
         data.qpos[:] = traj[0, k, 1 : 1 + model.nq]
         mujoco.mj_fwdPosition(model, data)
         if data.ncon > 0:
-            return f"{(k + 1) * 1e-3:.3f} s"
+            return f"{(k + 1) * model.opt.timestep:.3f} s"
     return "never"
 
 
@@ -276,7 +280,7 @@ def main():
         "analytic_plant_only_over_mujoco": adp["plant_only/analytic"] / mj,
         "rapier_plant_only_over_mujoco": adp["plant_only/rapier"] / mj,
     }
-    # Where the closed loop's time goes, per 1 ms step (20 000 steps): the
+    # Where the closed loop's time goes, per control step (20 s of them): the
     # plant, the controller on the run's own states, and the loop around
     # them (sensor, record, summary).
     steps = controls.shape[0]
@@ -300,7 +304,7 @@ def main():
     print(f"| analytic plant only / MuJoCo | {ratios['analytic_plant_only_over_mujoco']:.2f} | — |")
     print(f"| Rapier plant only / MuJoCo | {ratios['rapier_plant_only_over_mujoco']:.2f} | — |")
     print(f"MuJoCo's bare step: {mj / steps * 1e6:.2f} µs")
-    print("| per 1 ms step | plant | controller | loop (sensor, record, summary) | loop / plant |")
+    print("| per control step | plant | controller | loop (sensor, record, summary) | loop / plant |")
     print("|---|---|---|---|---|")
     for p, v in split.items():
         print(f"| {p} | {v['plant_us']:.2f} µs | {v['controller_us']:.2f} µs | {v['loop_us']:.2f} µs | {v['loop_over_plant'] * 100:.1f} % |")

@@ -115,7 +115,10 @@ pub enum TorqueLimit {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct TimingSection {
-    /// Control period, s, in (0, 0.1]. Default 0.001 (a 1 kHz torque loop).
+    /// Control period, s, in (0, 0.1]. Default 0.0005 (a 2 kHz torque
+    /// loop): the paper's critic learns a gain close to what a 1 kHz loop
+    /// can hold, and at 1 ms most starts within round-off of the paper's
+    /// flip the torque every period in steady contact (docs/findings.md).
     pub control_period: f64,
     /// Simulated duration, s, in (0, 3600]. Default 20 (paper).
     pub duration: f64,
@@ -126,7 +129,7 @@ pub struct TimingSection {
 impl Default for TimingSection {
     fn default() -> Self {
         Self {
-            control_period: 0.001,
+            control_period: 0.0005,
             duration: 20.0,
             max_joint_speed: 100.0,
         }
