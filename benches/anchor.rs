@@ -58,7 +58,7 @@ fn main() {
     };
     s.output.plots = false;
     if let Some(it) = iterations {
-        s.rapier.solver_iterations = it;
+        s.rapier.solver_iterations = Some(it);
     }
     let model = adpsim::setup::load_model(&s).unwrap();
     let k = adpsim::setup::optimal_gain(&s).unwrap();

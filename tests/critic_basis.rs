@@ -453,8 +453,10 @@ fn the_bound_can_change_between_steps() {
     assert!(tau[1].abs() <= 1.0 && tau[1].abs() > 0.99, "{tau:?}");
 }
 
-/// The scalar-`A` critic step as it was before the bounds became per
-/// joint, copied operation for operation (the grid basis only).
+/// The scalar-`A` critic step of the paper's law, operation for operation
+/// (the grid basis only): each Gaussian the product of its per-axis
+/// factors, multiplied in axis order; the update's scalars worked out once
+/// per step.
 #[allow(clippy::too_many_arguments)]
 fn scalar_step(
     c: &CriticConfig,
@@ -477,8 +479,10 @@ fn scalar_step(
         .zip(s_val.iter_mut())
         .zip(grad.chunks_exact_mut(n))
     {
-        let d2: f64 = s.iter().zip(cj).map(|(a, b)| (a - b) * (a - b)).sum();
-        let sj = (-d2 * inv).exp();
+        let mut sj = 1.0;
+        for (si, ci) in s.iter().zip(cj) {
+            sj *= (-((si - ci) * (si - ci)) * inv).exp();
+        }
         *sv = sj;
         for ((gr, si), ci) in grad_row.iter_mut().zip(s).zip(cj) {
             *gr = -2.0 * (si - ci) * inv * sj;
@@ -507,6 +511,7 @@ fn scalar_step(
     let mut phi = vec![0.0; l];
     let mut wf = -0.0;
     let mut phi2 = -0.0;
+    let mut phi_w = -0.0;
     for ((ph, grad_row), wj) in phi.iter_mut().zip(grad.chunks_exact(n)).zip(w.iter()) {
         let mut p = -0.0;
         let mut gf = -0.0;
@@ -517,6 +522,7 @@ fn scalar_step(
         *ph = p;
         wf += wj * gf;
         phi2 += p * p;
+        phi_w += p * wj;
     }
     let psi: f64 = c.q * s.iter().map(|v| v * v).sum::<f64>();
     let log_term: f64 = b2
@@ -525,7 +531,7 @@ fn scalar_step(
         .sum();
     let ham = wf + psi + a * a * r * log_term;
     let ms = 1.0 + phi2;
-    let phi1_w: f64 = (0..l).map(|j| phi[j] / ms * w[j]).sum();
+    let phi1_w = phi_w / ms;
     let h = if s.iter().zip(&closed).map(|(a, b)| a * b).sum::<f64>() < 0.0 {
         0.0
     } else {
@@ -546,9 +552,11 @@ fn scalar_step(
     for ((grad_row, wj), ph) in grad.chunks_exact(n).zip(w.iter_mut()).zip(&phi) {
         let stab: f64 = grad_row.iter().zip(&tmp).map(|(a, b)| a * b).sum();
         let robust: f64 = grad_row.iter().zip(&tmp2).map(|(a, b)| a * b).sum();
-        let wdot = -alpha * ph / (ms * ms) * ham
-            + 0.5 * alpha * h * stab
-            + alpha * (a * robust * phi1_w / ms - (c.f2 * *wj - c.f1 * phi1_w));
+        let wdot = (-alpha * ham / (ms * ms)) * ph
+            + (0.5 * alpha * h) * stab
+            + (alpha * a * phi1_w / ms) * robust
+            - (alpha * c.f2) * *wj
+            + alpha * c.f1 * phi1_w;
         *wj += dt * wdot;
         w2 += *wj * *wj;
     }

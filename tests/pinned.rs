@@ -96,7 +96,7 @@ fn run_outputs_are_pinned(plant: &str, pins: [u64; 3]) {
 fn the_paper_run_on_the_analytic_plant_is_pinned() {
     run_outputs_are_pinned(
         "analytic",
-        [0x92dc861a080aedf8, 0xebf50045dbde3a66, 0xa43913da51ac860c],
+        [0x3c1c6b5062461991, 0x6cdc56e525dd6afb, 0x3a71d430878bb404],
     );
 }
 
@@ -104,7 +104,7 @@ fn the_paper_run_on_the_analytic_plant_is_pinned() {
 fn the_paper_run_on_the_rapier_plant_is_pinned() {
     run_outputs_are_pinned(
         "rapier",
-        [0x755b984e629107df, 0x9c7011cf51236d8b, 0x44577683c6962669],
+        [0xf479647d5bce3199, 0x38fc8eeb85c55401, 0xfb9947d6d88cd206],
     );
 }
 
@@ -115,7 +115,7 @@ fn the_reproduction_report_is_pinned() {
     let ok = check(
         "report.md",
         report_hash(&out.join("report.md")),
-        0x8ffd0e0fd885dfac,
+        0xffc61f9dea08a048,
     );
     let _ = std::fs::remove_dir_all(&out);
     assert!(ok, "report.md moved (see the line above)");

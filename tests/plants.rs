@@ -45,7 +45,8 @@ fn zero_torque_conserves_kinetic_energy_on_both_plants() {
 /// iterations)`, s: its joint-angle error is first order in it
 /// (`tests/rapier_plant.rs` measures the order).
 fn rapier_step(s: &Scenario) -> f64 {
-    s.timing.control_period / (s.rapier.substeps * s.rapier.solver_iterations) as f64
+    s.timing.control_period
+        / (s.rapier.substeps * s.rapier.iterations(s.timing.control_period)) as f64
 }
 
 /// The open-loop agreement bound per second of Rapier's step, rad/s: the
@@ -421,14 +422,14 @@ fn out_of_range_plant_settings_are_refused_with_their_key() {
         ),
         (
             RapierConfig {
-                solver_iterations: 0,
+                solver_iterations: Some(0),
                 ..d
             },
             "solver_iterations",
         ),
         (
             RapierConfig {
-                solver_iterations: 1_001,
+                solver_iterations: Some(1_001),
                 ..d
             },
             "solver_iterations",
@@ -468,7 +469,7 @@ fn out_of_range_plant_settings_are_refused_with_their_key() {
     }
     let edge = RapierConfig {
         substeps: 10_000,
-        solver_iterations: 1_000,
+        solver_iterations: Some(1_000),
         ..d
     };
     assert!(edge.validate().is_ok());
@@ -850,4 +851,55 @@ fn a_table_does_not_sag_under_the_plates_weight() {
         // Nothing acts along the normal: the face does not move at all.
         assert_eq!(o.surface_x, rest, "normal {normal:?}");
     }
+}
+
+/// Rapier's solver iterations, left out, keep the solver's substep
+/// `control_period / (substeps · iterations)` within 0.5 ms (one at 1 ms
+/// loses the surface's damping term: `tests/rapier_plant.rs`); given, they
+/// are taken as they are.
+#[test]
+fn omitted_solver_iterations_keep_the_solver_substep_within_half_a_millisecond() {
+    use adpsim::plant::RapierConfig;
+    let auto = RapierConfig::default();
+    assert_eq!(auto.solver_iterations, None);
+    for (period, substeps, want) in [
+        (0.5e-3, 1, 1),
+        (1e-3, 1, 2),
+        (1e-3, 2, 1),
+        (0.7e-3, 1, 2),
+        (0.25e-3, 1, 1),
+        (10e-3, 1, 20),
+        (10e-3, 4, 5),
+    ] {
+        let cfg = RapierConfig { substeps, ..auto };
+        let got = cfg.iterations(period);
+        assert_eq!(got, want, "{period} s, {substeps} substeps");
+        let h = period / (substeps * got) as f64;
+        assert!(h <= 0.5e-3 * (1.0 + 1e-9), "{h}");
+    }
+    let given = RapierConfig {
+        solver_iterations: Some(3),
+        ..auto
+    };
+    assert_eq!(given.iterations(1e-3), 3);
+    // A run records what it took.
+    let out = std::env::temp_dir().join(format!("adpsim-iterations-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_adpsim"))
+        .args([
+            "run",
+            "--set",
+            "timing.duration=0.01",
+            "--set",
+            "timing.control_period=0.001",
+        ])
+        .args(["--set", "output.plots=false", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let p: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("provenance.json")).unwrap()).unwrap();
+    assert_eq!(p["plant_settings"]["solver_iterations"], 2);
+    let _ = std::fs::remove_dir_all(&out);
 }

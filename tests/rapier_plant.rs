@@ -218,7 +218,7 @@ fn open_loop_converges_to_the_analytic_plant_at_first_order() {
         .map(|&substeps| {
             open_loop_max_diff(RapierConfig {
                 substeps,
-                solver_iterations: 1,
+                solver_iterations: Some(1),
                 ..RapierConfig::default()
             })
         })
@@ -236,7 +236,7 @@ fn open_loop_converges_to_the_analytic_plant_at_first_order() {
     // error of h = 0.25 ms, the same first-order constant, within 20 %.
     let d = open_loop_max_diff(RapierConfig {
         substeps: 1,
-        solver_iterations: 4,
+        solver_iterations: Some(4),
         ..RapierConfig::default()
     });
     let expect = errs[2];
@@ -476,7 +476,7 @@ fn spatial_arm_matches_kinematics_and_dynamics() {
     let run = |substeps: usize| {
         let rcfg = RapierConfig {
             substeps,
-            solver_iterations: 4,
+            solver_iterations: Some(4),
             ..RapierConfig::default()
         };
         let mut rapier = RapierPlant::new(model.clone(), cfg.clone(), rcfg).unwrap();

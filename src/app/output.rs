@@ -222,7 +222,8 @@ pub struct Provenance {
     pub git_commit: &'static str,
     /// The plant that ran.
     pub plant: crate::plant::PlantKind,
-    /// Its settings: `[analytic]` or `[rapier]` of the scenario.
+    /// Its settings: `[analytic]` or `[rapier]` of the scenario (Rapier's
+    /// `solver_iterations` as the run took them).
     pub plant_settings: serde_json::Value,
 }
 
@@ -238,7 +239,12 @@ pub fn write_provenance(
     })?;
     let plant_settings = match plant {
         crate::plant::PlantKind::Analytic => serde_json::to_value(s.analytic)?,
-        crate::plant::PlantKind::Rapier => serde_json::to_value(s.rapier)?,
+        // The iterations the run took, also where the scenario left them
+        // to the control period.
+        crate::plant::PlantKind::Rapier => serde_json::to_value(crate::plant::RapierConfig {
+            solver_iterations: Some(s.rapier.iterations(s.timing.control_period)),
+            ..s.rapier
+        })?,
     };
     write_json(
         &out.join("provenance.json"),

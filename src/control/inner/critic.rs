@@ -109,6 +109,27 @@ pub struct Critic {
     wdot: Vec<f64>,
     tmp: Vec<f64>,
     tmp2: Vec<f64>,
+    /// The grid's per-axis factors, see `eval_basis`.
+    axis: AxisScratch,
+}
+
+/// Scratch of a product grid's evaluation for n axes of k values: the
+/// per-axis factors `exp(−(s_d − c)²/η²)` then slopes `−2 (s_d − c)/η²`
+/// (`table`, 2·n·k, axis-major), and a node's index along each axis
+/// (`digits`, n).
+#[derive(Debug, Clone)]
+struct AxisScratch {
+    table: Vec<f64>,
+    digits: Vec<usize>,
+}
+
+impl AxisScratch {
+    fn new(n: usize, k: usize) -> Self {
+        Self {
+            table: vec![0.0; 2 * n * k],
+            digits: vec![0; n],
+        }
+    }
 }
 
 /// `S(s)` and `∇S(s)` (grid: dense l × n; additive: the l non-zero entries)
@@ -117,10 +138,10 @@ fn eval_basis(
     basis: CriticBasis,
     axis: &[f64],
     eta: f64,
-    centres: &[f64],
     s: &[f64],
     s_val: &mut [f64],
     grad: &mut [f64],
+    scratch: &mut AxisScratch,
 ) {
     let n = s.len();
     let inv = 1.0 / (eta * eta);
@@ -141,16 +162,37 @@ fn eval_basis(
             }
         }
         _ => {
-            for ((c, sv), grad_row) in centres
-                .chunks_exact(n)
-                .zip(s_val.iter_mut())
-                .zip(grad.chunks_exact_mut(n))
-            {
-                let d2: f64 = s.iter().zip(c).map(|(a, b)| (a - b) * (a - b)).sum();
-                let sj = (-d2 * inv).exp();
-                *sv = sj;
-                for ((g, si), ci) in grad_row.iter_mut().zip(s).zip(c) {
-                    *g = -2.0 * (si - ci) * inv * sj;
+            // A product grid: S_j = Π_d exp(−(s_d − c_{j,d})² / η²), each
+            // factor one of k per axis, so n·k exponentials serve all kⁿ
+            // nodes; ∂S_j/∂s_d = −2 (s_d − c_{j,d}) / η² · S_j.
+            let k = axis.len();
+            let (fac, slope) = scratch.table.split_at_mut(n * k);
+            for (d, &sd) in s.iter().enumerate() {
+                for (c, &cc) in axis.iter().enumerate() {
+                    let diff = sd - cc;
+                    fac[d * k + c] = (-(diff * diff) * inv).exp();
+                    slope[d * k + c] = -2.0 * diff * inv;
+                }
+            }
+            // Node j's index along each axis (the first axis varies
+            // slowest), advanced like an odometer from node to node.
+            let digits = &mut scratch.digits[..n];
+            digits.fill(0);
+            for (sv, grad_row) in s_val.iter_mut().zip(grad.chunks_exact_mut(n)) {
+                let mut v = 1.0;
+                for (d, &c) in digits.iter().enumerate() {
+                    v *= fac[d * k + c];
+                }
+                *sv = v;
+                for ((g, d), &c) in grad_row.iter_mut().zip(0..).zip(digits.iter()) {
+                    *g = slope[d * k + c] * v;
+                }
+                for c in digits.iter_mut().rev() {
+                    *c += 1;
+                    if *c < k {
+                        break;
+                    }
+                    *c = 0;
                 }
             }
         }
@@ -218,6 +260,7 @@ impl Critic {
             wdot: vec![0.0; l],
             tmp: vec![0.0; n],
             tmp2: vec![0.0; n],
+            axis: AxisScratch::new(n, k),
             cfg,
         };
         critic.set_bound(&bound);
@@ -291,10 +334,10 @@ impl Critic {
             self.basis,
             &self.cfg.centres,
             self.cfg.eta,
-            &self.centres,
             s,
             &mut sv,
             &mut grad,
+            &mut AxisScratch::new(n, self.k),
         );
         if self.basis == CriticBasis::Additive {
             let mut dense = vec![0.0; l * n];
@@ -318,10 +361,10 @@ impl Critic {
             self.basis,
             &self.cfg.centres,
             self.cfg.eta,
-            &self.centres,
             s,
             &mut self.s_val,
             &mut self.grad,
+            &mut self.axis,
         );
     }
 
@@ -374,7 +417,6 @@ impl Critic {
         tau: &mut [f64],
     ) -> CriticStep {
         let n = self.n;
-        let l = self.w.len();
         self.torque(s, g, tau);
         let r = self.cfg.r;
         // closed = f − g A tanh(B2)  (= f + g τ, A = diag(A_i)).
@@ -392,11 +434,11 @@ impl Critic {
                 }
             };
         }
-        // One pass over the nodes: φ = ∇S closed (l), ŵᵀ∇S f and Σ φ².
-        // Each sum runs in node order from −0.0, as `Iterator::sum` does, so
-        // the result is the same to the bit as separate passes.
+        // One pass over the nodes: φ = ∇S closed (l), ŵᵀ∇S f, Σ φ² and
+        // Σ φ ŵ.
         let mut wf = -0.0;
         let mut phi2 = -0.0;
+        let mut phi_w = -0.0;
         match self.basis {
             CriticBasis::Additive => {
                 let k = self.k;
@@ -413,6 +455,7 @@ impl Critic {
                         *phi = p;
                         wf += w * (g * fi);
                         phi2 += p * p;
+                        phi_w += p * w;
                     }
                 }
             }
@@ -432,6 +475,7 @@ impl Critic {
                     *phi = p;
                     wf += w * gf;
                     phi2 += p * p;
+                    phi_w += p * w;
                 }
             }
         }
@@ -451,7 +495,8 @@ impl Critic {
         };
         let ham = wf + psi + log_term;
         let ms = 1.0 + phi2;
-        let phi1_w: f64 = (0..l).map(|j| self.phi[j] / ms * self.w[j]).sum();
+        // φ̄ᵀŵ with φ̄ = φ / m_s, the normalised regressor of (45).
+        let phi1_w = phi_w / ms;
         let h = if s.iter().zip(&self.closed).map(|(a, b)| a * b).sum::<f64>() < 0.0 {
             0.0
         } else {
@@ -488,11 +533,16 @@ impl Critic {
         let (f1, f2) = (self.cfg.f1, self.cfg.f2);
         // ŵ̇ (46) node by node, ŵ ← ŵ + dt ŵ̇, and ‖ŵ‖² of the new weights,
         // in node order (each node's rate uses only its own old weight).
+        // Per node ŵ̇_j = c_φ φ_j + c_s stab_j + c_r robust_j − α F2 ŵ_j + c_0,
+        // the step's scalars worked out once.
+        let c_phi = -alpha * ham / (ms * ms);
+        let c_stab = 0.5 * alpha * h;
+        let c_rob = alpha * robust_a * phi1_w / ms;
+        let c_w = alpha * f2;
+        let c_0 = alpha * f1 * phi1_w;
         let mut w2 = -0.0;
         let mut rate = |wdot: &mut f64, w: &mut f64, phi: f64, stab: f64, robust: f64| {
-            *wdot = -alpha * phi / (ms * ms) * ham
-                + 0.5 * alpha * h * stab
-                + alpha * (robust_a * robust * phi1_w / ms - (f2 * *w - f1 * phi1_w));
+            *wdot = c_phi * phi + c_stab * stab + c_rob * robust - c_w * *w + c_0;
             *w += dt * *wdot;
             w2 += *w * *w;
         };

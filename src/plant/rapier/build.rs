@@ -146,7 +146,7 @@ fn contact_radius(model: &Model, cfg: &PlantConfig) -> Result<f64, PlantError> {
 }
 
 /// An empty world with the model's gravity and the solver parameters: step
-/// `control_period / substeps`, `solver_iterations` solver substeps, the
+/// `control_period / substeps`, [`RapierConfig::iterations`] solver substeps, the
 /// contact's natural frequency, no contact recycling and no CCD (see the
 /// module doc).
 fn physics_world(model: &Model, cfg: &PlantConfig, rcfg: &RapierConfig) -> PhysicsWorld {
@@ -154,7 +154,7 @@ fn physics_world(model: &Model, cfg: &PlantConfig, rcfg: &RapierConfig) -> Physi
     world.gravity = to_vec(&model.gravity);
     let p = &mut world.integration_parameters;
     p.dt = cfg.control_period / rcfg.substeps as f64;
-    p.num_solver_iterations = rcfg.solver_iterations;
+    p.num_solver_iterations = rcfg.iterations(cfg.control_period);
     p.contact_recycling = false;
     p.max_ccd_substeps = 0;
     p.contact_softness.natural_frequency = rcfg.contact_frequency;

@@ -82,11 +82,15 @@ pub struct RapierConfig {
     /// Physics (Rapier) steps per control period. Integer in 1..=10000,
     /// default 1.
     pub substeps: usize,
-    /// Rapier solver iterations per physics step. Integer in 1..=1000,
-    /// default 2. In Rapier 0.36 each iteration is a solver substep, so the
-    /// arm's integration step is `control_period / (substeps ·
-    /// solver_iterations)` (see the module doc).
-    pub solver_iterations: usize,
+    /// Rapier solver iterations per physics step, an integer in 1..=1000.
+    /// In Rapier 0.36 each iteration is a solver substep, so the arm's
+    /// integration step is `control_period / (substeps ·
+    /// solver_iterations)` (see the module doc). Omitted (the default): the
+    /// fewest that make that step at most 0.5 ms, [`RapierConfig::iterations`]:
+    /// 1 at the default 0.5 ms control period, 2 at 1 ms. A 1 ms step loses
+    /// the surface's damping term; 0.5 ms keeps every physics check.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub solver_iterations: Option<usize>,
     /// Mass of the surface plate, kg. > 0, default 1e−4.
     ///
     /// Law (48) is the massless limit: arriving at speed `v`, the end
@@ -112,19 +116,36 @@ impl Default for RapierConfig {
     fn default() -> Self {
         Self {
             substeps: 1,
-            solver_iterations: 2,
+            solver_iterations: None,
             plate_mass: 1e-4,
             contact_frequency: 10000.0,
         }
     }
 }
 
+/// The longest solver substep `control_period / (substeps ·
+/// solver_iterations)` that an omitted `solver_iterations` allows, s.
+pub const MAX_SOLVER_STEP: f64 = 0.5e-3;
+
 impl RapierConfig {
+    /// The solver iterations a physics step takes at `control_period`:
+    /// `solver_iterations` when given, else the fewest (at least 1) that keep
+    /// the solver substep within [`MAX_SOLVER_STEP`].
+    pub fn iterations(&self, control_period: f64) -> usize {
+        self.solver_iterations.unwrap_or_else(|| {
+            let step = control_period / self.substeps as f64;
+            // A hair of slack so that 1 ms / 0.5 ms counts as 2, not 3.
+            ((step / MAX_SOLVER_STEP) * (1.0 - 1e-12)).ceil().max(1.0) as usize
+        })
+    }
+
     /// Check every field against its range (see the field docs); the error's
     /// key is the bare field name.
     pub fn validate(&self) -> Result<(), InvalidSetting> {
         check_count("substeps", self.substeps, 1, 10_000)?;
-        check_count("solver_iterations", self.solver_iterations, 1, 1_000)?;
+        if let Some(n) = self.solver_iterations {
+            check_count("solver_iterations", n, 1, 1_000)?;
+        }
         check("plate_mass", self.plate_mass, |v| v > 0.0, "> 0 kg")?;
         check(
             "contact_frequency",
