@@ -133,18 +133,21 @@ impl AxisScratch {
 }
 
 /// `S(s)` and `∇S(s)` (grid: dense l × n; additive: the l non-zero entries)
-/// into `s_val` and `grad`.
+/// of the nodes on `cfg.centres` with width `cfg.eta`, into `s_val` and
+/// `grad`.
+#[inline(always)]
 fn eval_basis(
+    n: usize,
     basis: CriticBasis,
-    axis: &[f64],
-    eta: f64,
+    cfg: &CriticConfig,
     s: &[f64],
     s_val: &mut [f64],
     grad: &mut [f64],
     scratch: &mut AxisScratch,
 ) {
-    let n = s.len();
-    let inv = 1.0 / (eta * eta);
+    debug_assert_eq!(n, s.len());
+    let axis = &cfg.centres[..];
+    let inv = 1.0 / (cfg.eta * cfg.eta);
     match basis {
         CriticBasis::Additive => {
             let k = axis.len();
@@ -331,9 +334,9 @@ impl Critic {
         let mut sv = vec![0.0; l];
         let mut grad = vec![0.0; self.grad.len()];
         eval_basis(
+            n,
             self.basis,
-            &self.cfg.centres,
-            self.cfg.eta,
+            &self.cfg,
             s,
             &mut sv,
             &mut grad,
@@ -356,11 +359,12 @@ impl Critic {
     }
 
     /// Evaluate `S(s)` and `∇S(s)` into the scratch buffers.
-    fn eval(&mut self, s: &[f64]) {
+    #[inline(always)]
+    fn eval(&mut self, n: usize, s: &[f64]) {
         eval_basis(
+            n,
             self.basis,
-            &self.cfg.centres,
-            self.cfg.eta,
+            &self.cfg,
             s,
             &mut self.s_val,
             &mut self.grad,
@@ -371,8 +375,16 @@ impl Critic {
     /// The saturated control (39) for the current weights: writes `τ` and
     /// leaves `B2`, `tanh B2` in scratch.
     pub fn torque(&mut self, s: &[f64], g: &[f64], tau: &mut [f64]) {
-        let n = self.n;
-        self.eval(s);
+        self.torque_with(self.n, s, g, tau);
+    }
+
+    /// [`Critic::torque`] for `n = self.n`, inlined into callers that pass
+    /// a constant `n` (the common joint counts), whose loops the compiler
+    /// then unrolls.
+    #[inline(always)]
+    fn torque_with(&mut self, n: usize, s: &[f64], g: &[f64], tau: &mut [f64]) {
+        debug_assert_eq!(n, self.n);
+        self.eval(n, s);
         // ∇Sᵀ ŵ (n), accumulated node by node (each component's sum in node
         // order from −0.0, as `Iterator::sum`).
         self.grad_w.fill(-0.0);
@@ -416,8 +428,28 @@ impl Critic {
         dt: f64,
         tau: &mut [f64],
     ) -> CriticStep {
-        let n = self.n;
-        self.torque(s, g, tau);
+        // One copy of the step per common joint count, with `n` a constant.
+        match self.n {
+            1 => self.step_with(1, s, f, g, dt, tau),
+            2 => self.step_with(2, s, f, g, dt, tau),
+            3 => self.step_with(3, s, f, g, dt, tau),
+            n => self.step_with(n, s, f, g, dt, tau),
+        }
+    }
+
+    /// [`Critic::step`] for `n = self.n` (see [`Critic::torque_with`]).
+    #[inline(always)]
+    fn step_with(
+        &mut self,
+        n: usize,
+        s: &[f64],
+        f: &[f64],
+        g: &[f64],
+        dt: f64,
+        tau: &mut [f64],
+    ) -> CriticStep {
+        debug_assert_eq!(n, self.n);
+        self.torque_with(n, s, g, tau);
         let r = self.cfg.r;
         // closed = f − g A tanh(B2)  (= f + g τ, A = diag(A_i)).
         for i in 0..n {
