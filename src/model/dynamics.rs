@@ -4,6 +4,7 @@
 //! `M(q) q̈ + C(q, q̇) q̇ + G(q) = τ + Jᵀ F_ext`.
 
 use super::kinematics::{forward_kinematics, velocities};
+use super::linalg::per_dof;
 use super::{Data, Model};
 use nalgebra::{Matrix3, Vector3};
 
@@ -60,7 +61,19 @@ pub(crate) fn rnea_after_fk(
     qdd: Option<&[f64]>,
     gravity: Vector3<f64>,
 ) {
-    let n = model.dof();
+    per_dof!(model.dof(), rnea_n, model, data, qd, qdd, gravity)
+}
+
+#[inline(always)]
+fn rnea_n(
+    n: usize,
+    model: &Model,
+    data: &mut Data,
+    qd: Option<&[f64]>,
+    qdd: Option<&[f64]>,
+    gravity: Vector3<f64>,
+) {
+    debug_assert_eq!(n, model.dof());
     let mut w_prev = Vector3::zeros();
     let mut alpha_prev = Vector3::zeros();
     let mut a_prev = -gravity; // the fixed base accelerates at −g in the gravity-free picture
@@ -187,7 +200,12 @@ pub fn potential_energy(model: &Model, data: &mut Data, q: &[f64]) -> f64 {
 
 /// [`crba`] over the poses already in `data`.
 pub(crate) fn crba_after_fk(model: &Model, data: &mut Data) {
-    let n = model.dof();
+    per_dof!(model.dof(), crba_n, model, data)
+}
+
+#[inline(always)]
+fn crba_n(n: usize, model: &Model, data: &mut Data) {
+    debug_assert_eq!(n, model.dof());
     // Composite of bodies j..n: mass, first moment, inertia about the world origin.
     let mut mass = 0.0;
     let mut first = Vector3::zeros();

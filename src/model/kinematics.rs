@@ -1,6 +1,7 @@
 //! Forward kinematics, the end-effector point Jacobian and the tool frame's
 //! 6-D Jacobian.
 
+use super::linalg::per_dof;
 use super::Model;
 use nalgebra::{
     DMatrix, DVector, Isometry3, Matrix3, Matrix3xX, Matrix6xX, Point3, UnitQuaternion, Vector3,
@@ -95,8 +96,13 @@ impl Data {
 /// In: `q` (n, rad). Out: `data.body_pose`, `joint_origin`, `joint_axis`,
 /// `com`, `inertia_world`, `ee_position`, `ee_rotation`.
 pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64]) {
-    frame_kinematics(model, data, q);
-    for (i, joint) in model.joints.iter().enumerate() {
+    per_dof!(model.dof(), forward_kinematics_n, model, data, q)
+}
+
+#[inline(always)]
+fn forward_kinematics_n(n: usize, model: &Model, data: &mut Data, q: &[f64]) {
+    frame_kinematics_n(n, model, data, q);
+    for (i, joint) in model.joints[..n].iter().enumerate() {
         let pose = &data.body_pose[i];
         data.com[i] = (pose * Point3::from(joint.inertia.com)).coords;
         let r = pose.rotation.to_rotation_matrix();
@@ -110,9 +116,14 @@ pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64]) {
 /// In: `q` (n, rad). Out: `data.body_pose`, `joint_origin`, `joint_axis`,
 /// `ee_position`, `ee_rotation`.
 pub(crate) fn frame_kinematics(model: &Model, data: &mut Data, q: &[f64]) {
-    debug_assert_eq!(q.len(), model.dof());
+    per_dof!(model.dof(), frame_kinematics_n, model, data, q)
+}
+
+#[inline(always)]
+fn frame_kinematics_n(n: usize, model: &Model, data: &mut Data, q: &[f64]) {
+    debug_assert_eq!((q.len(), model.dof()), (n, n));
     let mut parent = Isometry3::identity();
-    for (i, joint) in model.joints.iter().enumerate() {
+    for (i, joint) in model.joints[..n].iter().enumerate() {
         let frame = parent * joint.origin;
         let axis_world = frame.rotation * joint.axis.into_inner();
         let pose = if joint.kind.slides() {

@@ -2,6 +2,24 @@
 
 use nalgebra::DMatrix;
 
+/// `$f(n, args…)` with `n` a literal for the common joint counts (1–3, 6,
+/// 7), else `n` itself: an `#[inline(always)]` `$f` is then compiled once
+/// per count, its loops over the joints unrolled. The arithmetic is the same
+/// in every copy.
+macro_rules! per_dof {
+    ($n:expr, $f:path, $($arg:expr),* $(,)?) => {
+        match $n {
+            1 => $f(1, $($arg),*),
+            2 => $f(2, $($arg),*),
+            3 => $f(3, $($arg),*),
+            6 => $f(6, $($arg),*),
+            7 => $f(7, $($arg),*),
+            n => $f(n, $($arg),*),
+        }
+    };
+}
+pub(crate) use per_dof;
+
 /// Solve `A x = b` for symmetric positive-definite `A` (n × n) by an
 /// in-place Cholesky factorisation; `a` is overwritten by its factor and
 /// `b` (n) by the solution. Returns `false` (and leaves garbage) if `A` is
@@ -18,8 +36,12 @@ pub fn solve_spd_in_place(a: &mut DMatrix<f64>, b: &mut [f64]) -> bool {
 /// Cholesky factor `L` (`A = L Lᵀ`). Returns `false` if `a` is not
 /// positive definite.
 pub fn cholesky_in_place(a: &mut DMatrix<f64>) -> bool {
-    let n = a.nrows();
-    debug_assert_eq!(a.ncols(), n);
+    per_dof!(a.nrows(), cholesky_in_place_n, a)
+}
+
+#[inline(always)]
+fn cholesky_in_place_n(n: usize, a: &mut DMatrix<f64>) -> bool {
+    debug_assert_eq!((a.nrows(), a.ncols()), (n, n));
     for j in 0..n {
         let mut d = a[(j, j)];
         for k in 0..j {
@@ -43,8 +65,12 @@ pub fn cholesky_in_place(a: &mut DMatrix<f64>) -> bool {
 
 /// Solve `L Lᵀ x = b` in place, `l` from [`cholesky_in_place`], `b` (n).
 pub fn cholesky_solve(a: &DMatrix<f64>, b: &mut [f64]) {
-    let n = a.nrows();
-    debug_assert_eq!(b.len(), n);
+    per_dof!(a.nrows(), cholesky_solve_n, a, b)
+}
+
+#[inline(always)]
+fn cholesky_solve_n(n: usize, a: &DMatrix<f64>, b: &mut [f64]) {
+    debug_assert_eq!((a.nrows(), b.len()), (n, n));
     // Forward: L y = b.
     for i in 0..n {
         let mut s = b[i];
