@@ -113,6 +113,9 @@ pub struct Critic {
     axis: AxisScratch,
 }
 
+/// Joint counts up to which the grid's `∇Sᵀŵ` is summed in a local array.
+const GRID_ACC: usize = 8;
+
 /// Scratch of a product grid's evaluation for n axes of k values: the
 /// per-axis factors `exp(−(s_d − c)²/η²)` then slopes `−2 (s_d − c)/η²`
 /// (`table`, 2·n·k, axis-major), and a node's index along each axis
@@ -397,10 +400,23 @@ impl Critic {
                     .zip(self.grad.chunks_exact(self.k))
                     .zip(self.w.chunks_exact(self.k))
                 {
+                    // Summed in a register, not through memory.
+                    let mut acc = *gw;
                     for (g, w) in gr.iter().zip(ws) {
-                        *gw += g * w;
+                        acc += g * w;
+                    }
+                    *gw = acc;
+                }
+            }
+            _ if n <= GRID_ACC => {
+                // The n sums in a local array (registers for a constant n).
+                let mut acc = [-0.0; GRID_ACC];
+                for (grad_row, w) in self.grad.chunks_exact(n).zip(&self.w) {
+                    for (a, g) in acc[..n].iter_mut().zip(grad_row) {
+                        *a += g * w;
                     }
                 }
+                self.grad_w.copy_from_slice(&acc[..n]);
             }
             _ => {
                 for (grad_row, w) in self.grad.chunks_exact(n).zip(&self.w) {
