@@ -331,7 +331,7 @@ fn reproduce_writes_its_report_with_every_claim() {
     // gain beats K_e^opt) fails in absolute coordinates by orders of
     // magnitude. In contact coordinates the learnt gain is within 1e−3 of
     // K_e^opt, so its verdict is a close comparison: there the test checks
-    // that the verdict is the comparison of the numbers in reproduce.json.
+    // that the verdict is the comparison of the spreads in reproduce.json.
     let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
     let rows: Vec<&str> = md
         .lines()
@@ -362,9 +362,32 @@ fn reproduce_writes_its_report_with_every_claim() {
         }
         (sum / n).sqrt()
     };
-    let (opt, pc) = (summary("opt"), summary("pro-contact"));
+    let pc = summary("pro-contact");
     let done = pc["completed"] == true;
     let cost = |s: &serde_json::Value| s["cost_admittance"].as_f64().unwrap();
+    // Each gain's spread over its start and the two one ulp away holds the
+    // run from the start itself; a learnt gain is better only below all of
+    // K_e^opt's spread.
+    let spread = |label: &str, key: &str| -> [f64; 2] {
+        let s = rep["spreads"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|r| r[0] == label)
+            .unwrap()[1][key]
+            .clone();
+        [s[0].as_f64().unwrap(), s[1].as_f64().unwrap()]
+    };
+    for label in ["opt", "pro-contact"] {
+        let (c, r) = (spread(label, "cost"), spread(label, "rms_xd"));
+        let (cn, rn) = (cost(&summary(label)), rms_x_xd(label));
+        assert!(c[0] <= cn && cn <= c[1], "{label}: {cn} outside {c:?}");
+        // The CSV's rows are rounded: the RMS from them to 1e−9 m.
+        assert!(
+            r[0] - 1e-9 <= rn && rn <= r[1] + 1e-9,
+            "{label}: {rn} outside {r:?}"
+        );
+    }
     let verdict = |b: bool| if b { "yes" } else { "**no**" };
     let expect = [
         ("a large transient while the weights are untrained", "yes"),
@@ -381,11 +404,11 @@ fn reproduce_writes_its_report_with_every_claim() {
         ),
         (
             "with K_e^pro-contact the cost (9) is smaller",
-            verdict(done && cost(&pc) < cost(&opt)),
+            verdict(done && spread("pro-contact", "cost")[1] < spread("opt", "cost")[0]),
         ),
         (
             "with K_e^pro-contact the tracking error x − x_d is smaller",
-            verdict(done && rms_x_xd("pro-contact") < rms_x_xd("opt")),
+            verdict(done && spread("pro-contact", "rms_xd")[1] < spread("opt", "rms_xd")[0]),
         ),
     ];
     assert_eq!(rows.len(), expect.len(), "{md}");

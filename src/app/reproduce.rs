@@ -43,6 +43,10 @@ pub struct Reproduction {
     pub runs: Vec<(String, Summary)>,
     /// The claim table.
     pub claims: Vec<Claim>,
+    /// Each gain's Fig. 6 numbers over its run and the same run from the
+    /// two starts one ulp from `q0`, by gain label: the spread round-off
+    /// alone gives them, which Fig. 6's claims compare.
+    pub spreads: Vec<(String, Spread)>,
     /// The baselines (`computed_torque`, `fixed_admittance`) on the same
     /// plant and task, beside the ADP scheme with `K_e^opt`, by controller
     /// kind; a baseline that failed to run holds its error.
@@ -146,7 +150,37 @@ pub fn reproduce(
             s.timing.control_period,
         )?;
     }
-    let claims = claims(s, &model.effort_limits(), &runs, &stats);
+    // The spread round-off alone gives each gain's Fig. 6 numbers: the same
+    // run from starts one unit in the last place away (the untrained
+    // transient amplifies such differences), so that one gain is called
+    // better than another only when their spreads do not overlap.
+    let mut spreads = Vec::new();
+    for ((_, run), st) in runs.iter().zip(&stats) {
+        let mut spread = Spread::of(&run.run.summary, st);
+        for ulp in [-1i64, 1] {
+            let mut sn = s.clone();
+            let mut q0 = setup::start_pose(s, &model).to_vec();
+            if let Some(last) = q0.last_mut() {
+                *last = f64::from_bits((last.to_bits() as i64 + ulp) as u64);
+            }
+            sn.robot.q0 = Some(q0);
+            let mut cs = ClaimStats::default();
+            let learned = run.run.summary.ke_learned.clone();
+            let n = experiment::run_task_streamed(
+                &sn,
+                kind,
+                &model,
+                run.run.summary.ke,
+                learned,
+                cancel,
+                &mut cs,
+            )
+            .map_err(AppError::from)?;
+            spread.add(&n.summary, &cs.finish()?);
+        }
+        spreads.push(spread);
+    }
+    let claims = claims(s, &model.effort_limits(), &runs, &stats, &spreads);
     // 4. The baselines a reviewer asks for, on the same plant and task.
     let mut baselines = Vec::new();
     for kind_b in [
@@ -185,6 +219,11 @@ pub fn reproduce(
             .map(|(l, r)| (l.clone(), r.run.summary.clone()))
             .collect(),
         claims,
+        spreads: runs
+            .iter()
+            .map(|(l, _)| l.clone())
+            .zip(spreads.iter().copied())
+            .collect(),
         baselines,
         render,
         torque_limit: model.effort_limits(),
@@ -282,11 +321,61 @@ impl crate::sim::RowSink for ClaimStats {
     }
 }
 
+/// A gain's cost (9) and RMS `x − x_d` over its run and the same run from
+/// the starts one ulp away: `[min, max]` of each.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct Spread {
+    /// Cost (9), `[min, max]`.
+    pub cost: [f64; 2],
+    /// RMS of `x − x_d` over the run, m, `[min, max]`.
+    pub rms_xd: [f64; 2],
+}
+
+impl Spread {
+    fn of(sum: &Summary, st: &Stats) -> Self {
+        Self {
+            cost: [sum.cost_admittance; 2],
+            rms_xd: [st.rms_xd; 2],
+        }
+    }
+
+    fn add(&mut self, sum: &Summary, st: &Stats) {
+        let widen = |r: &mut [f64; 2], v: f64| *r = [r[0].min(v), r[1].max(v)];
+        widen(&mut self.cost, sum.cost_admittance);
+        widen(&mut self.rms_xd, st.rms_xd);
+    }
+}
+
+/// The measured text of gain `label`'s value `v` (spread `r`) against
+/// K_e^opt's `o` (spread `ro`), each written by `fmt`.
+fn with_spreads(
+    label: &str,
+    (v, r): (f64, [f64; 2]),
+    (o, ro): (f64, [f64; 2]),
+    fmt: fn(f64) -> String,
+) -> String {
+    let range = |r: [f64; 2]| format!("{}–{}", fmt(r[0]), fmt(r[1]));
+    let overlap = r[0] <= ro[1] && ro[0] <= r[1];
+    format!(
+        "{} with K_e^{label} ({} from starts one ulp apart), {} with K_e^opt ({}){}",
+        fmt(v),
+        range(r),
+        fmt(o),
+        range(ro),
+        if overlap {
+            "; the spreads overlap: no difference is measured"
+        } else {
+            ""
+        }
+    )
+}
+
 fn claims(
     s: &Scenario,
     bound: &[f64],
     runs: &[(String, FolderRun)],
     stats: &[Stats],
+    spreads: &[Spread],
 ) -> Vec<Claim> {
     let sum = &runs[0].1.run.summary;
     let early = stats[0].early;
@@ -376,38 +465,47 @@ fn claims(
                 .is_some_and(|v| ((v - pen_pred) / pen_pred).abs() < 0.05),
         },
     ];
-    for ((label, run), st) in runs.iter().zip(stats).skip(1) {
+    let opt = &spreads[0];
+    for (((label, run), st), spread) in runs.iter().zip(stats).zip(spreads).skip(1) {
         let p = &run.run.summary;
         c.push(Claim {
             source: "Fig. 6".into(),
             claim: format!("with K_e^{label} the cost (9) is smaller than with K_e^opt"),
             measured: format!(
-                "cost (9): {:.6e} with K_e^{label} = {}, {:.6e} with K_e^opt{}",
-                p.cost_admittance,
+                "cost (9): {} (K_e^{label} = {}){}",
+                with_spreads(
+                    label,
+                    (p.cost_admittance, spread.cost),
+                    (sum.cost_admittance, opt.cost),
+                    |v| format!("{v:.6e}")
+                ),
                 fmt_k(p.ke),
-                sum.cost_admittance,
                 if p.completed {
                     String::new()
                 } else {
                     " (the K_e^pro run stopped early)".into()
                 }
             ),
-            criterion: "cost(pro) < cost(opt), run completed".into(),
-            holds: p.completed && p.cost_admittance < sum.cost_admittance,
+            criterion: "every K_e^pro run below every K_e^opt run (each from the start and its two neighbours one ulp away), run completed".into(),
+            holds: p.completed && spread.cost[1] < opt.cost[0],
         });
-        let (ep, eo) = (st.rms_xd, stats[0].rms_xd);
+        let eo = stats[0].rms_xd;
         c.push(Claim {
             source: "Fig. 6".into(),
             claim: format!(
                 "with K_e^{label} the tracking error x − x_d is smaller than with K_e^opt"
             ),
             measured: format!(
-                "RMS x − x_d: {:.3} mm with K_e^{label}, {:.3} mm with K_e^opt",
-                ep * 1e3,
-                eo * 1e3
+                "RMS x − x_d, mm: {}",
+                with_spreads(
+                    label,
+                    (st.rms_xd, spread.rms_xd),
+                    (eo, opt.rms_xd),
+                    |v| format!("{:.4}", v * 1e3)
+                )
             ),
-            criterion: "rms(pro) < rms(opt), run completed".into(),
-            holds: p.completed && ep < eo,
+            criterion: "every K_e^pro run below every K_e^opt run (as above), run completed".into(),
+            holds: p.completed && spread.rms_xd[1] < opt.rms_xd[0],
         });
     }
     c
