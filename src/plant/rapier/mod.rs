@@ -86,9 +86,9 @@ pub struct RapierConfig {
     /// In Rapier 0.36 each iteration is a solver substep, so the arm's
     /// integration step is `control_period / (substeps ·
     /// solver_iterations)` (see the module doc). Omitted (the default): the
-    /// fewest that make that step at most 0.5 ms, [`RapierConfig::iterations`]:
-    /// 1 at the default 0.5 ms control period, 2 at 1 ms. A 1 ms step loses
-    /// the surface's damping term; 0.5 ms keeps every physics check.
+    /// fewest that keep that step within 0.5 ms, 1 at the default 0.5 ms
+    /// control period and 2 at 1 ms (a 1 ms step loses the surface's
+    /// damping term).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub solver_iterations: Option<usize>,
     /// Mass of the surface plate, kg. > 0, default 1e−4.
