@@ -14,13 +14,13 @@ fn scenario(sets: &[&str]) -> Scenario {
     Scenario::from_toml_str("", &sets).unwrap()
 }
 
-/// An open-loop run of `terms` (`τ_j = a sin(2π f t + φ)`), 6 s at 1 ms, no
-/// surface.
-fn open_loop(terms: &str) -> Summary {
+/// An open-loop run of `terms` (`τ_j = a sin(2π f t + φ)`), `duration` s at
+/// 1 ms, no surface.
+fn open_loop(terms: &str, duration: f64) -> Summary {
     let s = scenario(&[
         "controller.kind=\"open_loop\"",
         &format!("open_loop.terms={terms}"),
-        "timing.duration=6",
+        &format!("timing.duration={duration}"),
         "timing.control_period=0.001",
         "surface.enabled=false",
     ]);
@@ -48,6 +48,7 @@ fn a_command_flipping_every_period_reads_its_amplitude_and_a_smooth_one_does_not
     let sum = open_loop(
         "[{joint = 0, amplitude = 0.3, frequency = 500.0, phase = 1.5707963267948966}, \
           {joint = 1, amplitude = 4.0, frequency = 1.0, phase = 0.0}]",
+        6.0,
     );
     assert!(sum.completed, "{:?}", sum.stop_reason);
     let c = sum.command_chatter_nm.clone().unwrap();
@@ -70,30 +71,10 @@ fn a_command_flipping_every_period_reads_its_amplitude_and_a_smooth_one_does_not
 /// than the 5 s window is read whole.
 #[test]
 fn a_still_joint_reads_zero_and_a_short_run_is_read_whole() {
-    let sum =
-        open_loop("[{joint = 0, amplitude = 0.3, frequency = 500.0, phase = 1.5707963267948966}]");
-    let c = sum.command_chatter_nm.unwrap();
+    let flip = "[{joint = 0, amplitude = 0.3, frequency = 500.0, phase = 1.5707963267948966}]";
+    let c = open_loop(flip, 6.0).command_chatter_nm.unwrap();
     assert!((c[0] - 0.3).abs() < 1e-9 && c[1] == 0.0, "{c:?}");
-    let s = scenario(&[
-        "controller.kind=\"open_loop\"",
-        "open_loop.terms=[{joint = 0, amplitude = 0.3, frequency = 500.0, phase = 1.5707963267948966}]",
-        "timing.duration=2",
-        "timing.control_period=0.001",
-        "surface.enabled=false",
-    ]);
-    let model = adpsim::setup::load_model(&s).unwrap();
-    let short = experiment::run_task(
-        &s,
-        PlantKind::Analytic,
-        &model,
-        [-0.4, 0.7],
-        None,
-        &CancelToken::new(),
-        None,
-    )
-    .unwrap()
-    .summary;
-    let c = short.command_chatter_nm.unwrap();
+    let c = open_loop(flip, 2.0).command_chatter_nm.unwrap();
     assert!((c[0] - 0.3).abs() < 1e-9, "{c:?}");
 }
 

@@ -78,9 +78,9 @@ pub struct Summariser {
     /// Link contacts: the bodies seen touching (mask), the first time, the
     /// rows with any.
     links: (u64, Option<f64>, usize),
-    /// The last two rows' commands, `τ_{k−1}` then `τ_{k−2}` (n each), once
-    /// seen.
-    cmd_prev: (Option<Vec<f64>>, Option<Vec<f64>>),
+    /// The last two rows' commands, `τ_{k−1}` then `τ_{k−2}` (2n; valid
+    /// once two rows are seen).
+    cmd_prev: Vec<f64>,
     /// Rows that may fall in the final window, flat: `t`, then per joint
     /// `((τ_k − 2 τ_{k−1} + τ_{k−2}) / 4)²` (stride n + 1).
     chatter: std::collections::VecDeque<f64>,
@@ -120,7 +120,7 @@ impl Summariser {
             log_width: 0,
             log_recent: std::collections::VecDeque::new(),
             links: (0, None, 0),
-            cmd_prev: (None, None),
+            cmd_prev: vec![0.0; 2 * n],
             chatter: std::collections::VecDeque::new(),
         }
     }
@@ -320,23 +320,20 @@ impl Summariser {
         {
             self.chatter.drain(..stride);
         }
-        let (p1, p2) = &mut self.cmd_prev;
-        if let (Some(a), Some(b)) = (p1.as_ref(), p2.as_ref()) {
+        let (p1, p2) = self.cmd_prev.split_at_mut(n);
+        if self.rows >= 2 {
             self.chatter.push_back(t);
             for (j, &k) in c.tau_cmd.iter().enumerate() {
-                let d = (row[k] - 2.0 * a[j] + b[j]) / 4.0;
+                let d = (row[k] - 2.0 * p1[j] + p2[j]) / 4.0;
                 // A non-finite command stops the run; it is not chatter.
                 self.chatter
                     .push_back(if d.is_finite() { d * d } else { 0.0 });
             }
         }
-        // τ_{k−1} becomes τ_{k−2}; the buffer is reused once both exist.
-        let mut older = p2.take().unwrap_or_else(|| vec![0.0; n]);
-        for (v, &k) in older.iter_mut().zip(&c.tau_cmd) {
+        p2.copy_from_slice(p1);
+        for (v, &k) in p1.iter_mut().zip(&c.tau_cmd) {
             *v = row[k];
         }
-        *p2 = p1.take();
-        *p1 = Some(older);
     }
 
     /// The summary of the rows seen, `r` the run they came from (its steps,

@@ -2,11 +2,22 @@
 
 use nalgebra::DMatrix;
 
-/// `$f(n, args…)` with `n` a literal for the common joint counts (1–3, 6,
+/// `$f(n, args…)` (or `recv => m` for `recv.m(n, args…)`) with `n` a literal for the common joint counts (1–3, 6,
 /// 7), else `n` itself: an `#[inline(always)]` `$f` is then compiled once
 /// per count, its loops over the joints unrolled. The arithmetic is the same
 /// in every copy.
 macro_rules! per_dof {
+    // `recv.m(n, args…)`: the same for a method.
+    ($n:expr, $recv:expr => $m:ident, $($arg:expr),* $(,)?) => {
+        match $n {
+            1 => $recv.$m(1, $($arg),*),
+            2 => $recv.$m(2, $($arg),*),
+            3 => $recv.$m(3, $($arg),*),
+            6 => $recv.$m(6, $($arg),*),
+            7 => $recv.$m(7, $($arg),*),
+            n => $recv.$m(n, $($arg),*),
+        }
+    };
     ($n:expr, $f:path, $($arg:expr),* $(,)?) => {
         match $n {
             1 => $f(1, $($arg),*),

@@ -359,12 +359,7 @@ impl Critic {
         tau: &mut [f64],
     ) -> CriticStep {
         // One copy of the step per common joint count, with `n` a constant.
-        match self.n {
-            1 => self.step_with(1, s, f, g, dt, tau),
-            2 => self.step_with(2, s, f, g, dt, tau),
-            3 => self.step_with(3, s, f, g, dt, tau),
-            n => self.step_with(n, s, f, g, dt, tau),
-        }
+        crate::model::linalg::per_dof!(self.n, self => step_with, s, f, g, dt, tau)
     }
 
     /// [`Critic::step`] for `n = self.n` (see [`Critic::torque_with`]).
