@@ -40,7 +40,7 @@ fn three_link() -> Arc<Model> {
 fn pose(m: &Model, q: &[f64]) -> (Vector3<f64>, UnitQuaternion<f64>) {
     let mut d = Data::new(m);
     model::forward_kinematics(m, &mut d, q);
-    (d.ee_position, d.ee_rotation)
+    (d.ee_position, d.ee_orientation())
 }
 
 /// The task rows of the 6-D Jacobian at `q`, m × n.

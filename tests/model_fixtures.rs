@@ -125,7 +125,7 @@ fn compare(arm: &Arm, model: &Model) -> Worst {
     // last joint and the tip are split (the model keeps only the tip point).
     let zero = vec![0.0; n];
     model::forward_kinematics(model, &mut d, &zero);
-    let body_zero = d.body_pose[model.ee.body].rotation.to_rotation_matrix();
+    let body_zero = d.body_rotation[model.ee.body];
     let tip_zero = rotation(&arm.cases[0].tip_rotation);
     assert!(
         arm.cases[0].q.iter().all(|v| *v == 0.0),
@@ -151,8 +151,7 @@ fn compare(arm: &Arm, model: &Model) -> Worst {
         model::ee_jacobian(model, &mut d, &c.q);
         let p = d.ee_position - Vector3::from(c.tip_position);
         w.tip_position = worse(w.tip_position, max_abs(p.iter()));
-        let body = d.body_pose[model.ee.body].rotation.to_rotation_matrix();
-        let ours = body.matrix() * body_zero.matrix().transpose();
+        let ours = d.body_rotation[model.ee.body] * body_zero.transpose();
         let theirs = rotation(&c.tip_rotation) * tip_zero.transpose();
         w.tip_rotation = worse(w.tip_rotation, max_abs((ours - theirs).iter()));
         let jac = matrix(&c.tip_jacobian);

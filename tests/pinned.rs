@@ -96,7 +96,7 @@ fn run_outputs_are_pinned(plant: &str, pins: [u64; 3]) {
 fn the_paper_run_on_the_analytic_plant_is_pinned() {
     run_outputs_are_pinned(
         "analytic",
-        [0x3c1c6b5062461991, 0x6cdc56e525dd6afb, 0x3a71d430878bb404],
+        [0x68f3f6430e0c1b75, 0xf2168ffad3be071d, 0xc5de6ff082812776],
     );
 }
 
@@ -104,7 +104,7 @@ fn the_paper_run_on_the_analytic_plant_is_pinned() {
 fn the_paper_run_on_the_rapier_plant_is_pinned() {
     run_outputs_are_pinned(
         "rapier",
-        [0xf479647d5bce3199, 0x38fc8eeb85c55401, 0xfb9947d6d88cd206],
+        [0xf66a41325c01d115, 0x397874e6448f202c, 0xfce3345e2b8e3b0f],
     );
 }
 
@@ -115,7 +115,7 @@ fn the_reproduction_report_is_pinned() {
     let ok = check(
         "report.md",
         report_hash(&out.join("report.md")),
-        0x1811f7155fb1f261,
+        0x751f12400b8c5c84,
     );
     let _ = std::fs::remove_dir_all(&out);
     assert!(ok, "report.md moved (see the line above)");

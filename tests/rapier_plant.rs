@@ -99,7 +99,8 @@ fn open_loop_max_diff(rcfg: RapierConfig) -> f64 {
             max_diff = max_diff.max((a.q[i] - b.q[i]).abs());
         }
         let v = model::ee_velocity(&model, &mut data, &a.q, &a.qd);
-        for (pose, want) in rapier.body_poses().iter().zip(&data.body_pose) {
+        for (i, pose) in rapier.body_poses().iter().enumerate() {
+            let want = data.body_pose(i);
             pose_err = pose_err.max((pose.translation.vector - want.translation.vector).norm());
             pose_err = pose_err.max(pose.rotation.angle_to(&want.rotation));
         }
@@ -135,7 +136,7 @@ fn body_poses_match_forward_kinematics() {
         let v = model::ee_velocity(&model, &mut data, &q, &qd);
         let poses = plant.body_poses();
         for (i, pose) in poses.iter().enumerate() {
-            let want = data.body_pose[i];
+            let want = data.body_pose(i);
             let dp = (pose.translation.vector - want.translation.vector).norm();
             let dr = pose.rotation.angle_to(&want.rotation);
             assert!(
@@ -448,7 +449,7 @@ fn spatial_arm_matches_kinematics_and_dynamics() {
         .unwrap();
         model::forward_kinematics(&model, &mut data, &q);
         for (i, pose) in plant.body_poses().iter().enumerate() {
-            let want = data.body_pose[i];
+            let want = data.body_pose(i);
             let dp = (pose.translation.vector - want.translation.vector).norm();
             let dr = pose.rotation.angle_to(&want.rotation);
             assert!(

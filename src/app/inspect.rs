@@ -88,7 +88,7 @@ pub fn inspect(
                 .collect(),
         );
     }
-    let r = (d.body_pose[model.ee.body].rotation * model.ee.rotation).to_rotation_matrix();
+    let r = d.ee_rotation;
     let ee_rotation = (0..3)
         .map(|i| (0..3).map(|j| r[(i, j)]).collect())
         .collect();

@@ -460,7 +460,7 @@ impl Clik {
             cfg,
             task,
             dt,
-            r0: data.ee_rotation,
+            r0: data.ee_orientation(),
             data,
             dls: Dls::new(task, n),
             model,
@@ -517,7 +517,7 @@ impl Clik {
         }
         let mut orientation_err = 0.0;
         if self.task.orientation() {
-            let e_o = orientation_error(&target.r.unwrap_or(self.r0), &self.data.ee_rotation);
+            let e_o = orientation_error(&target.r.unwrap_or(self.r0), &self.data.ee_orientation());
             for i in 0..3 {
                 u[3 + i] = target.omega[i] + kf * e_o[i];
             }

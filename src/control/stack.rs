@@ -164,7 +164,7 @@ impl Controller for Stack {
         self.clamped_steps += u64::from(clamped);
         let held = self.orientation.as_mut().map(|(r, m, d)| {
             model::frame_kinematics(m, d, &obs.q);
-            (*r, orientation_error(r, &d.ee_rotation).norm())
+            (*r, orientation_error(r, &d.ee_orientation()).norm())
         });
         if let Some((_, e)) = held {
             self.orientation_err = e;

@@ -4,7 +4,8 @@
 use super::linalg::per_dof;
 use super::Model;
 use nalgebra::{
-    DMatrix, DVector, Isometry3, Matrix3, Matrix3xX, Matrix6xX, Point3, UnitQuaternion, Vector3,
+    DMatrix, DVector, Isometry3, Matrix3, Matrix3xX, Matrix6xX, Rotation3, Translation3,
+    UnitQuaternion, Vector3,
 };
 
 /// Per-state buffers for one [`Model`] (MuJoCo's `mjData`). Sized once by
@@ -12,8 +13,11 @@ use nalgebra::{
 /// number of joints. All vectors are world-frame unless stated.
 #[derive(Debug, Clone)]
 pub struct Data {
-    /// World pose of each body frame (joint frame after its motion), n.
-    pub body_pose: Vec<Isometry3<f64>>,
+    /// World orientation of each body frame (joint frame after its
+    /// motion), n; the frame's origin is [`Data::joint_origin`]. As
+    /// matrices, since every algorithm rotates vectors and inertias with
+    /// them ([`Data::body_pose`] gives the pose as an isometry).
+    pub body_rotation: Vec<Matrix3<f64>>,
     /// World position of each body's reference point `o_i`, m, n: the joint
     /// frame's origin, on the axis, for a revolute joint; the body frame's
     /// origin (the joint frame's moved by `q_i` along the axis) for a
@@ -27,9 +31,10 @@ pub struct Data {
     pub inertia_world: Vec<Matrix3<f64>>,
     /// End-effector point in the world, m (set by [`forward_kinematics`]).
     pub ee_position: Vector3<f64>,
-    /// World orientation of the tool frame, `body_pose[ee.body].rotation *
+    /// World orientation of the tool frame, `body_rotation[ee.body] *
     /// ee.rotation` (set by [`forward_kinematics`]); identity until then.
-    pub ee_rotation: UnitQuaternion<f64>,
+    /// [`Data::ee_orientation`] gives it as a unit quaternion.
+    pub ee_rotation: Rotation3<f64>,
     /// End-effector point Jacobian `∂x/∂q`, 3 × n, m/rad (set by [`ee_jacobian`]).
     pub jacobian: Matrix3xX<f64>,
     /// The tool frame's Jacobian, 6 × n (set by [`ee_frame_jacobian`];
@@ -64,13 +69,13 @@ impl Data {
         let n = model.dof();
         let v = vec![Vector3::zeros(); n];
         Self {
-            body_pose: vec![Isometry3::identity(); n],
+            body_rotation: vec![Matrix3::identity(); n],
             joint_origin: v.clone(),
             joint_axis: v.clone(),
             com: v.clone(),
             inertia_world: vec![Matrix3::zeros(); n],
             ee_position: Vector3::zeros(),
-            ee_rotation: UnitQuaternion::identity(),
+            ee_rotation: Rotation3::identity(),
             jacobian: Matrix3xX::zeros(n),
             frame_jacobian: Matrix6xX::zeros(n),
             mass_matrix: DMatrix::zeros(n, n),
@@ -89,12 +94,28 @@ impl Data {
             jac_w_dot: Matrix3xX::zeros(n),
         }
     }
+
+    /// World pose of body `i`'s frame (joint frame after its motion), from
+    /// [`Data::body_rotation`] and [`Data::joint_origin`].
+    pub fn body_pose(&self, i: usize) -> Isometry3<f64> {
+        Isometry3::from_parts(
+            Translation3::from(self.joint_origin[i]),
+            UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(
+                self.body_rotation[i],
+            )),
+        )
+    }
+
+    /// [`Data::ee_rotation`] as a unit quaternion.
+    pub fn ee_orientation(&self) -> UnitQuaternion<f64> {
+        UnitQuaternion::from_rotation_matrix(&self.ee_rotation)
+    }
 }
 
 /// Forward kinematics of every body and of the end-effector point.
 ///
-/// In: `q` (n, rad). Out: `data.body_pose`, `joint_origin`, `joint_axis`,
-/// `com`, `inertia_world`, `ee_position`, `ee_rotation`.
+/// In: `q` (n, rad). Out: `data.body_rotation`, `joint_origin`,
+/// `joint_axis`, `com`, `inertia_world`, `ee_position`, `ee_rotation`.
 pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64]) {
     per_dof!(model.dof(), forward_kinematics_n, model, data, q)
 }
@@ -103,18 +124,17 @@ pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64]) {
 fn forward_kinematics_n(n: usize, model: &Model, data: &mut Data, q: &[f64]) {
     frame_kinematics_n(n, model, data, q);
     for (i, joint) in model.joints[..n].iter().enumerate() {
-        let pose = &data.body_pose[i];
-        data.com[i] = (pose * Point3::from(joint.inertia.com)).coords;
-        let r = pose.rotation.to_rotation_matrix();
-        data.inertia_world[i] = r.matrix() * joint.inertia.inertia * r.matrix().transpose();
+        let r = &data.body_rotation[i];
+        data.com[i] = data.joint_origin[i] + r * joint.inertia.com;
+        data.inertia_world[i] = rotate_inertia(r, &joint.inertia.inertia);
     }
 }
 
 /// [`forward_kinematics`] of the frames alone, for what needs no masses
 /// (the end effector's kinematics).
 ///
-/// In: `q` (n, rad). Out: `data.body_pose`, `joint_origin`, `joint_axis`,
-/// `ee_position`, `ee_rotation`.
+/// In: `q` (n, rad). Out: `data.body_rotation`, `joint_origin`,
+/// `joint_axis`, `ee_position`, `ee_rotation`.
 pub(crate) fn frame_kinematics(model: &Model, data: &mut Data, q: &[f64]) {
     per_dof!(model.dof(), frame_kinematics_n, model, data, q)
 }
@@ -122,23 +142,82 @@ pub(crate) fn frame_kinematics(model: &Model, data: &mut Data, q: &[f64]) {
 #[inline(always)]
 fn frame_kinematics_n(n: usize, model: &Model, data: &mut Data, q: &[f64]) {
     debug_assert_eq!((q.len(), model.dof()), (n, n));
-    let mut parent = Isometry3::identity();
+    // The parent body's frame: rotation and origin (the world's for joint 0).
+    let mut r_parent = Matrix3::identity();
+    let mut p_parent = Vector3::zeros();
     for (i, joint) in model.joints[..n].iter().enumerate() {
-        let frame = parent * joint.origin;
-        let axis_world = frame.rotation * joint.axis.into_inner();
-        let pose = if joint.kind.slides() {
-            frame * nalgebra::Translation3::from(joint.axis.into_inner() * q[i])
+        // The joint frame: the parent's composed with the joint's origin.
+        let o = &joint.origin;
+        let r_frame = if o.rotation == UnitQuaternion::identity() {
+            r_parent
         } else {
-            frame * nalgebra::UnitQuaternion::from_axis_angle(&joint.axis, q[i])
+            r_parent * o.rotation.to_rotation_matrix().matrix()
         };
-        data.joint_origin[i] = pose.translation.vector;
+        let p_frame = p_parent + r_parent * o.translation.vector;
+        let a = joint.axis.into_inner();
+        let axis_world = r_frame * a;
+        let (r, p) = if joint.kind.slides() {
+            (r_frame, p_frame + axis_world * q[i])
+        } else {
+            (turn_about_axis(&r_frame, &a, q[i]), p_frame)
+        };
+        data.joint_origin[i] = p;
         data.joint_axis[i] = axis_world;
-        data.body_pose[i] = pose;
-        parent = pose;
+        data.body_rotation[i] = r;
+        r_parent = r;
+        p_parent = p;
     }
-    let tip = &data.body_pose[model.ee.body];
-    data.ee_position = (tip * Point3::from(model.ee.offset)).coords;
-    data.ee_rotation = tip.rotation * model.ee.rotation;
+    let b = model.ee.body;
+    let r_tip = &data.body_rotation[b];
+    data.ee_position = data.joint_origin[b] + r_tip * model.ee.offset;
+    data.ee_rotation =
+        Rotation3::from_matrix_unchecked(r_tip * model.ee.rotation.to_rotation_matrix().matrix());
+}
+
+/// `r · Rot(a, angle)`: the frame `r` turned by `angle` (rad) about its
+/// own unit axis `a`. For an axis along a coordinate axis, which is most
+/// URDF joints', only two columns of `r` mix; otherwise Rodrigues'
+/// formula `Rot = I + sin K + (1 − cos) K²`, `K = [a]×`.
+#[inline(always)]
+fn turn_about_axis(r: &Matrix3<f64>, a: &Vector3<f64>, angle: f64) -> Matrix3<f64> {
+    let (s, c) = angle.sin_cos();
+    // Columns j, k of r mixed as a turn by σ·angle in their plane.
+    let mix = |j: usize, k: usize, sigma: f64| {
+        let s = sigma * s;
+        let (cj, ck) = (r.column(j).into_owned(), r.column(k).into_owned());
+        let mut out = *r;
+        out.set_column(j, &(cj * c + ck * s));
+        out.set_column(k, &(ck * c - cj * s));
+        out
+    };
+    // Exactly along a coordinate axis (the other components exactly 0).
+    let along = |v: f64, u: f64, w: f64| (v == 1.0 || v == -1.0) && u == 0.0 && w == 0.0;
+    if along(a.z, a.x, a.y) {
+        mix(0, 1, a.z)
+    } else if along(a.x, a.y, a.z) {
+        mix(1, 2, a.x)
+    } else if along(a.y, a.z, a.x) {
+        mix(2, 0, a.y)
+    } else {
+        let k = Matrix3::new(0.0, -a.z, a.y, a.z, 0.0, -a.x, -a.y, a.x, 0.0);
+        r * (Matrix3::identity() + k * s + k * k * (1.0 - c))
+    }
+}
+
+/// `R I Rᵀ`: an inertia `I` (symmetric) in the axes that `r` turns into
+/// the world's.
+#[inline(always)]
+fn rotate_inertia(r: &Matrix3<f64>, inertia: &Matrix3<f64>) -> Matrix3<f64> {
+    let ri = r * inertia;
+    let mut out = Matrix3::zeros();
+    for i in 0..3 {
+        for j in i..3 {
+            let v = ri.row(i).dot(&r.row(j));
+            out[(i, j)] = v;
+            out[(j, i)] = v;
+        }
+    }
+    out
 }
 
 /// The end-effector point and its Jacobian from the frames alone
@@ -257,4 +336,47 @@ pub fn is_planar(model: &Model) -> bool {
             a.x.abs() < 1e-12 && a.y.abs() < 1e-12
         }
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `turn_about_axis` is `r · Rot(a, θ)` for every axis case it takes a
+    /// shortcut on (±x, ±y, ±z), for a general axis and for one a hair off
+    /// z (which must not take the shortcut): entries of unit size, so a
+    /// few ulps.
+    #[test]
+    fn turning_a_frame_about_its_axis_matches_the_axis_angle_rotation() {
+        let r = Rotation3::from_euler_angles(0.3, -1.1, 2.0).into_inner();
+        let axes = [
+            Vector3::x(),
+            -Vector3::x(),
+            Vector3::y(),
+            -Vector3::y(),
+            Vector3::z(),
+            -Vector3::z(),
+            Vector3::new(0.2, -0.5, 0.7).normalize(),
+            Vector3::new(1e-9, 0.0, 1.0).normalize(),
+        ];
+        for a in axes {
+            for angle in [0.0, 0.7, -2.9, 4.0] {
+                let want = r * Rotation3::from_axis_angle(&nalgebra::Unit::new_unchecked(a), angle)
+                    .into_inner();
+                let got = turn_about_axis(&r, &a, angle);
+                let err = (got - want).amax();
+                assert!(err < 2e-15, "axis {a:?}, angle {angle}: {err:e}");
+            }
+        }
+    }
+
+    /// `rotate_inertia` is `R I Rᵀ`, symmetric.
+    #[test]
+    fn an_inertia_rotates_as_r_i_rt() {
+        let r = Rotation3::from_euler_angles(-0.4, 0.9, 1.7).into_inner();
+        let i = Matrix3::new(0.3, 0.01, -0.02, 0.01, 0.2, 0.03, -0.02, 0.03, 0.1);
+        let got = rotate_inertia(&r, &i);
+        assert!((got - r * i * r.transpose()).amax() < 1e-16);
+        assert_eq!(got, got.transpose());
+    }
 }

@@ -226,7 +226,7 @@ impl LinkContact<'_> {
         let mut mask = 0u64;
         for shape in self.shapes {
             let b = shape.body;
-            let pose = data.body_pose[b] * shape.origin;
+            let pose = data.body_pose(b) * shape.origin;
             let p = shape.shape.support_point(&pose, &-n).coords;
             let depth = p.dot(&n) - self.face;
             // As for the tip, the surface is the slab behind the face, as

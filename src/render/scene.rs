@@ -391,7 +391,7 @@ impl Scene {
         forward_kinematics(model, &mut self.data, q);
         for v in &self.visuals {
             let pose = match v.body {
-                Some(b) => self.data.body_pose[b] * v.origin,
+                Some(b) => self.data.body_pose(b) * v.origin,
                 None => v.origin,
             };
             let pm = pose.to_homogeneous();

@@ -112,7 +112,7 @@ pub fn held_orientation(
     }
     let mut data = crate::model::Data::new(model);
     crate::model::forward_kinematics(model, &mut data, start_pose(s, model));
-    let start = data.ee_rotation;
+    let start = data.ee_orientation();
     match s.reference.orientation {
         OrientationChoice::None => None,
         OrientationChoice::Auto | OrientationChoice::Start if s.robot.q0.is_some() => Some(start),

@@ -131,7 +131,7 @@ impl PoseIk<'_> {
     fn residual(&mut self, q: &[f64]) -> Miss {
         model::frame_jacobian6(self.model, &mut self.data, q);
         let e_o = if self.task.orientation() {
-            orientation_error(&self.r, &self.data.ee_rotation)
+            orientation_error(&self.r, &self.data.ee_orientation())
         } else {
             Vector3::zeros()
         };
@@ -227,7 +227,7 @@ pub fn inverse_kinematics_pose(
         Some(r) => r,
         None => {
             model::frame_kinematics(model, &mut data, q_guess);
-            data.ee_rotation
+            data.ee_orientation()
         }
     };
     let mut ik = PoseIk {
