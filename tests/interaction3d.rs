@@ -158,8 +158,10 @@ fn the_redundant_planar_arm_holds_the_papers_wall() {
 }
 
 /// In the paper's joint coordinates the critic loses both arms
-/// (docs/findings.md §13): arm7 diverges, the three-link arm never reaches
-/// the wall.
+/// (docs/findings.md §13): arm7 diverges, the three-link arm sits at its
+/// bounds and never holds the wall. Whether that arm touches the wall at
+/// all is left to round-off (it did not, then did at 12.7 s once the
+/// frames' arithmetic changed), so the test holds the loss, not the path.
 #[test]
 fn the_papers_joint_coordinates_lose_the_other_arms() {
     let s = scenario("arm7_table.toml", &["critic.coordinates=\"joint\""]);
@@ -167,7 +169,10 @@ fn the_papers_joint_coordinates_lose_the_other_arms() {
     assert!(!sum.completed, "joint coordinates held: {sum:?}");
     assert!(sum.saturated_fraction > 0.3, "{}", sum.saturated_fraction);
     let s = scenario("three_link_planar.toml", &["critic.coordinates=\"joint\""]);
-    assert_eq!(run(&s, PlantKind::Analytic).summary.contact_onset_s, None);
+    let sum = run(&s, PlantKind::Analytic).summary;
+    assert!(sum.saturated_fraction > 0.3, "{}", sum.saturated_fraction);
+    assert_ne!(sum.task, TaskOutcome::ContactHeld, "{sum:?}");
+    assert_eq!(sum.steady_penetration_m, None);
 }
 
 /// Coulomb friction on the face, the same law on both plants: while the tool

@@ -96,7 +96,7 @@ fn run_outputs_are_pinned(plant: &str, pins: [u64; 3]) {
 fn the_paper_run_on_the_analytic_plant_is_pinned() {
     run_outputs_are_pinned(
         "analytic",
-        [0x68f3f6430e0c1b75, 0xf2168ffad3be071d, 0xc5de6ff082812776],
+        [0x7b57d264531cc455, 0x003158af968a9de5, 0x7302f7cff3532017],
     );
 }
 
@@ -104,7 +104,7 @@ fn the_paper_run_on_the_analytic_plant_is_pinned() {
 fn the_paper_run_on_the_rapier_plant_is_pinned() {
     run_outputs_are_pinned(
         "rapier",
-        [0xf66a41325c01d115, 0x397874e6448f202c, 0xfce3345e2b8e3b0f],
+        [0x9ac116fcc712fb41, 0x4e6445519c4494de, 0x66eff52a754c199b],
     );
 }
 
@@ -115,7 +115,7 @@ fn the_reproduction_report_is_pinned() {
     let ok = check(
         "report.md",
         report_hash(&out.join("report.md")),
-        0x751f12400b8c5c84,
+        0xa5b07dff619b3a82,
     );
     let _ = std::fs::remove_dir_all(&out);
     assert!(ok, "report.md moved (see the line above)");

@@ -426,6 +426,9 @@ pub struct Clik {
     qd_r: Vec<f64>,
     qd_prev: Vec<f64>,
     qdd_r: Vec<f64>,
+    /// The acceleration filter's weight per step, `1 − e^(−dt/T)` (1 when
+    /// `T = 0`: no filter).
+    accel_weight: f64,
     started: bool,
 }
 
@@ -456,7 +459,13 @@ impl Clik {
         check_len("q_r(0)", n, q_r0.len())?;
         let mut data = Data::new(&model);
         model::frame_kinematics(&model, &mut data, &q_r0);
+        let accel_weight = if cfg.accel_filter > 0.0 {
+            1.0 - (-dt / cfg.accel_filter).exp()
+        } else {
+            1.0
+        };
         Ok(Self {
+            accel_weight,
             cfg,
             task,
             dt,
@@ -546,11 +555,7 @@ impl Clik {
             &mut self.qd_r,
         );
         let dt = self.dt;
-        let alpha = if self.cfg.accel_filter > 0.0 {
-            1.0 - (-dt / self.cfg.accel_filter).exp()
-        } else {
-            1.0
-        };
+        let alpha = self.accel_weight;
         for k in 0..n {
             let raw = if self.started {
                 (self.qd_r[k] - self.qd_prev[k]) / dt

@@ -206,7 +206,16 @@ pub(crate) fn crba_after_fk(model: &Model, data: &mut Data) {
 #[inline(always)]
 fn crba_n(n: usize, model: &Model, data: &mut Data) {
     debug_assert_eq!(n, model.dof());
-    // Composite of bodies j..n: mass, first moment, inertia about the world origin.
+    // Each joint's axis as a line in the world (Plücker): direction z_i,
+    // moment o_i × z_i. The momentum of a composite moving at unit rate of
+    // joint j, taken about the world origin, then projects on line i with
+    // two dot products: M_ij = z_i · n_j + (o_i × z_i) · f_j for a revolute
+    // joint i, z_i · f_j for a slide.
+    for i in 0..n {
+        data.axis_moment[i] = data.joint_origin[i].cross(&data.joint_axis[i]);
+    }
+    // Composite of bodies j..n: mass, first moment Σ m c, rotational
+    // inertia about the world origin.
     let mut mass = 0.0;
     let mut first = Vector3::zeros();
     let mut inertia_o = Matrix3::zeros();
@@ -217,26 +226,26 @@ fn crba_n(n: usize, model: &Model, data: &mut Data) {
         first += c * m;
         inertia_o += data.inertia_world[j]
             + (Matrix3::identity() * c.norm_squared() - c * c.transpose()) * m;
-        let cc = first / mass;
-        let inertia_c =
-            inertia_o - (Matrix3::identity() * cc.norm_squared() - cc * cc.transpose()) * mass;
         let zj = data.joint_axis[j];
-        // Unit acceleration of joint j moves the composite rigidly: its
-        // momentum rate (linear, and angular about its COM).
-        let (lin, ang) = if model.joints[j].kind.slides() {
-            (zj * mass, Vector3::zeros())
+        // The composite's motion at unit rate: angular velocity ω, velocity
+        // v of the material point at the world origin; its momentum
+        // f = m v + ω × h, angular momentum n = Ī ω + h × v (h the first
+        // moment, Ī the inertia about the origin).
+        let (f, ang) = if model.joints[j].kind.slides() {
+            (zj * mass, first.cross(&zj))
         } else {
+            let v = data.axis_moment[j];
             (
-                zj.cross(&(cc - data.joint_origin[j])) * mass,
-                inertia_c * zj,
+                v * mass + zj.cross(&first),
+                inertia_o * zj + first.cross(&v),
             )
         };
         for i in 0..=j {
+            let zi = data.joint_axis[i];
             let v = if model.joints[i].kind.slides() {
-                data.joint_axis[i].dot(&lin)
+                zi.dot(&f)
             } else {
-                let moment = ang + (cc - data.joint_origin[i]).cross(&lin);
-                data.joint_axis[i].dot(&moment)
+                zi.dot(&ang) + data.axis_moment[i].dot(&f)
             };
             data.mass_matrix[(i, j)] = v;
             data.mass_matrix[(j, i)] = v;

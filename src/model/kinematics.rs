@@ -56,6 +56,9 @@ pub struct Data {
     pub(crate) alpha: Vec<Vector3<f64>>,
     pub(crate) acc_origin: Vec<Vector3<f64>>,
     pub(crate) force: Vec<Vector3<f64>>,
+    /// Each joint axis's moment `o_i × z_i` about the world origin, n
+    /// (filled by `crba`).
+    pub(crate) axis_moment: Vec<Vector3<f64>>,
     pub(crate) moment: Vec<Vector3<f64>>,
     pub(crate) jac_v: Matrix3xX<f64>,
     pub(crate) jac_w: Matrix3xX<f64>,
@@ -87,6 +90,7 @@ impl Data {
             alpha: v.clone(),
             acc_origin: v.clone(),
             force: v.clone(),
+            axis_moment: v.clone(),
             moment: v,
             jac_v: Matrix3xX::zeros(n),
             jac_w: Matrix3xX::zeros(n),
