@@ -96,7 +96,7 @@ fn run_outputs_are_pinned(plant: &str, pins: [u64; 3]) {
 fn the_paper_run_on_the_analytic_plant_is_pinned() {
     run_outputs_are_pinned(
         "analytic",
-        [0x7b57d264531cc455, 0x003158af968a9de5, 0x7302f7cff3532017],
+        [0x3fe813e4a019236b, 0x21356a67800fadb9, 0x94368a42c44e5f96],
     );
 }
 
@@ -104,7 +104,7 @@ fn the_paper_run_on_the_analytic_plant_is_pinned() {
 fn the_paper_run_on_the_rapier_plant_is_pinned() {
     run_outputs_are_pinned(
         "rapier",
-        [0x9ac116fcc712fb41, 0x4e6445519c4494de, 0x66eff52a754c199b],
+        [0x7ec857fe70e89d65, 0x3c7670981214f314, 0xc21d20163e98ae2b],
     );
 }
 
@@ -115,7 +115,7 @@ fn the_reproduction_report_is_pinned() {
     let ok = check(
         "report.md",
         report_hash(&out.join("report.md")),
-        0xa5b07dff619b3a82,
+        0xe435193fe59c7ba1,
     );
     let _ = std::fs::remove_dir_all(&out);
     assert!(ok, "report.md moved (see the line above)");

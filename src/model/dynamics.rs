@@ -5,6 +5,7 @@
 
 use super::kinematics::{forward_kinematics, velocities};
 use super::linalg::per_dof;
+use super::planar;
 use super::{Data, Model};
 use nalgebra::{Matrix3, Vector3};
 
@@ -61,11 +62,15 @@ pub(crate) fn rnea_after_fk(
     qdd: Option<&[f64]>,
     gravity: Vector3<f64>,
 ) {
-    per_dof!(model.dof(), rnea_n, model, data, qd, qdd, gravity)
+    if planar::is_planar_chain(model) {
+        per_dof!(model.dof(), planar::rnea, model, data, qd, qdd, gravity)
+    } else {
+        per_dof!(model.dof(), rnea_n, model, data, qd, qdd, gravity)
+    }
 }
 
 #[inline(always)]
-fn rnea_n(
+pub(super) fn rnea_n(
     n: usize,
     model: &Model,
     data: &mut Data,
@@ -200,11 +205,15 @@ pub fn potential_energy(model: &Model, data: &mut Data, q: &[f64]) -> f64 {
 
 /// [`crba`] over the poses already in `data`.
 pub(crate) fn crba_after_fk(model: &Model, data: &mut Data) {
-    per_dof!(model.dof(), crba_n, model, data)
+    if planar::is_planar_chain(model) {
+        per_dof!(model.dof(), planar::crba, model, data)
+    } else {
+        per_dof!(model.dof(), crba_n, model, data)
+    }
 }
 
 #[inline(always)]
-fn crba_n(n: usize, model: &Model, data: &mut Data) {
+pub(super) fn crba_n(n: usize, model: &Model, data: &mut Data) {
     debug_assert_eq!(n, model.dof());
     // Each joint's axis as a line in the world (Plücker): direction z_i,
     // moment o_i × z_i. The momentum of a composite moving at unit rate of

@@ -2,6 +2,7 @@
 //! 6-D Jacobian.
 
 use super::linalg::per_dof;
+use super::planar;
 use super::Model;
 use nalgebra::{
     DMatrix, DVector, Isometry3, Matrix3, Matrix3xX, Matrix6xX, Rotation3, Translation3,
@@ -121,11 +122,15 @@ impl Data {
 /// In: `q` (n, rad). Out: `data.body_rotation`, `joint_origin`,
 /// `joint_axis`, `com`, `inertia_world`, `ee_position`, `ee_rotation`.
 pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64]) {
-    per_dof!(model.dof(), forward_kinematics_n, model, data, q)
+    if planar::is_planar_chain(model) {
+        per_dof!(model.dof(), planar::kinematics, model, data, q, true)
+    } else {
+        per_dof!(model.dof(), forward_kinematics_n, model, data, q)
+    }
 }
 
 #[inline(always)]
-fn forward_kinematics_n(n: usize, model: &Model, data: &mut Data, q: &[f64]) {
+pub(super) fn forward_kinematics_n(n: usize, model: &Model, data: &mut Data, q: &[f64]) {
     frame_kinematics_n(n, model, data, q);
     for (i, joint) in model.joints[..n].iter().enumerate() {
         let r = &data.body_rotation[i];
@@ -140,11 +145,15 @@ fn forward_kinematics_n(n: usize, model: &Model, data: &mut Data, q: &[f64]) {
 /// In: `q` (n, rad). Out: `data.body_rotation`, `joint_origin`,
 /// `joint_axis`, `ee_position`, `ee_rotation`.
 pub(crate) fn frame_kinematics(model: &Model, data: &mut Data, q: &[f64]) {
-    per_dof!(model.dof(), frame_kinematics_n, model, data, q)
+    if planar::is_planar_chain(model) {
+        per_dof!(model.dof(), planar::kinematics, model, data, q, false)
+    } else {
+        per_dof!(model.dof(), frame_kinematics_n, model, data, q)
+    }
 }
 
 #[inline(always)]
-fn frame_kinematics_n(n: usize, model: &Model, data: &mut Data, q: &[f64]) {
+pub(super) fn frame_kinematics_n(n: usize, model: &Model, data: &mut Data, q: &[f64]) {
     debug_assert_eq!((q.len(), model.dof()), (n, n));
     // The parent body's frame: rotation and origin (the world's for joint 0).
     let mut r_parent = Matrix3::identity();

@@ -18,6 +18,7 @@ mod diagnose;
 mod dynamics;
 mod kinematics;
 pub mod linalg;
+mod planar;
 mod resolve;
 mod urdf;
 mod urdf_shapes;
