@@ -454,14 +454,18 @@ fn the_bound_can_change_between_steps() {
 }
 
 /// The scalar-`A` critic step of the paper's law, operation for operation
-/// (the grid basis only): each Gaussian the product of its per-axis
-/// factors, multiplied in axis order; the update's scalars worked out once
-/// per step.
-#[allow(clippy::too_many_arguments)]
+/// (the grid basis only): each node's Gaussian the product of its per-axis
+/// factors `F_d[c_d]`, the first n − 1 multiplied in axis order and then
+/// the last; each product `∇S_j · x` as `S_j (Σ_{d<n−1} D_d[c_d] x_d +
+/// D_{n−1}[c] x_{n−1})`; every sum over nodes kept per position along the
+/// last axis (from 0), the positions added in order at the end; the
+/// update's scalars worked out once per step. A row's indices come from
+/// its number by division here.
+// Indexed as the equations are.
+#[allow(clippy::too_many_arguments, clippy::needless_range_loop)]
 fn scalar_step(
     c: &CriticConfig,
     a: f64,
-    centres: &[f64],
     w: &mut [f64],
     s: &[f64],
     f: &[f64],
@@ -470,29 +474,40 @@ fn scalar_step(
     tau: &mut [f64],
 ) -> CriticStep {
     let n = s.len();
-    let l = w.len();
-    let mut s_val = vec![0.0; l];
-    let mut grad = vec![0.0; l * n];
+    let k = c.centres.len();
+    let last = n - 1;
     let inv = 1.0 / (c.eta * c.eta);
-    for ((cj, sv), grad_row) in centres
-        .chunks_exact(n)
-        .zip(s_val.iter_mut())
-        .zip(grad.chunks_exact_mut(n))
-    {
-        let mut sj = 1.0;
-        for (si, ci) in s.iter().zip(cj) {
-            sj *= (-((si - ci) * (si - ci)) * inv).exp();
+    let fac = |d: usize, i: usize| (-((s[d] - c.centres[i]) * (s[d] - c.centres[i])) * inv).exp();
+    let sl = |d: usize, i: usize| -2.0 * (s[d] - c.centres[i]) * inv;
+    let rows = k.pow(last as u32);
+    // Row r's index on axis d < n − 1 (the first axis slowest).
+    let digit = |r: usize, d: usize| (r / k.pow((last - 1 - d) as u32)) % k;
+    let node = |r: usize, b: usize| r * k + b;
+    let mut s_val = vec![0.0; w.len()];
+    let mut acc = vec![vec![0.0; k]; n];
+    for r in 0..rows {
+        let mut sp = 1.0;
+        for d in 0..last {
+            sp *= fac(d, digit(r, d));
         }
-        *sv = sj;
-        for ((gr, si), ci) in grad_row.iter_mut().zip(s).zip(cj) {
-            *gr = -2.0 * (si - ci) * inv * sj;
+        let mut row = vec![0.0; k];
+        for b in 0..k {
+            s_val[node(r, b)] = sp * fac(last, b);
+            row[b] = s_val[node(r, b)] * w[node(r, b)];
+        }
+        for b in 0..k {
+            acc[last][b] += row[b];
+        }
+        for d in 0..last {
+            for b in 0..k {
+                acc[d][b] += sl(d, digit(r, d)) * row[b];
+            }
         }
     }
-    let mut grad_w = vec![-0.0; n];
-    for (grad_row, wj) in grad.chunks_exact(n).zip(w.iter()) {
-        for (gw, gr) in grad_w.iter_mut().zip(grad_row) {
-            *gw += gr * wj;
-        }
+    let mut grad_w = vec![0.0; n];
+    grad_w[last] = (0..k).map(|b| sl(last, b) * acc[last][b]).sum();
+    for d in 0..last {
+        grad_w[d] = acc[d].iter().sum();
     }
     let scale = 1.0 / (2.0 * a * c.r);
     let (mut b2, mut th) = (vec![0.0; n], vec![0.0; n]);
@@ -508,22 +523,28 @@ fn scalar_step(
         let gt: f64 = (0..n).map(|k| g[i * n + k] * th[k]).sum();
         closed[i] = f[i] - a * gt;
     }
-    let mut phi = vec![0.0; l];
-    let mut wf = -0.0;
-    let mut phi2 = -0.0;
-    let mut phi_w = -0.0;
-    for ((ph, grad_row), wj) in phi.iter_mut().zip(grad.chunks_exact(n)).zip(w.iter()) {
-        let mut p = -0.0;
-        let mut gf = -0.0;
-        for i in 0..n {
-            p += grad_row[i] * closed[i];
-            gf += grad_row[i] * f[i];
+    // ∇S_j · x from the row's prefix sum and the last axis's term.
+    let dot = |r: usize, b: usize, x: &[f64]| {
+        let mut p = 0.0;
+        for d in 0..last {
+            p += sl(d, digit(r, d)) * x[d];
         }
-        *ph = p;
-        wf += wj * gf;
-        phi2 += p * p;
-        phi_w += p * wj;
+        s_val[node(r, b)] * (p + sl(last, b) * x[last])
+    };
+    let mut phi = vec![0.0; w.len()];
+    let (mut wf, mut p2, mut pw) = (vec![0.0; k], vec![0.0; k], vec![0.0; k]);
+    for r in 0..rows {
+        for b in 0..k {
+            let p = dot(r, b, &closed);
+            let gf = dot(r, b, f);
+            let wj = w[node(r, b)];
+            phi[node(r, b)] = p;
+            wf[b] += wj * gf;
+            p2[b] += p * p;
+            pw[b] += p * wj;
+        }
     }
+    let (wf, phi2, phi_w): (f64, f64, f64) = (wf.iter().sum(), p2.iter().sum(), pw.iter().sum());
     let psi: f64 = c.q * s.iter().map(|v| v * v).sum::<f64>();
     let log_term: f64 = b2
         .iter()
@@ -548,18 +569,22 @@ fn scalar_step(
         tmp2[i] = (0..n).map(|k| g[i * n + k] * (th[k] - sgn(b2[k]))).sum();
     }
     let alpha = c.alpha_h;
-    let mut w2 = -0.0;
-    for ((grad_row, wj), ph) in grad.chunks_exact(n).zip(w.iter_mut()).zip(&phi) {
-        let stab: f64 = grad_row.iter().zip(&tmp).map(|(a, b)| a * b).sum();
-        let robust: f64 = grad_row.iter().zip(&tmp2).map(|(a, b)| a * b).sum();
-        let wdot = (-alpha * ham / (ms * ms)) * ph
-            + (0.5 * alpha * h) * stab
-            + (alpha * a * phi1_w / ms) * robust
-            - (alpha * c.f2) * *wj
-            + alpha * c.f1 * phi1_w;
-        *wj += dt * wdot;
-        w2 += *wj * *wj;
+    let mut w2 = vec![0.0; k];
+    for r in 0..rows {
+        for b in 0..k {
+            let stab = dot(r, b, &tmp);
+            let robust = dot(r, b, &tmp2);
+            let j = node(r, b);
+            let wdot = (-alpha * ham / (ms * ms)) * phi[j]
+                + (0.5 * alpha * h) * stab
+                + (alpha * a * phi1_w / ms) * robust
+                - (alpha * c.f2) * w[j]
+                + alpha * c.f1 * phi1_w;
+            w[j] += dt * wdot;
+            w2[b] += w[j] * w[j];
+        }
     }
+    let w2: f64 = w2.iter().sum();
     let control_cost: f64 = tau
         .iter()
         .map(|&t| {
@@ -607,7 +632,6 @@ fn equal_bounds_give_the_scalar_law_to_the_bit() {
                 critic.set_bound(&vec![2.0 * a; n]);
                 critic.set_bound(&vec![a; n]);
             }
-            let centres = critic.centres().to_vec();
             let mut w = rng.vec(critic.nodes(), -0.05, 0.05);
             critic.set_weights(&w);
             // 50 steps on: the weights move by the update, from random states.
@@ -617,7 +641,7 @@ fn equal_bounds_give_the_scalar_law_to_the_bit() {
                 let g = spd(&mut rng, n);
                 let (mut t1, mut t2) = (vec![0.0; n], vec![0.0; n]);
                 let got = critic.step(&s, &f, &g, 1e-3, &mut t1);
-                let want = scalar_step(&c, a, &centres, &mut w, &s, &f, &g, 1e-3, &mut t2);
+                let want = scalar_step(&c, a, &mut w, &s, &f, &g, 1e-3, &mut t2);
                 assert_eq!(bits(&t1), bits(&t2), "τ");
                 assert_eq!(
                     bits(&[

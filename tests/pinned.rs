@@ -96,7 +96,7 @@ fn run_outputs_are_pinned(plant: &str, pins: [u64; 3]) {
 fn the_paper_run_on_the_analytic_plant_is_pinned() {
     run_outputs_are_pinned(
         "analytic",
-        [0x3fe813e4a019236b, 0x21356a67800fadb9, 0x94368a42c44e5f96],
+        [0x06e540c1bc0f634d, 0xe6bc1fe39fb6bad7, 0xf10fc91da1a71be4],
     );
 }
 
@@ -104,7 +104,7 @@ fn the_paper_run_on_the_analytic_plant_is_pinned() {
 fn the_paper_run_on_the_rapier_plant_is_pinned() {
     run_outputs_are_pinned(
         "rapier",
-        [0x7ec857fe70e89d65, 0x3c7670981214f314, 0xc21d20163e98ae2b],
+        [0x4db01ca3b8f243cd, 0xaada272c32a1d984, 0x942da0bb1023028e],
     );
 }
 
@@ -115,7 +115,7 @@ fn the_reproduction_report_is_pinned() {
     let ok = check(
         "report.md",
         report_hash(&out.join("report.md")),
-        0xe435193fe59c7ba1,
+        0x7eb827bac4b6e29e,
     );
     let _ = std::fs::remove_dir_all(&out);
     assert!(ok, "report.md moved (see the line above)");

@@ -26,9 +26,11 @@
 //! so the paper's results are unchanged to the bit.
 
 mod basis;
+mod grid;
 mod settings;
 
-use basis::{eval_basis, AxisScratch};
+use basis::{eval_additive, eval_basis, AxisScratch};
+use grid::{Grid, Rates};
 
 pub use settings::{CriticBasis, CriticConfig, CriticCoordinates};
 
@@ -99,8 +101,8 @@ pub struct Critic {
     centres: Vec<f64>,
     /// Weights ŵ, l.
     w: Vec<f64>,
-    // Scratch: S (l); ∇S (grid: l × n; additive: l, the one non-zero entry
-    // ∂S_j/∂s_{j/k}); ∇Sᵀŵ (n), B2 (n), tanh B2 (n),
+    // Scratch: S (l); ∇S (additive: l, the one non-zero entry ∂S_j/∂s_{j/k};
+    // the grid stores none); ∇Sᵀŵ (n), B2 (n), tanh B2 (n),
     // closed = f − g A tanh B2 (n), φ (l), ẇ (l).
     s_val: Vec<f64>,
     grad: Vec<f64>,
@@ -112,12 +114,9 @@ pub struct Critic {
     wdot: Vec<f64>,
     tmp: Vec<f64>,
     tmp2: Vec<f64>,
-    /// The grid's per-axis factors, see `eval_basis`.
-    axis: AxisScratch,
+    /// The grid's per-axis tables and partial sums.
+    grid: Grid,
 }
-
-/// Joint counts up to which the grid's `∇Sᵀŵ` is summed in a local array.
-const GRID_ACC: usize = 8;
 
 impl Critic {
     /// A critic for `n` joints: `l = kⁿ` nodes on the grid, `k·n` additive
@@ -158,7 +157,7 @@ impl Critic {
                     }
                     centres.extend(c);
                 }
-                (l, centres, l * n)
+                (l, centres, 0)
             }
         };
         let mut critic = Self {
@@ -180,7 +179,7 @@ impl Critic {
             wdot: vec![0.0; l],
             tmp: vec![0.0; n],
             tmp2: vec![0.0; n],
-            axis: AxisScratch::new(n, k),
+            grid: Grid::new(n, k),
             cfg,
         };
         critic.set_bound(&bound);
@@ -249,7 +248,14 @@ impl Critic {
     pub fn features(&self, s: &[f64]) -> (Vec<f64>, Vec<f64>) {
         let (n, l) = (self.n, self.nodes());
         let mut sv = vec![0.0; l];
-        let mut grad = vec![0.0; self.grad.len()];
+        let mut grad = vec![
+            0.0;
+            if self.basis == CriticBasis::Additive {
+                l
+            } else {
+                l * n
+            }
+        ];
         eval_basis(
             n,
             self.basis,
@@ -275,20 +281,6 @@ impl Critic {
         sv.iter().zip(&self.w).map(|(a, b)| a * b).sum()
     }
 
-    /// Evaluate `S(s)` and `∇S(s)` into the scratch buffers.
-    #[inline(always)]
-    fn eval(&mut self, n: usize, s: &[f64]) {
-        eval_basis(
-            n,
-            self.basis,
-            &self.cfg,
-            s,
-            &mut self.s_val,
-            &mut self.grad,
-            &mut self.axis,
-        );
-    }
-
     /// The saturated control (39) for the current weights: writes `τ` and
     /// leaves `B2`, `tanh B2` in scratch.
     pub fn torque(&mut self, s: &[f64], g: &[f64], tau: &mut [f64]) {
@@ -301,43 +293,28 @@ impl Critic {
     #[inline(always)]
     fn torque_with(&mut self, n: usize, s: &[f64], g: &[f64], tau: &mut [f64]) {
         debug_assert_eq!(n, self.n);
-        self.eval(n, s);
-        // ∇Sᵀ ŵ (n), accumulated node by node (each component's sum in node
-        // order from −0.0, as `Iterator::sum`).
-        self.grad_w.fill(-0.0);
         match self.basis {
             CriticBasis::Additive => {
-                // Joint i's nodes alone have ∂S/∂s_i ≠ 0.
+                eval_additive(&self.cfg, s, &mut self.s_val, &mut self.grad);
+                // ∇Sᵀ ŵ (n): joint i's nodes alone have ∂S/∂s_i ≠ 0, each
+                // component summed in node order from −0.0, in a register.
                 for ((gw, gr), ws) in self
                     .grad_w
                     .iter_mut()
                     .zip(self.grad.chunks_exact(self.k))
                     .zip(self.w.chunks_exact(self.k))
                 {
-                    // Summed in a register, not through memory.
-                    let mut acc = *gw;
+                    let mut acc = -0.0;
                     for (g, w) in gr.iter().zip(ws) {
                         acc += g * w;
                     }
                     *gw = acc;
                 }
             }
-            _ if n <= GRID_ACC => {
-                // The n sums in a local array (registers for a constant n).
-                let mut acc = [-0.0; GRID_ACC];
-                for (grad_row, w) in self.grad.chunks_exact(n).zip(&self.w) {
-                    for (a, g) in acc[..n].iter_mut().zip(grad_row) {
-                        *a += g * w;
-                    }
-                }
-                self.grad_w.copy_from_slice(&acc[..n]);
-            }
             _ => {
-                for (grad_row, w) in self.grad.chunks_exact(n).zip(&self.w) {
-                    for (gw, g) in self.grad_w.iter_mut().zip(grad_row) {
-                        *gw += g * w;
-                    }
-                }
+                self.grid.axes(n, &self.cfg, s);
+                self.grid
+                    .values(n, &self.w, &mut self.s_val, &mut self.grad_w);
             }
         }
         for i in 0..n {
@@ -417,23 +394,9 @@ impl Critic {
                 }
             }
             _ => {
-                for ((phi, grad_row), w) in self
-                    .phi
-                    .iter_mut()
-                    .zip(self.grad.chunks_exact(n))
-                    .zip(&self.w)
-                {
-                    let mut p = -0.0;
-                    let mut gf = -0.0;
-                    for i in 0..n {
-                        p += grad_row[i] * self.closed[i];
-                        gf += grad_row[i] * f[i];
-                    }
-                    *phi = p;
-                    wf += w * gf;
-                    phi2 += p * p;
-                    phi_w += p * w;
-                }
+                (wf, phi2, phi_w) =
+                    self.grid
+                        .regressor(n, &self.w, &self.s_val, &self.closed, f, &mut self.phi);
             }
         }
         let psi: f64 = self.cfg.q * s.iter().map(|v| v * v).sum::<f64>();
@@ -497,14 +460,14 @@ impl Critic {
         let c_rob = alpha * robust_a * phi1_w / ms;
         let c_w = alpha * f2;
         let c_0 = alpha * f1 * phi1_w;
-        let mut w2 = -0.0;
-        let mut rate = |wdot: &mut f64, w: &mut f64, phi: f64, stab: f64, robust: f64| {
-            *wdot = c_phi * phi + c_stab * stab + c_rob * robust - c_w * *w + c_0;
-            *w += dt * *wdot;
-            w2 += *w * *w;
-        };
-        match self.basis {
+        let w2 = match self.basis {
             CriticBasis::Additive => {
+                let mut w2 = -0.0;
+                let mut rate = |wdot: &mut f64, w: &mut f64, phi: f64, stab: f64, robust: f64| {
+                    *wdot = c_phi * phi + c_stab * stab + c_rob * robust - c_w * *w + c_0;
+                    *w += dt * *wdot;
+                    w2 += *w * *w;
+                };
                 let k = self.k;
                 for (i, (((wdots, gr), ws), phis)) in self
                     .wdot
@@ -519,21 +482,25 @@ impl Critic {
                         rate(wdot, w, *phi, g * ti, g * t2i);
                     }
                 }
+                w2
             }
-            _ => {
-                for (((wdot, grad_row), w), phi) in self
-                    .wdot
-                    .iter_mut()
-                    .zip(self.grad.chunks_exact(n))
-                    .zip(self.w.iter_mut())
-                    .zip(&self.phi)
-                {
-                    let stab: f64 = grad_row.iter().zip(&self.tmp).map(|(a, b)| a * b).sum();
-                    let robust: f64 = grad_row.iter().zip(&self.tmp2).map(|(a, b)| a * b).sum();
-                    rate(wdot, w, *phi, stab, robust);
-                }
-            }
-        }
+            _ => self.grid.update(
+                n,
+                &mut self.w,
+                &self.s_val,
+                &self.phi,
+                &self.tmp,
+                &self.tmp2,
+                Rates {
+                    c_phi,
+                    c_stab,
+                    c_rob,
+                    c_w,
+                    c_0,
+                    dt,
+                },
+            ),
+        };
         // U(τ) = 2 Σ_i A_i r ∫0^τ_i tanh⁻¹(v/A_i) dv
         //      = Σ_i A_i² r [2 u_i atanh(u_i) + ln(1 − u_i²)],  u_i = τ_i/A_i.
         let control_cost: f64 = tau

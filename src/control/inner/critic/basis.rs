@@ -39,21 +39,7 @@ pub(super) fn eval_basis(
     let axis = &cfg.centres[..];
     let inv = 1.0 / (cfg.eta * cfg.eta);
     match basis {
-        CriticBasis::Additive => {
-            let k = axis.len();
-            for ((si, sv), gr) in s
-                .iter()
-                .zip(s_val.chunks_exact_mut(k))
-                .zip(grad.chunks_exact_mut(k))
-            {
-                for ((v, g), c) in sv.iter_mut().zip(gr.iter_mut()).zip(axis) {
-                    let d = si - c;
-                    let sj = (-(d * d) * inv).exp();
-                    *v = sj;
-                    *g = -2.0 * d * inv * sj;
-                }
-            }
-        }
+        CriticBasis::Additive => eval_additive(cfg, s, s_val, grad),
         _ => {
             // A product grid: S_j = Π_d exp(−(s_d − c_{j,d})² / η²), each
             // factor one of k per axis, so n·k exponentials serve all kⁿ
@@ -88,6 +74,27 @@ pub(super) fn eval_basis(
                     *c = 0;
                 }
             }
+        }
+    }
+}
+
+/// The additive basis's `S(s)` (l) and its one non-zero gradient entry per
+/// node (l).
+#[inline(always)]
+pub(super) fn eval_additive(cfg: &CriticConfig, s: &[f64], s_val: &mut [f64], grad: &mut [f64]) {
+    let axis = &cfg.centres[..];
+    let inv = 1.0 / (cfg.eta * cfg.eta);
+    let k = axis.len();
+    for ((si, sv), gr) in s
+        .iter()
+        .zip(s_val.chunks_exact_mut(k))
+        .zip(grad.chunks_exact_mut(k))
+    {
+        for ((v, g), c) in sv.iter_mut().zip(gr.iter_mut()).zip(axis) {
+            let d = si - c;
+            let sj = (-(d * d) * inv).exp();
+            *v = sj;
+            *g = -2.0 * d * inv * sj;
         }
     }
 }
