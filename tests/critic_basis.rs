@@ -20,6 +20,7 @@
 //! feed-forward, the feed-forward left unlimited (gravity bound), and the
 //! total left unclamped (the rounding case).
 
+use adpsim::control::inner::critic::saturation;
 use adpsim::control::inner::{
     AdpCritic, Critic, CriticBasis, CriticConfig, CriticStep, InnerLoop, JointTarget,
 };
@@ -511,10 +512,11 @@ fn scalar_step(
     }
     let scale = 1.0 / (2.0 * a * c.r);
     let (mut b2, mut th) = (vec![0.0; n], vec![0.0; n]);
+    let (mut sat_log, mut sat_cost) = (vec![0.0; n], vec![0.0; n]);
     for i in 0..n {
         let v: f64 = (0..n).map(|k| g[k * n + i] * grad_w[k]).sum();
         b2[i] = scale * v;
-        th[i] = b2[i].tanh();
+        (th[i], sat_log[i], sat_cost[i]) = saturation(b2[i]);
         tau[i] = -a * th[i];
     }
     let r = c.r;
@@ -546,10 +548,7 @@ fn scalar_step(
     }
     let (wf, phi2, phi_w): (f64, f64, f64) = (wf.iter().sum(), p2.iter().sum(), pw.iter().sum());
     let psi: f64 = c.q * s.iter().map(|v| v * v).sum::<f64>();
-    let log_term: f64 = b2
-        .iter()
-        .map(|&b| adpsim::control::inner::critic::ln_one_minus_tanh2(b))
-        .sum();
+    let log_term: f64 = sat_log.iter().sum();
     let ham = wf + psi + a * a * r * log_term;
     let ms = 1.0 + phi2;
     let phi1_w = phi_w / ms;
@@ -585,17 +584,7 @@ fn scalar_step(
         }
     }
     let w2: f64 = w2.iter().sum();
-    let control_cost: f64 = tau
-        .iter()
-        .map(|&t| {
-            let u = (t / a).clamp(-1.0, 1.0);
-            if u.abs() >= 1.0 {
-                a * a * r * 2.0 * std::f64::consts::LN_2
-            } else {
-                a * a * r * (2.0 * u * u.atanh() + (1.0 - u * u).ln())
-            }
-        })
-        .sum();
+    let control_cost: f64 = sat_cost.iter().map(|&u| a * a * r * u).sum();
     CriticStep {
         hamiltonian: ham,
         h,

@@ -96,7 +96,7 @@ fn run_outputs_are_pinned(plant: &str, pins: [u64; 3]) {
 fn the_paper_run_on_the_analytic_plant_is_pinned() {
     run_outputs_are_pinned(
         "analytic",
-        [0x06e540c1bc0f634d, 0xe6bc1fe39fb6bad7, 0xf10fc91da1a71be4],
+        [0x25c5e78917208b88, 0x456de5da2c431e18, 0x244a62d480c91105],
     );
 }
 
@@ -104,7 +104,7 @@ fn the_paper_run_on_the_analytic_plant_is_pinned() {
 fn the_paper_run_on_the_rapier_plant_is_pinned() {
     run_outputs_are_pinned(
         "rapier",
-        [0x4db01ca3b8f243cd, 0xaada272c32a1d984, 0x942da0bb1023028e],
+        [0xb412fee9dac93ab3, 0x395fdd7a31d99259, 0xba4575ed9a84f813],
     );
 }
 
@@ -115,7 +115,7 @@ fn the_reproduction_report_is_pinned() {
     let ok = check(
         "report.md",
         report_hash(&out.join("report.md")),
-        0x7eb827bac4b6e29e,
+        0xf6eb44ed0607f35e,
     );
     let _ = std::fs::remove_dir_all(&out);
     assert!(ok, "report.md moved (see the line above)");

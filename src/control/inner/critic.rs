@@ -30,7 +30,7 @@ mod grid;
 mod settings;
 
 use basis::{eval_additive, eval_basis, AxisScratch};
-use grid::{Grid, Rates};
+use grid::{per_row_len, Grid, Rates};
 
 pub use settings::{CriticBasis, CriticConfig, CriticCoordinates};
 
@@ -39,6 +39,28 @@ pub use settings::{CriticBasis, CriticConfig, CriticCoordinates};
 pub fn ln_one_minus_tanh2(b: f64) -> f64 {
     let a = b.abs();
     4f64.ln() - 2.0 * a - 2.0 * (-2.0 * a).exp().ln_1p()
+}
+
+/// The saturated law's three functions of one `B2 = b`, from one `expm1`
+/// and one `ln_1p`: `(tanh b, ln(1 − tanh² b), 2 b tanh b + ln(1 − tanh² b))`.
+/// The last is the control cost (21) of `τ = −A tanh b` per unit `A² r`,
+/// `2 u atanh u + ln(1 − u²)` at `u = −tanh b`, without `atanh` near the
+/// bound (where `u` rounds to ±1). With `a = |b|`, `m = e^(−2a) − 1`:
+/// `tanh a = −m/(2 + m)`, `ln(1 − tanh² a) = −2a − 2 ln(1 + m/2)`, and
+/// `2a tanh a = 2a − 4a (1 + m)/(2 + m)`; all finite for any finite `b`
+/// (at `b = 0`: `(0, 0, 0)`; as `|b| → ∞`: `(±1, ln 4 − 2|b|, ln 4)`).
+#[inline(always)]
+pub fn saturation(b: f64) -> (f64, f64, f64) {
+    let a = b.abs();
+    let m = (-2.0 * a).exp_m1();
+    let t = -m / (2.0 + m);
+    let l = 2.0 * (0.5 * m).ln_1p();
+    // The cost with the two 2a cancelled: −2 ln(1 + m/2) − 4a (1 + m)/(2 + m).
+    (
+        t.copysign(b),
+        -2.0 * a - l,
+        -l - 4.0 * a * (1.0 + m) / (2.0 + m),
+    )
 }
 
 /// The sign function with `sgn(0) = 0` (Rust's `signum(0.0)` is 1).
@@ -109,6 +131,10 @@ pub struct Critic {
     grad_w: Vec<f64>,
     b2: Vec<f64>,
     th: Vec<f64>,
+    /// `ln(1 − tanh² B2)` and the control cost per unit `A² r` (n each),
+    /// from [`saturation`].
+    sat_log: Vec<f64>,
+    sat_cost: Vec<f64>,
     closed: Vec<f64>,
     phi: Vec<f64>,
     wdot: Vec<f64>,
@@ -174,6 +200,8 @@ impl Critic {
             grad_w: vec![0.0; n],
             b2: vec![0.0; n],
             th: vec![0.0; n],
+            sat_log: vec![0.0; n],
+            sat_cost: vec![0.0; n],
             closed: vec![0.0; n],
             phi: vec![0.0; l],
             wdot: vec![0.0; l],
@@ -313,15 +341,18 @@ impl Critic {
             }
             _ => {
                 self.grid.axes(n, &self.cfg, s);
-                self.grid
-                    .values(n, &self.w, &mut self.s_val, &mut self.grad_w);
+                let k = self.grid.k();
+                per_row_len!(k, self.grid => values, n, &self.w, &mut self.s_val, &mut self.grad_w);
             }
         }
         for i in 0..n {
             // (gᵀ ∇Sᵀŵ)_i = Σ_k g[k][i] (∇Sᵀŵ)_k;  B2_i = that / (2 A_i r).
             let v: f64 = (0..n).map(|k| g[k * n + i] * self.grad_w[k]).sum();
             self.b2[i] = self.gain[i] * v;
-            self.th[i] = self.b2[i].tanh();
+            let (th, log, cost) = saturation(self.b2[i]);
+            self.th[i] = th;
+            self.sat_log[i] = log;
+            self.sat_cost[i] = cost;
             tau[i] = -self.bound[i] * self.th[i];
         }
     }
@@ -394,23 +425,21 @@ impl Critic {
                 }
             }
             _ => {
-                (wf, phi2, phi_w) =
-                    self.grid
-                        .regressor(n, &self.w, &self.s_val, &self.closed, f, &mut self.phi);
+                let k = self.grid.k();
+                (wf, phi2, phi_w) = per_row_len!(
+                    k, self.grid => regressor, n, &self.w, &self.s_val, &self.closed, f, &mut self.phi
+                );
             }
         }
         let psi: f64 = self.cfg.q * s.iter().map(|v| v * v).sum::<f64>();
         // Σ_i A_i² r ln(1 − tanh² B2_i)  (40).
         let log_term = match self.uniform {
-            Some(a) => {
-                let sum: f64 = self.b2.iter().map(|&b| ln_one_minus_tanh2(b)).sum();
-                a * a * r * sum
-            }
+            Some(a) => a * a * r * self.sat_log.iter().sum::<f64>(),
             None => self
-                .b2
+                .sat_log
                 .iter()
                 .zip(&self.bound)
-                .map(|(&b, &a)| a * a * r * ln_one_minus_tanh2(b))
+                .map(|(&l, &a)| a * a * r * l)
                 .sum(),
         };
         let ham = wf + psi + log_term;
@@ -484,37 +513,30 @@ impl Critic {
                 }
                 w2
             }
-            _ => self.grid.update(
-                n,
-                &mut self.w,
-                &self.s_val,
-                &self.phi,
-                &self.tmp,
-                &self.tmp2,
-                Rates {
+            _ => {
+                let rates = Rates {
                     c_phi,
                     c_stab,
                     c_rob,
                     c_w,
                     c_0,
                     dt,
-                },
-            ),
+                };
+                let k = self.grid.k();
+                per_row_len!(
+                    k, self.grid => update, n, &mut self.w, &self.s_val, &self.phi, &self.tmp,
+                    &self.tmp2, rates
+                )
+            }
         };
         // U(τ) = 2 Σ_i A_i r ∫0^τ_i tanh⁻¹(v/A_i) dv
-        //      = Σ_i A_i² r [2 u_i atanh(u_i) + ln(1 − u_i²)],  u_i = τ_i/A_i.
-        let control_cost: f64 = tau
+        //      = Σ_i A_i² r [2 u_i atanh(u_i) + ln(1 − u_i²)],  u_i = τ_i/A_i
+        //      = Σ_i A_i² r [2 B2_i tanh B2_i + ln(1 − tanh² B2_i)]  (τ = −A tanh B2).
+        let control_cost: f64 = self
+            .sat_cost
             .iter()
             .zip(&self.bound)
-            .map(|(&t, &a)| {
-                let u = (t / a).clamp(-1.0, 1.0);
-                if u.abs() >= 1.0 {
-                    // Limit of the integral at the bound: 2 ln 2 per unit A² r.
-                    a * a * r * 2.0 * std::f64::consts::LN_2
-                } else {
-                    a * a * r * (2.0 * u * u.atanh() + (1.0 - u * u).ln())
-                }
-            })
+            .map(|(&u, &a)| a * a * r * u)
             .sum();
         CriticStep {
             hamiltonian: ham,
@@ -529,6 +551,30 @@ impl Critic {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_saturation_terms_match_their_definitions() {
+        // Against tanh, atanh and ln where those are accurate (|b| ≤ 5:
+        // 1 − tanh² b ≥ 1.8e−4, so the naive forms lose at most ~1e−12).
+        for b in [-5.0, -1.3, -0.2, -1e-9, 0.0, 3e-7, 0.05, 0.9, 2.4, 5.0] {
+            let (t, log, cost) = saturation(b);
+            let tn = f64::tanh(b);
+            assert!((t - tn).abs() <= 4e-16 * tn.abs(), "tanh {b}: {t} vs {tn}");
+            let ln = (1.0 - tn * tn).ln();
+            assert!((log - ln).abs() < 1e-12, "log {b}: {log} vs {ln}");
+            let u = -tn;
+            let c = 2.0 * u * u.atanh() + (1.0 - u * u).ln();
+            assert!((cost - c).abs() < 1e-12, "cost {b}: {cost} vs {c}");
+        }
+        // Far out: the limits, finite.
+        for b in [-40.0, 60.0, 1e6, -1e300] {
+            let (t, log, cost) = saturation(b);
+            let a: f64 = f64::abs(b);
+            assert_eq!(t, b.signum());
+            assert!((log - (4f64.ln() - 2.0 * a)).abs() <= 1e-15 * a.max(1.0));
+            assert!((cost - 4f64.ln()).abs() < 1e-15, "{b}: {cost}");
+        }
+    }
 
     #[test]
     fn ln_one_minus_tanh2_matches_naive_and_stays_finite() {

@@ -53,7 +53,38 @@ fn advance(digits: &mut [usize], k: usize) {
     }
 }
 
+/// `K` when it is given (a constant: the loops over a row unroll), else `k`.
+#[inline(always)]
+fn row_len<const K: usize>(k: usize) -> usize {
+    debug_assert!(K == 0 || K == k);
+    if K == 0 {
+        k
+    } else {
+        K
+    }
+}
+
+/// `$recv.$m::<K>(args…)` with `K` a constant for the common row lengths
+/// (5, 7, 9 values per axis), else `K = 0` (the length read at run time).
+/// The arithmetic is the same in every copy.
+macro_rules! per_row_len {
+    ($k:expr, $recv:expr => $m:ident, $($arg:expr),* $(,)?) => {
+        match $k {
+            5 => $recv.$m::<5>($($arg),*),
+            7 => $recv.$m::<7>($($arg),*),
+            9 => $recv.$m::<9>($($arg),*),
+            _ => $recv.$m::<0>($($arg),*),
+        }
+    };
+}
+pub(super) use per_row_len;
+
 impl Grid {
+    /// Values per axis.
+    pub(super) fn k(&self) -> usize {
+        self.k
+    }
+
     pub(super) fn new(n: usize, k: usize) -> Self {
         Self {
             n,
@@ -83,8 +114,14 @@ impl Grid {
 
     /// `S` (l) into `s_val`, and `∇Sᵀŵ` (n) into `grad_w`.
     #[inline(always)]
-    pub(super) fn values(&mut self, n: usize, w: &[f64], s_val: &mut [f64], grad_w: &mut [f64]) {
-        let (k, last) = (self.k, n - 1);
+    pub(super) fn values<const K: usize>(
+        &mut self,
+        n: usize,
+        w: &[f64],
+        s_val: &mut [f64],
+        grad_w: &mut [f64],
+    ) {
+        let (k, last) = (row_len::<K>(self.k), n - 1);
         let Grid {
             fac,
             slope,
@@ -128,7 +165,7 @@ impl Grid {
     /// The regressor `φ_j = ∇S_j · closed` (l) into `phi`; returns
     /// `(Σ ŵ_j ∇S_j·f, Σ φ_j², Σ φ_j ŵ_j)`.
     #[inline(always)]
-    pub(super) fn regressor(
+    pub(super) fn regressor<const K: usize>(
         &mut self,
         n: usize,
         w: &[f64],
@@ -137,7 +174,7 @@ impl Grid {
         f: &[f64],
         phi: &mut [f64],
     ) -> (f64, f64, f64) {
-        let (k, last) = (self.k, n - 1);
+        let (k, last) = (row_len::<K>(self.k), n - 1);
         let Grid {
             slope,
             lanes,
@@ -179,7 +216,7 @@ impl Grid {
     /// ŵ ← ŵ + dt ŵ̇ (46) node by node; returns `‖ŵ‖²` of the new weights.
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
-    pub(super) fn update(
+    pub(super) fn update<const K: usize>(
         &mut self,
         n: usize,
         w: &mut [f64],
@@ -189,7 +226,7 @@ impl Grid {
         tmp2: &[f64],
         c: Rates,
     ) -> f64 {
-        let (k, last) = (self.k, n - 1);
+        let (k, last) = (row_len::<K>(self.k), n - 1);
         let Grid {
             slope,
             lanes,
