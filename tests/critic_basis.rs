@@ -568,15 +568,14 @@ fn scalar_step(
         tmp2[i] = (0..n).map(|k| g[i * n + k] * (th[k] - sgn(b2[k]))).sum();
     }
     let alpha = c.alpha_h;
+    let (c_stab, c_rob) = (0.5 * alpha * h, alpha * a * phi1_w / ms);
+    // c_stab ∇S_j·tmp + c_rob ∇S_j·tmp2 as one product with the mixed vector.
+    let mix: Vec<f64> = (0..n).map(|d| c_stab * tmp[d] + c_rob * tmp2[d]).collect();
     let mut w2 = vec![0.0; k];
     for r in 0..rows {
         for b in 0..k {
-            let stab = dot(r, b, &tmp);
-            let robust = dot(r, b, &tmp2);
             let j = node(r, b);
-            let wdot = (-alpha * ham / (ms * ms)) * phi[j]
-                + (0.5 * alpha * h) * stab
-                + (alpha * a * phi1_w / ms) * robust
+            let wdot = (-alpha * ham / (ms * ms)) * phi[j] + dot(r, b, &mix)
                 - (alpha * c.f2) * w[j]
                 + alpha * c.f1 * phi1_w;
             w[j] += dt * wdot;

@@ -96,7 +96,7 @@ fn run_outputs_are_pinned(plant: &str, pins: [u64; 3]) {
 fn the_paper_run_on_the_analytic_plant_is_pinned() {
     run_outputs_are_pinned(
         "analytic",
-        [0x25c5e78917208b88, 0x456de5da2c431e18, 0x244a62d480c91105],
+        [0x76fc7a0ddb89d165, 0x510a88b8cb8f57ce, 0xfc526f7d1b7af2cd],
     );
 }
 
@@ -104,7 +104,7 @@ fn the_paper_run_on_the_analytic_plant_is_pinned() {
 fn the_paper_run_on_the_rapier_plant_is_pinned() {
     run_outputs_are_pinned(
         "rapier",
-        [0xb412fee9dac93ab3, 0x395fdd7a31d99259, 0xba4575ed9a84f813],
+        [0xe863febd880cc682, 0xe80be599595f4990, 0x39c62f156931cc45],
     );
 }
 
@@ -115,7 +115,7 @@ fn the_reproduction_report_is_pinned() {
     let ok = check(
         "report.md",
         report_hash(&out.join("report.md")),
-        0xf6eb44ed0607f35e,
+        0x32aa27d40d27c044,
     );
     let _ = std::fs::remove_dir_all(&out);
     assert!(ok, "report.md moved (see the line above)");

@@ -62,7 +62,7 @@ pub(crate) fn rnea_after_fk(
     qdd: Option<&[f64]>,
     gravity: Vector3<f64>,
 ) {
-    if planar::is_planar_chain(model) {
+    if data.planar_chain(model) {
         per_dof!(model.dof(), planar::rnea, model, data, qd, qdd, gravity)
     } else {
         per_dof!(model.dof(), rnea_n, model, data, qd, qdd, gravity)
@@ -205,7 +205,7 @@ pub fn potential_energy(model: &Model, data: &mut Data, q: &[f64]) -> f64 {
 
 /// [`crba`] over the poses already in `data`.
 pub(crate) fn crba_after_fk(model: &Model, data: &mut Data) {
-    if planar::is_planar_chain(model) {
+    if data.planar_chain(model) {
         per_dof!(model.dof(), planar::crba, model, data)
     } else {
         per_dof!(model.dof(), crba_n, model, data)

@@ -65,6 +65,9 @@ pub struct Data {
     pub(crate) jac_w: Matrix3xX<f64>,
     pub(crate) jac_v_dot: Matrix3xX<f64>,
     pub(crate) jac_w_dot: Matrix3xX<f64>,
+    /// Whether the model is a planar chain (`planar`'s algorithms serve
+    /// it), found once by [`Data::new`].
+    planar: bool,
 }
 
 impl Data {
@@ -97,7 +100,16 @@ impl Data {
             jac_w: Matrix3xX::zeros(n),
             jac_v_dot: Matrix3xX::zeros(n),
             jac_w_dot: Matrix3xX::zeros(n),
+            planar: planar::is_planar_chain(model),
         }
+    }
+
+    /// Whether `model`, the model these buffers were made for, is a planar
+    /// chain.
+    #[inline(always)]
+    pub(crate) fn planar_chain(&self, model: &Model) -> bool {
+        debug_assert_eq!(self.planar, planar::is_planar_chain(model));
+        self.planar
     }
 
     /// World pose of body `i`'s frame (joint frame after its motion), from
@@ -122,7 +134,7 @@ impl Data {
 /// In: `q` (n, rad). Out: `data.body_rotation`, `joint_origin`,
 /// `joint_axis`, `com`, `inertia_world`, `ee_position`, `ee_rotation`.
 pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64]) {
-    if planar::is_planar_chain(model) {
+    if data.planar_chain(model) {
         per_dof!(model.dof(), planar::kinematics, model, data, q, true)
     } else {
         per_dof!(model.dof(), forward_kinematics_n, model, data, q)
@@ -145,7 +157,7 @@ pub(super) fn forward_kinematics_n(n: usize, model: &Model, data: &mut Data, q: 
 /// In: `q` (n, rad). Out: `data.body_rotation`, `joint_origin`,
 /// `joint_axis`, `ee_position`, `ee_rotation`.
 pub(crate) fn frame_kinematics(model: &Model, data: &mut Data, q: &[f64]) {
-    if planar::is_planar_chain(model) {
+    if data.planar_chain(model) {
         per_dof!(model.dof(), planar::kinematics, model, data, q, false)
     } else {
         per_dof!(model.dof(), frame_kinematics_n, model, data, q)

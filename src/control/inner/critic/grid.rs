@@ -236,24 +236,24 @@ impl Grid {
         let w2 = &mut lanes[..k];
         w2.fill(0.0);
         let sl_last = &slope[last * k..];
-        let (tl, rl) = (tmp[last], tmp2[last]);
+        // c_stab ∇S_j·tmp + c_rob ∇S_j·tmp2 = S_j (P_row + D_last[c] Q):
+        // P_row = Σ_{d<n−1} D_d[c_d] (c_stab tmp_d + c_rob tmp2_d), Q the
+        // same for the last axis.
+        let mix = |d: usize| c.c_stab * tmp[d] + c.c_rob * tmp2[d];
+        let q_last = mix(last);
         digits.fill(0);
         for ((sv, ph), wr) in s_val
             .chunks_exact(k)
             .zip(phi.chunks_exact(k))
             .zip(w.chunks_exact_mut(k))
         {
-            let (mut pt, mut pr) = (0.0, 0.0);
-            for (d, &c) in digits.iter().enumerate() {
-                let sl = slope[d * k + c];
-                pt += sl * tmp[d];
-                pr += sl * tmp2[d];
+            let mut p_row = 0.0;
+            for (d, &cd) in digits.iter().enumerate() {
+                p_row += slope[d * k + cd] * mix(d);
             }
             for b in 0..k {
-                let stab = sv[b] * (pt + sl_last[b] * tl);
-                let robust = sv[b] * (pr + sl_last[b] * rl);
                 let rate =
-                    c.c_phi * ph[b] + c.c_stab * stab + c.c_rob * robust - c.c_w * wr[b] + c.c_0;
+                    c.c_phi * ph[b] + sv[b] * (p_row + sl_last[b] * q_last) - c.c_w * wr[b] + c.c_0;
                 wr[b] += c.dt * rate;
                 w2[b] += wr[b] * wr[b];
             }
