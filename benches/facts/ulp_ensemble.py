@@ -1,15 +1,17 @@
 #!/usr/bin/env python3
 """Judge a change that moves the last bits on the paper run's facts.
 
-Runs the paper scenario from 2K+1 starts whose q0[1] differs from the
-default by k units in the last place (k = -K..K, a perturbation far below
-any physical meaning) on each plant, and prints each fact's range over the
-ensemble: chatter, contact transitions, first contact, steady penetration,
-tracking RMS in contact, cost (9), |w(T)|. A change is adopted when the
-ranges keep the facts (docs/performance.md, "Judging a change on facts").
+Runs a scenario (the paper's by default) from 2K+1 starts whose last
+joint angle differs from the scenario's robot.q0 by k units in the last
+place (k = -K..K, a perturbation far below any physical meaning) on each
+plant, and prints each fact's range over the ensemble: chatter, contact
+transitions, first contact, steady penetration, tracking RMS in contact,
+cost (9), |w(T)|, the task's verdict. A change that moves the last bits is
+adopted when the ranges keep the facts (docs/performance.md, section 5).
 
     cargo build --release
-    python3 benches/facts/ulp_ensemble.py [--k 10] [--period 0.0005] [--plants analytic,rapier]
+    python3 benches/facts/ulp_ensemble.py [--scenario scenarios/paper.toml] [--k 10]
+        [--period 0.0005] [--plants analytic,rapier]
 """
 import argparse
 import json
@@ -18,6 +20,7 @@ import struct
 import subprocess
 import sys
 import tempfile
+import tomllib
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 BIN = os.path.join(ROOT, "target", "release", "adpsim")
@@ -28,9 +31,9 @@ def nudged(x, k):
     return struct.unpack("<d", struct.pack("<q", bits))[0]
 
 
-def run(plant, q0, period, out):
-    cmd = [BIN, "run", "--plant", plant, "--out", out,
-           "--set", "robot.q0=[%r, %r]" % tuple(q0),
+def run(scenario, plant, q0, period, out):
+    cmd = [BIN, "run", scenario, "--plant", plant, "--out", out,
+           "--set", "robot.q0=[%s]" % ", ".join(repr(v) for v in q0),
            "--set", "output.plots=false"]
     if period is not None:
         cmd += ["--set", "timing.control_period=%r" % period]
@@ -41,11 +44,15 @@ def run(plant, q0, period, out):
 
 def main():
     ap = argparse.ArgumentParser()
+    ap.add_argument("--scenario", default=os.path.join(ROOT, "scenarios", "paper.toml"))
     ap.add_argument("--k", type=int, default=10)
     ap.add_argument("--period", type=float, default=None)
     ap.add_argument("--plants", default="analytic,rapier")
     a = ap.parse_args()
-    q0 = [0.08211, 1.897]
+    with open(a.scenario, "rb") as f:
+        q0 = tomllib.load(f).get("robot", {}).get("q0")
+    if not q0:
+        sys.exit("%s: [robot] q0 is not set; the ensemble nudges a given start" % a.scenario)
     facts = {
         "chattering starts (> 1 % of A)": lambda s: int(
             max(c / l for c, l in zip(s["command_chatter_nm"], s["torque_limit_nm"])) > 0.01),
@@ -62,8 +69,8 @@ def main():
         for plant in a.plants.split(","):
             rows = []
             for k in range(-a.k, a.k + 1):
-                q = [q0[0], nudged(q0[1], k)]
-                rows.append(run(plant, q, a.period, os.path.join(tmp, "%s_%d" % (plant, k))))
+                q = q0[:-1] + [nudged(q0[-1], k)]
+                rows.append(run(a.scenario, plant, q, a.period, os.path.join(tmp, "%s_%d" % (plant, k))))
             print("%s, %d starts:" % (plant, len(rows)))
             for name, f in facts.items():
                 v = [f(s) for s in rows]
