@@ -34,11 +34,10 @@ use grid::{per_row_len, Grid, Rates};
 
 pub use settings::{CriticBasis, CriticConfig, CriticCoordinates};
 
-/// `ln(1 − tanh² b)` without overflow (eq. 43–44):
-/// `ln 4 − 2|b| − 2 ln(1 + e^(−2|b|))`. Finite for any finite `b`.
+/// `ln(1 − tanh² b)` without overflow (eq. 43–44), as the step takes it
+/// from [`saturation`]. Finite for any finite `b`.
 pub fn ln_one_minus_tanh2(b: f64) -> f64 {
-    let a = b.abs();
-    4f64.ln() - 2.0 * a - 2.0 * (-2.0 * a).exp().ln_1p()
+    saturation(b).1
 }
 
 /// The saturated law's three functions of one `B2 = b`, from one `expm1`
