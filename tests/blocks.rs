@@ -399,7 +399,6 @@ fn visible_config() -> CriticConfig {
         r: 0.05,
         f1: 0.3,
         f2: 0.2,
-        w0: 0.0,
         ..CriticConfig::default()
     }
 }

@@ -249,6 +249,10 @@ fn every_command_reports_bad_input_by_name_and_writes_nothing() {
         ),
         (vec!["run", &malformed_s, "--out", &out_s], "line"),
         (
+            vec!["run", "--set", "critic.w0=[0.1, 0.2]", "--out", &out_s],
+            "critic.w0",
+        ),
+        (
             vec!["compare", "--set", "surface.stiffness=-1", "--out", &out_s],
             "surface.stiffness",
         ),

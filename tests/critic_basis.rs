@@ -65,7 +65,6 @@ fn cfg(basis: CriticBasis, bound: Vec<f64>) -> CriticConfig {
         r: 0.05,
         f1: 0.3,
         f2: 0.2,
-        w0: 0.0,
         ..CriticConfig::default()
     }
 }

@@ -2,6 +2,7 @@
 //! derived from the scenario, not copied from a run.
 
 use adpsim::analysis::Summary;
+use adpsim::control::inner::InitialWeights;
 use adpsim::experiment::{self, TaskRun};
 use adpsim::plant::PlantKind;
 use adpsim::scenario::Scenario;
@@ -327,5 +328,110 @@ fn the_paper_facts_hold_for_starts_one_ulp_apart_without_chatter() {
             .iter()
             .fold((f64::MAX, 0.0f64), |(a, b), &v| (a.min(v), b.max(v)));
         assert!((hi - lo) / lo < 1e-5, "{kind:?}: {pens:?}");
+    }
+}
+
+/// The paper run's critic weights at its end (the weight log's last row,
+/// `w0 … w{l−1}` after `t`), trained on the analytic plant.
+fn trained_weights() -> Vec<f64> {
+    let log = paper_run(PlantKind::Analytic).result.log;
+    let w = log.names.len();
+    log.values[log.values.len() - w + 1..].to_vec()
+}
+
+/// The joint angles of the paper's closed loop with the critic frozen at
+/// `w` (`alpha_h = 0`) over the first 4 s, free motion (the reference
+/// reaches the face at 4.202 s), on `kind` with `sets` (substeps); every
+/// row `[q0, q1]`. Checks that the weights stayed at `w` bit for bit.
+fn frozen_run(kind: PlantKind, w: &[f64], sets: &[&str]) -> Vec<[f64; 2]> {
+    let sets: Vec<String> = ["critic.alpha_h=0", "timing.duration=4"]
+        .iter()
+        .chain(sets)
+        .map(|s| s.to_string())
+        .collect();
+    let mut s = Scenario::from_toml_str("", &sets).unwrap();
+    s.critic.w0 = InitialWeights::PerNode(w.to_vec());
+    let model = adpsim::setup::load_model(&s).unwrap();
+    let k = adpsim::setup::optimal_gain(&s).unwrap();
+    let run = experiment::run_task(&s, kind, &model, k, None, &CancelToken::new(), None).unwrap();
+    assert!(run.summary.completed, "{kind:?} {sets:?}");
+    assert!(run.summary.contact_onset_s.is_none(), "{kind:?} {sets:?}");
+    let log = &run.result.log;
+    let cols = log.names.len();
+    for row in log.values.chunks_exact(cols) {
+        assert_eq!(
+            &row[1..],
+            w,
+            "{kind:?} {sets:?}: the weights moved at t = {}",
+            row[0]
+        );
+    }
+    let rec = &run.result.record;
+    let q0 = rec.column("q0").unwrap();
+    let q1 = rec.column("q1").unwrap();
+    q0.into_iter().zip(q1).map(|(a, b)| [a, b]).collect()
+}
+
+fn max_diff(a: &[[f64; 2]], b: &[[f64; 2]]) -> f64 {
+    assert_eq!(a.len(), b.len());
+    a.iter()
+        .zip(b)
+        .flat_map(|(x, y)| [(x[0] - y[0]).abs(), (x[1] - y[1]).abs()])
+        .fold(0.0, f64::max)
+}
+
+/// Issue 14's judge for trajectories the loop is not sensitive to: with the
+/// critic's weights frozen at trained values nothing in the loop learns, so
+/// the closed loop's joint angles converge, as the plants' integrators are
+/// refined, to one trajectory at the integrators' orders. Reference: the
+/// analytic plant, RK4 at 32 substeps (h = 15.6 µs; its error, O(h⁴), is
+/// far below every other here). Rapier's symplectic Euler, one solver
+/// iteration per substep, is first order: halving h halves the error.
+/// The analytic plant's `ode3` (Bogacki–Shampine) is third order: halving
+/// h divides it by 8. Each ratio within 20 % of 2ᵖ, the next term's share
+/// at these h (the open-loop test sees 15 %).
+#[test]
+fn with_frozen_trained_weights_the_plants_converge_at_their_integrators_orders() {
+    let w = trained_weights();
+    assert!(w.iter().any(|&v| v != 0.0));
+    let reference = frozen_run(
+        PlantKind::Analytic,
+        &w,
+        &["analytic.integrator=\"rk4\"", "analytic.substeps=32"],
+    );
+    let order = |kind, sets: &dyn Fn(usize) -> Vec<String>, subs: &[usize]| -> Vec<f64> {
+        subs.iter()
+            .map(|&n| {
+                let sets = sets(n);
+                let sets: Vec<&str> = sets.iter().map(String::as_str).collect();
+                max_diff(&frozen_run(kind, &w, &sets), &reference)
+            })
+            .collect()
+    };
+    let rapier = order(
+        PlantKind::Rapier,
+        &|n| {
+            vec![
+                format!("rapier.substeps={n}"),
+                "rapier.solver_iterations=1".into(),
+            ]
+        },
+        &[1, 2, 4, 8],
+    );
+    let ode3 = order(
+        PlantKind::Analytic,
+        &|n| vec![format!("analytic.substeps={n}")],
+        &[1, 2, 4],
+    );
+    eprintln!("frozen weights, 4 s: max |Δq| Rapier h = 1/2 … 1/16 ms {rapier:?}, ode3 h = 1/2 … 1/8 ms {ode3:?} rad");
+    for (errs, p) in [(&rapier, 1), (&ode3, 3)] {
+        let want = f64::from(1 << p);
+        for e in errs.windows(2) {
+            let ratio = e[0] / e[1];
+            assert!(
+                (ratio / want - 1.0).abs() < 0.2,
+                "order {p}: ratio {ratio} for h → h/2 ({errs:?})"
+            );
+        }
     }
 }

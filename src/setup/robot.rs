@@ -122,6 +122,12 @@ pub fn load_model(s: &Scenario) -> Result<Arc<Model>, SetupError> {
             }
         }
     }
+    // The critic's sizes follow the joint count (`w0`'s list, the basis's
+    // node count): refused here with the section's name.
+    if let Err(e) = s.critic.validate_for(n) {
+        let e = e.in_section("critic");
+        return bad(e.key, e.value, e.expected);
+    }
     for (i, (j, q)) in model
         .joints
         .iter()

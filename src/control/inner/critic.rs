@@ -32,7 +32,7 @@ mod settings;
 use basis::{eval_additive, eval_basis, AxisScratch};
 use grid::{per_row_len, Grid, Rates};
 
-pub use settings::{CriticBasis, CriticConfig, CriticCoordinates};
+pub use settings::{CriticBasis, CriticConfig, CriticCoordinates, InitialWeights};
 
 /// `ln(1 − tanh² b)` without overflow (eq. 43–44), as the step takes it
 /// from [`saturation`]. Finite for any finite `b`.
@@ -149,8 +149,9 @@ impl Critic {
     ///
     /// # Panics
     ///
-    /// If `torque_bound` has neither 1 nor `n` entries (a bad setting is
-    /// refused with its key by [`CriticConfig::validate_for`]).
+    /// If `torque_bound` has neither 1 nor `n` entries, or a list `w0` not
+    /// one per node (a bad setting is refused with its key by
+    /// [`CriticConfig::validate_for`]).
     pub fn new(cfg: CriticConfig, n: usize) -> Self {
         let k = cfg.centres.len();
         let basis = cfg.basis.resolve(n);
@@ -186,7 +187,7 @@ impl Critic {
             }
         };
         let mut critic = Self {
-            w: vec![cfg.w0; l],
+            w: cfg.w0.weights(l),
             n,
             basis,
             k,

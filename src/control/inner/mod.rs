@@ -14,7 +14,9 @@ pub mod critic;
 
 pub use adp::AdpCritic;
 pub use computed_torque::{ComputedTorque, ComputedTorqueConfig};
-pub use critic::{Critic, CriticBasis, CriticConfig, CriticCoordinates, CriticStep};
+pub use critic::{
+    Critic, CriticBasis, CriticConfig, CriticCoordinates, CriticStep, InitialWeights,
+};
 
 use super::Signal;
 use crate::plant::Observation;

@@ -107,8 +107,11 @@ pub struct CriticConfig {
     pub f1: f64,
     /// Robustifying term `F2 = f2 I` of (45), finite (default 1e−8).
     pub f2: f64,
-    /// Initial weights `ŵ(0)`, every entry, finite (default 0).
-    pub w0: f64,
+    /// Initial weights `ŵ(0)`, finite: one number for every node (default
+    /// 0, the paper's untrained start), or a list of one per node in the
+    /// order of `weights.csv`'s columns `w0, w1, …` (a trained run's last
+    /// row, say; with `alpha_h = 0` the weights then stay there).
+    pub w0: InitialWeights,
     /// The coordinates of the error dynamics the critic works in: `joint`
     /// (default, the paper's) or `decoupled` (input matrix `I` on any arm,
     /// in any pose: for arms whose inertias are far from the paper's arm's
@@ -128,7 +131,7 @@ impl Default for CriticConfig {
             r: 0.006,
             f1: 1e-6,
             f2: 1e-8,
-            w0: 0.0,
+            w0: InitialWeights::All(0.0),
             coordinates: CriticCoordinates::Joint,
         }
     }
@@ -151,7 +154,10 @@ impl CriticConfig {
         check("r", self.r, |v| v > 0.0, "> 0")?;
         check("f1", self.f1, |_| true, "finite")?;
         check("f2", self.f2, |_| true, "finite")?;
-        check("w0", self.w0, |_| true, "finite")?;
+        match &self.w0 {
+            InitialWeights::All(w) => check("w0", *w, |_| true, "finite")?,
+            InitialWeights::PerNode(w) => check_each("w0", w, |_| true, "finite")?,
+        }
         if self.centres.is_empty() || self.centres.iter().any(|v| !v.is_finite()) {
             return Err(InvalidSetting::new(
                 "centres",
@@ -163,8 +169,8 @@ impl CriticConfig {
     }
 
     /// [`validate`](Self::validate), and the checks that need the joint
-    /// count `n`: `torque_bound` has 1 or n entries, and the node count
-    /// stays below 2²⁴.
+    /// count `n`: `torque_bound` has 1 or n entries, the node count
+    /// stays below 2²⁴, and a list `w0` has one entry per node.
     pub fn validate_for(&self, n: usize) -> Result<(), InvalidSetting> {
         self.validate()?;
         let nb = self.torque_bound.len();
@@ -176,7 +182,17 @@ impl CriticConfig {
             ));
         }
         match self.basis.nodes(self.centres.len(), n) {
-            Some(l) if l <= MAX_NODES => Ok(()),
+            Some(l) if l <= MAX_NODES => match &self.w0 {
+                InitialWeights::PerNode(w) if w.len() != l => Err(InvalidSetting::new(
+                    "w0",
+                    format!("{} entries", w.len()),
+                    format!(
+                        "one number for every node, or {l} (one per node of the {:?} basis)",
+                        self.basis.resolve(n)
+                    ),
+                )),
+                _ => Ok(()),
+            },
             l => Err(InvalidSetting::new(
                 "basis",
                 format!(
@@ -186,6 +202,39 @@ impl CriticConfig {
                 ),
                 format!("at most {MAX_NODES} nodes: fewer centres, or basis = \"additive\""),
             )),
+        }
+    }
+}
+
+/// `critic.w0`: the initial weights `ŵ(0)`.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize, schemars::JsonSchema)]
+#[serde(untagged)]
+pub enum InitialWeights {
+    /// The same value on every node.
+    All(f64),
+    /// One value per node, in node order (`weights.csv`'s `w0, w1, …`).
+    PerNode(Vec<f64>),
+}
+
+impl InitialWeights {
+    /// The `l` weights.
+    ///
+    /// # Panics
+    ///
+    /// If a list does not have `l` entries (refused with its key by
+    /// [`CriticConfig::validate_for`]).
+    pub fn weights(&self, l: usize) -> Vec<f64> {
+        match self {
+            InitialWeights::All(w) => vec![*w; l],
+            InitialWeights::PerNode(w) => {
+                assert_eq!(
+                    w.len(),
+                    l,
+                    "critic: {} initial weights for {l} nodes",
+                    w.len()
+                );
+                w.clone()
+            }
         }
     }
 }
