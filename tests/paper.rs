@@ -388,8 +388,9 @@ fn max_diff(a: &[[f64; 2]], b: &[[f64; 2]]) -> f64 {
 /// far below every other here). Rapier's symplectic Euler, one solver
 /// iteration per substep, is first order: halving h halves the error.
 /// The analytic plant's `ode3` (Bogacki–Shampine) is third order: halving
-/// h divides it by 8. Each ratio within 20 % of 2ᵖ, the next term's share
-/// at these h (the open-loop test sees 15 %).
+/// h divides it by 8. Each ratio within 10 % of 2ᵖ (the next term's share
+/// at these h; the open-loop test sees up to 15 % at 2 s), and closer to
+/// 2ᵖ at the finest h than at the coarsest.
 #[test]
 fn with_frozen_trained_weights_the_plants_converge_at_their_integrators_orders() {
     let w = trained_weights();
@@ -426,12 +427,24 @@ fn with_frozen_trained_weights_the_plants_converge_at_their_integrators_orders()
     eprintln!("frozen weights, 4 s: max |Δq| Rapier h = 1/2 … 1/16 ms {rapier:?}, ode3 h = 1/2 … 1/8 ms {ode3:?} rad");
     for (errs, p) in [(&rapier, 1), (&ode3, 3)] {
         let want = f64::from(1 << p);
-        for e in errs.windows(2) {
-            let ratio = e[0] / e[1];
+        let devs: Vec<f64> = errs
+            .windows(2)
+            .map(|e| (e[0] / e[1] / want - 1.0).abs())
+            .collect();
+        for (i, d) in devs.iter().enumerate() {
             assert!(
-                (ratio / want - 1.0).abs() < 0.2,
-                "order {p}: ratio {ratio} for h → h/2 ({errs:?})"
+                *d < 0.1,
+                "order {p}: ratio {} at step {i} ({errs:?})",
+                errs[i] / errs[i + 1]
             );
         }
+        // The next term's share shrinks with h; a difference between the
+        // plants' models, which no refinement removes, takes a growing
+        // share (0.1 % more mass on one Rapier link: ratios 2.04, 2.08,
+        // 2.18). 1 %: round-off, ~1e−15 rad, on the smallest error here.
+        assert!(
+            devs[devs.len() - 1] <= devs[0] + 0.01,
+            "order {p}: the ratios leave 2^{p} as h shrinks: {devs:?} ({errs:?})"
+        );
     }
 }
