@@ -108,6 +108,8 @@ fn bad_values_name_their_key() {
         ("learning.sample_period=0.0001", "learning.sample_period"),
         ("reference.u_d=0.5", "reference.u_d"),
         ("critic.centres=[]", "critic.centres"),
+        ("critic.w0=nan", "critic.w0"),
+        ("critic.w0=[0.0, inf]", "critic.w0[1]"),
         ("sensor.noise_std=-0.001", "sensor.noise_std"),
         ("sensor.bias=[0.0, nan, 0.0]", "sensor.bias[1]"),
         (
