@@ -2,17 +2,14 @@
 
 mod common;
 
-use std::path::PathBuf;
 use std::process::Command;
 
 fn adpsim() -> Command {
     Command::new(env!("CARGO_BIN_EXE_adpsim"))
 }
 
-fn tmp(name: &str) -> PathBuf {
-    let p = std::env::temp_dir().join(format!("adpsim-cli-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&p);
-    p
+fn tmp(name: &str) -> common::OutDir {
+    common::OutDir::new("cli", name)
 }
 
 #[test]

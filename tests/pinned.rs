@@ -6,7 +6,9 @@
 //! in the commit why the results moved. To see the new values, run
 //! `cargo test --test pinned -- --nocapture` and read the `got` lines.
 
-use std::path::{Path, PathBuf};
+mod common;
+
+use std::path::Path;
 use std::process::Command;
 
 /// FNV-1a, 64 bit: enough to notice any change of bytes.
@@ -19,10 +21,8 @@ fn fnv1a(bytes: &[u8]) -> u64 {
     h
 }
 
-fn tmp(name: &str) -> PathBuf {
-    let p = std::env::temp_dir().join(format!("adpsim-pinned-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&p);
-    p
+fn tmp(name: &str) -> common::OutDir {
+    common::OutDir::new("pinned", name)
 }
 
 fn adpsim(args: &[&str], out: &Path) {

@@ -9,7 +9,6 @@ use adpsim::plant::{
     ActuatorConfig, AnalyticConfig, AnalyticPlant, Imperfect, Observation, Plant, SensorConfig,
 };
 use adpsim::scenario::{ControllerKind, Scenario};
-use std::path::PathBuf;
 use std::process::Command;
 use std::sync::Arc;
 
@@ -46,10 +45,8 @@ fn adpsim() -> Command {
     Command::new(env!("CARGO_BIN_EXE_adpsim"))
 }
 
-fn tmp(name: &str) -> PathBuf {
-    let p = std::env::temp_dir().join(format!("adpsim-realism-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&p);
-    p
+fn tmp(name: &str) -> common::OutDir {
+    common::OutDir::new("realism", name)
 }
 
 /// A run folder's `summary.json`.
@@ -498,7 +495,7 @@ fn seeded_noisy_runs_are_byte_identical_alone_and_in_a_parallel_sweep() {
             String::from_utf8_lossy(&out.stderr)
         );
     }
-    let ts = |d: &PathBuf| std::fs::read(d.join("timeseries.csv")).unwrap();
+    let ts = |d: &std::path::Path| std::fs::read(d.join("timeseries.csv")).unwrap();
     assert_eq!(ts(&a), ts(&b), "same seed, different bytes");
     assert_ne!(ts(&a), ts(&c), "another seed gave the same run");
     // The noise reaches the controller: the sensed force differs between

@@ -6,10 +6,8 @@ use adpsim::app::sweep::{merge, run_sweep, RunStatus, SweepFile, SweepOptions};
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 
-fn tmp(name: &str) -> PathBuf {
-    let p = std::env::temp_dir().join(format!("adpsim-sweep-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&p);
-    p
+fn tmp(name: &str) -> common::OutDir {
+    common::OutDir::new("sweep", name)
 }
 
 /// 8 short runs on both plants' cheaper one: 4 stiffnesses × 2 λ, 1.5 s each.
@@ -103,15 +101,15 @@ fn parallel_sweep_equals_serial_and_shards_merge_to_the_whole() {
     assert_eq!((o0.rows.len(), o1.rows.len()), (4, 4));
     // One shard alone is not the sweep: merge says which runs are missing
     // and writes nothing, unless told to write a partial table.
-    let e = merge(std::slice::from_ref(&s0), &merged, false).unwrap_err();
+    let e = merge(&[s0.to_path_buf()], &merged, false).unwrap_err();
     assert!(
         e.to_string().contains("4 of 8 runs") && e.to_string().contains("runs 1, 3, 5, 7"),
         "{e}"
     );
     assert!(!merged.join("sweep.csv").exists());
-    let part = merge(std::slice::from_ref(&s0), &merged, true).unwrap();
+    let part = merge(&[s0.to_path_buf()], &merged, true).unwrap();
     assert_eq!((part.rows, part.missing), (4, vec![1, 3, 5, 7]));
-    let whole = merge(&[s0.clone(), s1.clone()], &merged, false).unwrap();
+    let whole = merge(&[s0.to_path_buf(), s1.to_path_buf()], &merged, false).unwrap();
     assert_eq!((whole.rows, whole.missing.len()), (8, 0));
     assert_eq!(
         std::fs::read_to_string(merged.join("sweep.csv")).unwrap(),
