@@ -234,6 +234,16 @@ fn every_command_reports_bad_input_by_name_and_writes_nothing() {
     let malformed = dir.join("malformed.toml");
     std::fs::write(&malformed, "[timing\nduration = ").unwrap();
     let urdf_set = format!("robot.urdf=\"{}\"", bad_urdf.display());
+    // Weights files: none there, not a weights.csv, one of another basis.
+    let weights = |name: &str, text: &str| {
+        let p = dir.join(name);
+        std::fs::write(&p, text).unwrap();
+        format!("critic.w0=\"{}\"", p.display())
+    };
+    let no_weights = format!("critic.w0=\"{}\"", dir.join("none.csv").display());
+    let not_weights = weights("ts.csv", "t,q0,q1\n0,1,2\n");
+    let short_weights = weights("w2.csv", "t,w0,w1\n0,1,2\n0.1,3,4\n");
+    let bad_row = weights("w_nan.csv", "t,w0,w1\n0,1,2\n0.1,3\n");
     let malformed_s = malformed.display().to_string();
     let out = dir.join("out");
     let out_s = out.display().to_string();
@@ -249,6 +259,16 @@ fn every_command_reports_bad_input_by_name_and_writes_nothing() {
             vec!["run", "--set", "critic.w0=[0.1, 0.2]", "--out", &out_s],
             "critic.w0",
         ),
+        (
+            vec!["run", "--set", &no_weights, "--out", &out_s],
+            "none.csv",
+        ),
+        (
+            vec!["run", "--set", &not_weights, "--out", &out_s],
+            "header t, w0",
+        ),
+        (vec!["run", "--set", &short_weights, "--out", &out_s], "49"),
+        (vec!["run", "--set", &bad_row, "--out", &out_s], "line 3"),
         (
             vec!["compare", "--set", "surface.stiffness=-1", "--out", &out_s],
             "surface.stiffness",
@@ -942,4 +962,62 @@ fn a_link_touching_the_surface_is_reported() {
     assert!(summary.get("link_contact").is_none(), "{summary}");
     let csv = std::fs::read_to_string(dir.join("timeseries.csv")).unwrap();
     assert!(!csv.lines().next().unwrap().contains("link_contact"));
+}
+
+/// `critic.w0` names a run's `weights.csv`: the next run starts from its
+/// last row, with `alpha_h = 0` keeps it through every row, and writes the
+/// weights themselves into its `scenario.toml`, which runs it again to the
+/// byte.
+#[test]
+fn a_run_starts_from_the_weights_an_earlier_run_wrote() {
+    let dir = tmp("weights-file");
+    let (a, b, c) = (dir.join("a"), dir.join("b"), dir.join("c"));
+    let run = |extra: &[&str], out: &std::path::Path| {
+        let o = adpsim()
+            .args(["run", "--plant", "analytic", "--set", "timing.duration=0.5"])
+            .args(["--set", "output.plots=false"])
+            .args(extra)
+            .arg("--out")
+            .arg(out)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    };
+    run(&[], &a);
+    let rows = |d: &std::path::Path| -> Vec<Vec<f64>> {
+        std::fs::read_to_string(d.join("weights.csv"))
+            .unwrap()
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').skip(1).map(|v| v.parse().unwrap()).collect())
+            .collect()
+    };
+    let trained = rows(&a).pop().unwrap();
+    assert_eq!(trained.len(), 49);
+    assert!(trained.iter().any(|&w| w != 0.0));
+    let from = format!("critic.w0=\"{}\"", a.join("weights.csv").display());
+    run(&["--set", &from, "--set", "critic.alpha_h=0"], &b);
+    for row in rows(&b) {
+        assert_eq!(row, trained);
+    }
+    let written = std::fs::read_to_string(b.join("scenario.toml")).unwrap();
+    assert!(!written.contains("weights.csv"), "{written}");
+    let again = adpsim()
+        .arg("run")
+        .arg(b.join("scenario.toml"))
+        .args(["--plant", "analytic", "--out"])
+        .arg(&c)
+        .output()
+        .unwrap();
+    assert!(
+        again.status.success(),
+        "{}",
+        String::from_utf8_lossy(&again.stderr)
+    );
+    for f in ["timeseries.csv", "weights.csv"] {
+        assert!(
+            std::fs::read(b.join(f)).unwrap() == std::fs::read(c.join(f)).unwrap(),
+            "{f} differs"
+        );
+    }
 }

@@ -1,6 +1,7 @@
 //! Scenario files: the shipped paper scenario equals the built-in default,
 //! overrides work, bad values are refused with the key named.
 
+use adpsim::control::inner::InitialWeights;
 use adpsim::scenario::{Scenario, ScenarioError};
 use adpsim::setup::SetupError;
 
@@ -202,6 +203,20 @@ fn malformed_toml_is_an_error() {
         Scenario::from_toml_str("[robot]\nq0 = \"abc\"\n", &[]),
         Err(ScenarioError::Toml { .. })
     ));
+}
+
+#[test]
+fn a_weights_file_in_a_scenario_file_resolves_beside_the_file() {
+    let dir = std::env::temp_dir().join(format!("adpsim-scenario-w0-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(dir.join("trained")).unwrap();
+    std::fs::write(dir.join("trained/weights.csv"), "t,w0\n0,1\n").unwrap();
+    let file = dir.join("s.toml");
+    std::fs::write(&file, "[critic]\nw0 = \"trained/weights.csv\"\n").unwrap();
+    let s = Scenario::load(Some(&file), &[]).unwrap();
+    let want = dir.join("trained/weights.csv").display().to_string();
+    assert_eq!(s.critic.w0, InitialWeights::File(want));
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]

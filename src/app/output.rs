@@ -228,14 +228,17 @@ pub struct Provenance {
 }
 
 /// Write what made a run folder: `out/scenario.toml`, the exact scenario
-/// (`adpsim run scenario.toml` runs it again), and `out/provenance.json`.
+/// (`adpsim run scenario.toml` runs it again; a `critic.w0` file is written
+/// as the weights it held), and `out/provenance.json`.
 pub fn write_provenance(
     out: &Path,
     s: &Scenario,
     plant: crate::plant::PlantKind,
 ) -> Result<(), AppError> {
+    let mut exact = s.clone();
+    exact.critic.w0 = crate::setup::initial_weights(&s.critic.w0)?;
     sim::write_atomic(&out.join("scenario.toml"), |w| {
-        w.write_all(s.to_toml().as_bytes())
+        w.write_all(exact.to_toml().as_bytes())
     })?;
     let plant_settings = match plant {
         crate::plant::PlantKind::Analytic => serde_json::to_value(s.analytic)?,

@@ -184,9 +184,10 @@ impl Scenario {
     }
 
     /// Load a scenario file (or the defaults when `path` is `None`). A
-    /// relative `robot.urdf` path resolves against the scenario file's
-    /// folder when the file is there (as a sweep's `base` does), else
-    /// against the working directory.
+    /// relative `robot.urdf` path (and a waypoint file, and a `critic.w0`
+    /// weights file) resolves against the scenario file's folder when the
+    /// file is there (as a sweep's `base` does), else against the working
+    /// directory.
     pub fn load(path: Option<&Path>, overrides: &[String]) -> Result<Scenario, ScenarioError> {
         let text = match path {
             Some(p) => std::fs::read_to_string(p).map_err(|e| ScenarioError::Io {
@@ -205,6 +206,13 @@ impl Scenario {
             // A waypoint file, likewise.
             if let Some(crate::control::PathConfig::Waypoints { file, .. }) = &mut s.reference.path
             {
+                let beside = dir.join(&*file);
+                if Path::new(file).is_relative() && beside.is_file() {
+                    *file = beside.display().to_string();
+                }
+            }
+            // And a weights file for the critic's start.
+            if let crate::control::inner::InitialWeights::File(file) = &mut s.critic.w0 {
                 let beside = dir.join(&*file);
                 if Path::new(file).is_relative() && beside.is_file() {
                     *file = beside.display().to_string();

@@ -5,8 +5,8 @@
 use crate::analysis::SummaryParams;
 use crate::control::admittance::{AdmittanceDesign, Coordinates};
 use crate::control::clik::{inverse_kinematics, inverse_kinematics_pose, Clik, TaskSpace};
-use crate::control::inner::CriticConfig;
 use crate::control::inner::{AdpCritic, ComputedTorque, InnerLoop};
+use crate::control::inner::{CriticConfig, InitialWeights};
 use crate::control::outer::{
     FixedAdmittance, ModifierSettings, OptimalModifier, OuterLoop, Passthrough,
 };
@@ -133,11 +133,72 @@ pub fn held_orientation(
 }
 
 /// `[critic]` with the torque bound `A` set to the model's actuator bounds
-/// (the actuator's bound is the critic's).
-pub fn critic_config(s: &Scenario, model: &Model) -> CriticConfig {
-    CriticConfig {
+/// (the actuator's bound is the critic's), and a `critic.w0` file read.
+pub fn critic_config(s: &Scenario, model: &Model) -> Result<CriticConfig, SetupError> {
+    let mut cfg = CriticConfig {
         torque_bound: model.effort_limits(),
         ..s.critic.clone()
+    };
+    if let InitialWeights::File(file) = &s.critic.w0 {
+        cfg.w0 = initial_weights(&s.critic.w0)?;
+        cfg.validate_for(model.dof())
+            .map_err(|e| SetupError::OutOfRange {
+                key: "critic.w0".into(),
+                value: file.clone(),
+                expected: format!(
+                    "the weights of this scenario's critic: it has {}, {}",
+                    e.value, e.expected
+                ),
+            })?;
+    }
+    Ok(cfg)
+}
+
+/// `critic.w0` with a weights file read (its last row, as a list); a
+/// number or a list as it is. The length is not checked here.
+pub fn initial_weights(w0: &InitialWeights) -> Result<InitialWeights, SetupError> {
+    let InitialWeights::File(file) = w0 else {
+        return Ok(w0.clone());
+    };
+    let bad = |expected: String| SetupError::OutOfRange {
+        key: "critic.w0".into(),
+        value: file.clone(),
+        expected,
+    };
+    let text =
+        std::fs::read_to_string(file).map_err(|e| bad(format!("a readable weights.csv ({e})")))?;
+    let w = last_weights(&text).map_err(|why| bad(format!("a weights.csv: {why}")))?;
+    Ok(InitialWeights::PerNode(w))
+}
+
+/// The weights of a `weights.csv`'s last row (`t, w0, w1, …`, the header
+/// first), or why it is not one.
+fn last_weights(text: &str) -> Result<Vec<f64>, String> {
+    let mut lines = text
+        .lines()
+        .enumerate()
+        .map(|(i, l)| (i + 1, l.trim()))
+        .filter(|(_, l)| !l.is_empty());
+    let header: Vec<&str> = lines.next().ok_or("empty")?.1.split(',').collect();
+    let names_ok = header.len() > 1
+        && header[0] == "t"
+        && header[1..]
+            .iter()
+            .enumerate()
+            .all(|(j, h)| *h == format!("w{j}"));
+    if !names_ok {
+        return Err("its first line is not the header t, w0, w1, …".into());
+    }
+    let (line, last) = lines.last().ok_or("a header and no rows")?;
+    let row: Result<Vec<f64>, _> = last.split(',').map(|f| f.trim().parse::<f64>()).collect();
+    match row {
+        Ok(row) if row.len() == header.len() && row.iter().all(|v| v.is_finite()) => {
+            Ok(row[1..].to_vec())
+        }
+        _ => Err(format!(
+            "line {line}, its last row, is not {} finite numbers",
+            header.len()
+        )),
     }
 }
 
@@ -290,7 +351,7 @@ pub fn build_controller(
         _ => Box::new(
             AdpCritic::new(
                 model.clone(),
-                critic_config(s, model),
+                critic_config(s, model)?,
                 s.controller.lambda,
                 dt,
                 s.output.weight_log_every,

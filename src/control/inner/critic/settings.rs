@@ -108,9 +108,12 @@ pub struct CriticConfig {
     /// Robustifying term `F2 = f2 I` of (45), finite (default 1e−8).
     pub f2: f64,
     /// Initial weights `ŵ(0)`, finite: one number for every node (default
-    /// 0, the paper's untrained start), or a list of one per node in the
-    /// order of `weights.csv`'s columns `w0, w1, …` (a trained run's last
-    /// row, say; with `alpha_h = 0` the weights then stay there).
+    /// 0, the paper's untrained start), a list of one per node in the
+    /// order of `weights.csv`'s columns `w0, w1, …`, or the name of a
+    /// `weights.csv` an earlier run wrote, whose last row is taken (a
+    /// relative name is read beside the scenario file when it is there,
+    /// else from the working directory). With `alpha_h = 0` the weights
+    /// stay where they start.
     pub w0: InitialWeights,
     /// The coordinates of the error dynamics the critic works in: `joint`
     /// (default, the paper's) or `decoupled` (input matrix `I` on any arm,
@@ -157,6 +160,10 @@ impl CriticConfig {
         match &self.w0 {
             InitialWeights::All(w) => check("w0", *w, |_| true, "finite")?,
             InitialWeights::PerNode(w) => check_each("w0", w, |_| true, "finite")?,
+            InitialWeights::File(f) if f.trim().is_empty() => {
+                return Err(InvalidSetting::new("w0", "\"\"", "a weights.csv file name"))
+            }
+            InitialWeights::File(_) => {}
         }
         if self.centres.is_empty() || self.centres.iter().any(|v| !v.is_finite()) {
             return Err(InvalidSetting::new(
@@ -214,6 +221,9 @@ pub enum InitialWeights {
     All(f64),
     /// One value per node, in node order (`weights.csv`'s `w0, w1, …`).
     PerNode(Vec<f64>),
+    /// A `weights.csv` file: its last row. Read when the controller is
+    /// built (`setup`), which puts the row in its place.
+    File(String),
 }
 
 impl InitialWeights {
@@ -222,9 +232,10 @@ impl InitialWeights {
     /// # Panics
     ///
     /// If a list does not have `l` entries (refused with its key by
-    /// [`CriticConfig::validate_for`]).
+    /// [`CriticConfig::validate_for`]), or for a file not yet read.
     pub fn weights(&self, l: usize) -> Vec<f64> {
         match self {
+            InitialWeights::File(f) => panic!("critic: the weights file {f} was not read"),
             InitialWeights::All(w) => vec![*w; l],
             InitialWeights::PerNode(w) => {
                 assert_eq!(
