@@ -179,7 +179,13 @@ fn last_weights(text: &str) -> Result<Vec<f64>, String> {
         .enumerate()
         .map(|(i, l)| (i + 1, l.trim()))
         .filter(|(_, l)| !l.is_empty());
-    let header: Vec<&str> = lines.next().ok_or("empty")?.1.split(',').collect();
+    let header: Vec<&str> = lines
+        .next()
+        .ok_or("empty")?
+        .1
+        .split(',')
+        .map(str::trim)
+        .collect();
     let names_ok = header.len() > 1
         && header[0] == "t"
         && header[1..]
