@@ -45,7 +45,7 @@
 //! (semi-implicit Euler), then runs one unbiased relaxation sweep. So the arm's
 //! integration step is `control_period / (substeps · solver_iterations)`, and
 //! only that product matters: the joint-angle error against the analytic RK4
-//! plant is first order in it (`tests/rapier_plant.rs` bounds it). The
+//! plant is first order in it (`tests/it/rapier_plant.rs` bounds it). The
 //! collision detection and the contact points are refreshed once per Rapier
 //! step. Contact recycling (reusing last step's contact points while the pair
 //! moves less than 5 cm) and CCD are turned off: with one contact pair they

@@ -1,6 +1,6 @@
 //! Sweeps: parallel equals serial, shards merge to the whole, resume skips.
 
-mod common;
+use crate::common;
 
 use adpsim::app::sweep::{merge, run_sweep, RunStatus, SweepFile, SweepOptions};
 use std::path::PathBuf;

@@ -20,7 +20,7 @@ fn three_link() -> Model {
     .unwrap()
 }
 
-mod common;
+use crate::common;
 use common::Rng;
 
 const L: f64 = 0.5;

@@ -1,6 +1,6 @@
 //! The same cases on both plants, through the `Plant` trait and the runner.
 
-mod common;
+use crate::common;
 
 use adpsim::control::clik::inverse_kinematics;
 use adpsim::control::{JointPd, SinusoidTorque};
@@ -43,7 +43,7 @@ fn zero_torque_conserves_kinetic_energy_on_both_plants() {
 
 /// Rapier's integration step `h = control period / (substeps · solver
 /// iterations)`, s: its joint-angle error is first order in it
-/// (`tests/rapier_plant.rs` measures the order).
+/// (`tests/it/rapier_plant.rs` measures the order).
 fn rapier_step(s: &Scenario) -> f64 {
     s.timing.control_period
         / (s.rapier.substeps * s.rapier.iterations(s.timing.control_period)) as f64
@@ -855,7 +855,7 @@ fn a_table_does_not_sag_under_the_plates_weight() {
 
 /// Rapier's solver iterations, left out, keep the solver's substep
 /// `control_period / (substeps · iterations)` within 0.5 ms (one at 1 ms
-/// loses the surface's damping term: `tests/rapier_plant.rs`); given, they
+/// loses the surface's damping term: `tests/it/rapier_plant.rs`); given, they
 /// are taken as they are.
 #[test]
 fn omitted_solver_iterations_keep_the_solver_substep_within_half_a_millisecond() {

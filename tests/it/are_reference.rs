@@ -29,7 +29,7 @@ use adpsim::control::admittance::are::solve_care;
 use adpsim::control::admittance::AdmittanceDesign;
 use nalgebra::{Complex, DMatrix};
 
-mod common;
+use crate::common;
 use common::Rng;
 
 /// `[p11, p12, p22]` and `[K_e1, K_e2]` of the closed form above. `K_e1` is

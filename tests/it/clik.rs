@@ -13,7 +13,7 @@ use adpsim::model::{self, Data, Model};
 use nalgebra::{DMatrix, DVector, UnitQuaternion, Vector3};
 use std::sync::Arc;
 
-mod common;
+use crate::common;
 use common::Rng;
 
 const DT: f64 = 1e-3;
@@ -666,7 +666,7 @@ fn pose_ik_out_of_reach_is_an_error_naming_the_misses() {
 
 /// The paper's task (2 rows on its 2-joint arm: no null space) is solved as
 /// before, bit for bit: the 2 × 2 system `J Jᵀ + ρ I` in closed form, as
-/// written here, over a moving target (tests/pinned.rs pins the whole run).
+/// written here, over a moving target (tests/it/pinned.rs pins the whole run).
 #[test]
 fn the_papers_two_rows_are_solved_in_closed_form_bit_for_bit() {
     let s = adpsim::scenario::Scenario::default();

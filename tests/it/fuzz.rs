@@ -19,13 +19,13 @@ const DEEP_CASES: u32 = 1_500;
 /// Control steps each accepted input is run for.
 const STEPS: f64 = 10.0;
 
-const URDF: &str = include_str!("../urdf/two_link_planar.urdf");
+const URDF: &str = include_str!("../../urdf/two_link_planar.urdf");
 /// Trees with fixed frames and prismatic joints: the shipped 7-joint arm
 /// (a hand with two sliding fingers, a `tool` frame) and the test arm with
 /// a slide on its chain.
 const TREES: [&str; 2] = [
-    include_str!("../urdf/arm7.urdf"),
-    include_str!("fixtures/prismatic_arm.urdf"),
+    include_str!("../../urdf/arm7.urdf"),
+    include_str!("../fixtures/prismatic_arm.urdf"),
 ];
 
 /// Every `section.key` of the default scenario, with its default value.

@@ -1,6 +1,6 @@
 //! The command line, as a user runs it.
 
-mod common;
+use crate::common;
 
 use std::process::Command;
 
@@ -848,7 +848,7 @@ fn the_built_in_arm7_is_inspected_at_its_tool() {
 #[test]
 fn regression_inspect_gives_a_slide_no_angular_jacobian() {
     let fx: serde_json::Value =
-        serde_json::from_str(include_str!("fixtures/prismatic_pinocchio.json")).unwrap();
+        serde_json::from_str(include_str!("../fixtures/prismatic_pinocchio.json")).unwrap();
     let case = &fx["cases"][0];
     let q: Vec<String> = case["q"]
         .as_array()

@@ -5,7 +5,7 @@ use adpsim::control::admittance::pi::{policy_iteration, IntervalData, PiError};
 use adpsim::control::admittance::AdmittanceDesign;
 use nalgebra::DMatrix;
 
-mod common;
+use crate::common;
 use common::Rng;
 
 #[test]

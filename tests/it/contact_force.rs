@@ -179,7 +179,7 @@ fn rapier_push(
     window: usize,
 ) -> (DVector<f64>, DVector<f64>) {
     let (mut s, model) = scene();
-    // Start 10 mm outside, at rest, and press in (as tests/rapier_plant.rs).
+    // Start 10 mm outside, at rest, and press in (as tests/it/rapier_plant.rs).
     s.robot.q0 = Some(pose_inside(&s, &model, -0.01));
     s.robot.qd0 = Some(vec![0.0; 2]);
     let q_ref = pose_inside(&s, &model, DEPTH);

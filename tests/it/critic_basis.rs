@@ -28,7 +28,7 @@ use adpsim::model::{self, Data, Model};
 use adpsim::plant::Observation;
 use std::sync::Arc;
 
-mod common;
+use crate::common;
 use common::Rng;
 
 /// A symmetric positive definite n × n (row-major): `L Lᵀ + 0.1 I`.
@@ -741,7 +741,8 @@ fn the_hamiltonian_is_the_minimised_hamiltonian() {
 // ------------------------------------------------ gravity within bounds ----
 
 fn planar_model(gravity: [f64; 3]) -> Arc<Model> {
-    let mut m = Model::from_urdf_str(include_str!("../urdf/two_link_planar.urdf"), None).unwrap();
+    let mut m =
+        Model::from_urdf_str(include_str!("../../urdf/two_link_planar.urdf"), None).unwrap();
     m.gravity = nalgebra::Vector3::from(gravity);
     Arc::new(m)
 }

@@ -19,7 +19,7 @@ use nalgebra::{DVector, Matrix2, Vector2};
 use proptest::prelude::*;
 use std::sync::Arc;
 
-mod common;
+use crate::common;
 use common::Rng;
 
 fn model() -> Arc<Model> {

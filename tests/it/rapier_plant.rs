@@ -34,7 +34,7 @@ fn config(model: &Model, q0: &[f64], qd0: &[f64], surface: Option<Surface>) -> P
     }
 }
 
-mod common;
+use crate::common;
 use common::Rng;
 
 /// Closed-form inverse kinematics of the 2-link rods, elbow `q2 > 0` (the

@@ -4,9 +4,9 @@
 //!
 //! A change of results must be deliberate: whoever changes a hash here says
 //! in the commit why the results moved. To see the new values, run
-//! `cargo test --test pinned -- --nocapture` and read the `got` lines.
+//! `cargo test --test it pinned:: -- --nocapture` and read the `got` lines.
 
-mod common;
+use crate::common;
 
 use std::path::Path;
 use std::process::Command;

@@ -1,7 +1,7 @@
 //! Sensor and actuator imperfections, the baselines, reproducibility of
 //! noisy runs and Ctrl-C.
 
-mod common;
+use crate::common;
 
 use adpsim::experiment as task;
 use adpsim::plant::PlantKind;

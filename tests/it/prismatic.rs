@@ -10,7 +10,7 @@ const URDF: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
     "/tests/fixtures/prismatic_arm.urdf"
 );
-const FIXTURE: &str = include_str!("fixtures/prismatic_pinocchio.json");
+const FIXTURE: &str = include_str!("../fixtures/prismatic_pinocchio.json");
 
 fn arm() -> Model {
     Model::from_urdf_file_with_tip(URDF, Some("tool")).unwrap()
