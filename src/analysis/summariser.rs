@@ -485,7 +485,7 @@ impl Summariser {
                     })
                     .collect(),
             }),
-            cost_admittance: self.cost9,
+            cost_admittance: c.reference.map(|_| self.cost9),
             cost_critic,
             ke: p.ke,
             ke_opt: p.ke_opt,

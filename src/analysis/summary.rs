@@ -213,8 +213,11 @@ pub struct Summary {
     /// `robot.link_collisions` on.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub link_contact: Option<LinkContact>,
-    /// `∫ (Q_E1 (x − x_d)² + R_E F²) dt` over the run, eq. (9).
-    pub cost_admittance: f64,
+    /// `∫ (Q_E1 (x − x_d)² + R_E F²) dt` over the run, eq. (9), with `x − x_d`
+    /// along the surface's normal; absent when the task tracks no path
+    /// (holding a pose), where there is no `x_d`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub cost_admittance: Option<f64>,
     /// `∫ (ψ(s) + U(τ)) dt` over the run, eq. (19); absent for controllers
     /// without the critic.
     #[serde(skip_serializing_if = "Option::is_none")]

@@ -73,6 +73,11 @@ fn num(v: Option<f64>, scale: f64, prec: usize) -> String {
         .unwrap_or_else(|| "—".into())
 }
 
+/// A metric in `{:.6e}`, or `—` where it does not apply.
+fn sci(v: Option<f64>) -> String {
+    v.map(|v| format!("{v:.6e}")).unwrap_or_else(|| "—".into())
+}
+
 /// An `(x, y)` metric scaled and formatted as `x, y`, or `—`.
 fn pair(v: Option<[f64; 2]>, scale: f64, prec: usize) -> String {
     v.map(|[a, b]| format!("{:.prec$}, {:.prec$}", a * scale, b * scale))
@@ -334,14 +339,14 @@ pub struct Spread {
 impl Spread {
     fn of(sum: &Summary, st: &Stats) -> Self {
         Self {
-            cost: [sum.cost_admittance; 2],
+            cost: [sum.cost_admittance.unwrap_or(f64::NAN); 2],
             rms_xd: [st.rms_xd; 2],
         }
     }
 
     fn add(&mut self, sum: &Summary, st: &Stats) {
         let widen = |r: &mut [f64; 2], v: f64| *r = [r[0].min(v), r[1].max(v)];
-        widen(&mut self.cost, sum.cost_admittance);
+        widen(&mut self.cost, sum.cost_admittance.unwrap_or(f64::NAN));
         widen(&mut self.rms_xd, st.rms_xd);
     }
 }
@@ -475,8 +480,8 @@ fn claims(
                 "cost (9): {} (K_e^{label} = {}){}",
                 with_spreads(
                     label,
-                    (p.cost_admittance, spread.cost),
-                    (sum.cost_admittance, opt.cost),
+                    (p.cost_admittance.unwrap_or(f64::NAN), spread.cost),
+                    (sum.cost_admittance.unwrap_or(f64::NAN), opt.cost),
                     |v| format!("{v:.6e}")
                 ),
                 fmt_k(p.ke),
@@ -598,14 +603,14 @@ fn report_markdown(s: &Scenario, r: &Reproduction) -> String {
     for (label, sm) in &r.runs {
         let _ = writeln!(
             o,
-            "| {} | {} | {} | {} | {} | {} | {:.6e} | {} | {:.4} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {:.4} |",
             label,
             fmt_k(sm.ke),
             completed_cell(sm),
             onset_cell(sm),
             num(sm.steady_penetration_m, 1e3, 3),
             pair(sm.tracking_rms_m.map(|v| [v[0], v[1]]), 1e3, 3),
-            sm.cost_admittance,
+            sci(sm.cost_admittance),
             sm.cost_critic
                 .map(|c| format!("{c:.4e}"))
                 .unwrap_or_else(|| "—".into()),
@@ -636,7 +641,7 @@ fn report_markdown(s: &Scenario, r: &Reproduction) -> String {
             Ok(sm) => {
                 let _ = writeln!(
                     o,
-                    "| {} | {} | {} | {} | {} | {} | {:.4} | {:.6e} | {} | {:.2} |",
+                    "| {} | {} | {} | {} | {} | {} | {:.4} | {} | {} | {:.2} |",
                     label,
                     completed_cell(&sm),
                     onset_cell(&sm),
@@ -644,7 +649,7 @@ fn report_markdown(s: &Scenario, r: &Reproduction) -> String {
                     num(sm.predicted_penetration_m, 1e3, 3),
                     pair(sm.tracking_rms_m.map(|v| [v[0], v[1]]), 1e3, 3),
                     sm.peak_force_n,
-                    sm.cost_admittance,
+                    sci(sm.cost_admittance),
                     sm.max_abs_torque
                         .iter()
                         .map(|v| format!("{v:.3}"))

@@ -249,9 +249,14 @@ pub fn describe(s: &Summary) -> String {
         .cost_critic
         .map(|c| format!(", cost (19) {c:.3}"))
         .unwrap_or_default();
+    // Cost (9) needs the path x_d: a held pose has none.
+    let cost9 = s
+        .cost_admittance
+        .map(|c| format!("cost (9) {c:.5}"))
+        .unwrap_or_else(|| "cost (9): none (no path tracked)".into());
     o += &format!(
-        "  cost (9) {:.5}{critic}; |w(T)| {:.4}, |w(T) - w(T-1s)| {:.2e}; wall {:.3} s\n",
-        s.cost_admittance, s.weights_norm_final, s.weights_rate_final, s.wall_time_s
+        "  {cost9}{critic}; |w(T)| {:.4}, |w(T) - w(T-1s)| {:.2e}; wall {:.3} s\n",
+        s.weights_norm_final, s.weights_rate_final, s.wall_time_s
     );
     o
 }

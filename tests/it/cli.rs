@@ -932,6 +932,9 @@ fn a_link_touching_the_surface_is_reported() {
     let lc = &summary["link_contact"];
     assert_eq!(lc["onset_s"], 0.0, "{summary}");
     assert_eq!(lc["links"][0], "link1", "{summary}");
+    // A held pose tracks no path: cost (9) is absent, not 0.
+    assert!(summary.get("cost_admittance").is_none(), "{summary}");
+    assert!(text.contains("cost (9): none"), "{text}");
     let csv = std::fs::read_to_string(dir.join("timeseries.csv")).unwrap();
     let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
     let k = header.iter().position(|c| *c == "link_contact").unwrap();

@@ -130,13 +130,8 @@ fn the_plants_agree_on_the_facts() {
         r.steady_penetration_m.unwrap(),
     );
     assert!((pa - pr).abs() / pa < 0.01, "{pa} vs {pr}");
-    let cost = (a.cost_admittance - r.cost_admittance).abs() / a.cost_admittance;
-    assert!(
-        cost < 0.01,
-        "{} vs {}",
-        a.cost_admittance,
-        r.cost_admittance
-    );
+    let (ca, cr) = (a.cost_admittance.unwrap(), r.cost_admittance.unwrap());
+    assert!((ca - cr).abs() / ca < 0.01, "{ca} vs {cr}");
     assert_eq!(a.contact_transitions, r.contact_transitions);
     let onset = (a.contact_onset_s.unwrap() - r.contact_onset_s.unwrap()).abs();
     assert!(onset <= 0.010, "{onset}");
@@ -210,7 +205,7 @@ fn the_online_summary_equals_a_direct_computation_over_the_stored_rows() {
         let e = x[i] - xd[i];
         cost += (q * e * e + r * fx[i] * fx[i]) * dt;
     }
-    assert_eq!(sum.cost_admittance, cost);
+    assert_eq!(sum.cost_admittance, Some(cost));
     let (psi, u) = (c("psi"), c("control_cost"));
     let critic: f64 = (0..rows).map(|i| (psi[i] + u[i]) * dt).sum();
     assert_eq!(sum.cost_critic, Some(critic));

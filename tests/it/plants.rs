@@ -775,6 +775,8 @@ fn holding_a_pose_against_gravity_stays_put_on_both_plants() {
                 "{name} on {}: the pose moved {worst} rad",
                 kind.as_str()
             );
+            // A held pose tracks no path x_d: cost (9) does not apply.
+            assert_eq!(sum.cost_admittance, None, "{name}");
             // Gravity was there to fight: the held torque is not zero.
             let tau = sum.max_abs_torque.iter().fold(0.0f64, |a, b| a.max(*b));
             assert!(tau > 1.0, "{name} on {}: max torque {tau}", kind.as_str());

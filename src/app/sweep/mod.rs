@@ -309,7 +309,7 @@ fn numbers(s: &Summary) -> Vec<f64> {
         s.tracking_max_m.map_or(f64::NAN, |v| v[0]),
         s.max_abs_torque.iter().cloned().fold(0.0, f64::max),
         s.saturated_fraction,
-        s.cost_admittance,
+        s.cost_admittance.unwrap_or(f64::NAN),
         s.cost_critic.unwrap_or(f64::NAN),
         s.ke[0],
         s.ke[1],
