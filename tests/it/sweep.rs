@@ -203,6 +203,18 @@ fn a_bad_value_is_a_row_and_the_sweep_goes_on() {
     assert_eq!(tasks[0], "");
     assert_eq!(tasks[1], o.rows[1].task);
     assert!(!tasks[1].is_empty());
+    // The failed run has no numbers: empty cells, not `NaN`; the run that
+    // went through has its step count. (The numbers are the last columns:
+    // counted from the end, a quoted message's commas do not shift them.)
+    let n = adpsim::app::sweep::NUMBER_COLUMNS.len();
+    let numbers = |l: &str| -> Vec<String> {
+        let c: Vec<&str> = l.split(',').collect();
+        c[c.len() - n..].iter().map(|s| s.to_string()).collect()
+    };
+    let rows: Vec<Vec<String>> = csv.lines().skip(1).map(numbers).collect();
+    assert!(rows[0].iter().all(|c| c.is_empty()), "{csv}");
+    assert_eq!(numbers(csv.lines().next().unwrap())[0], "steps");
+    assert!(rows[1][0].parse::<u64>().unwrap() > 0, "{csv}");
 }
 
 #[test]

@@ -639,7 +639,15 @@ pub fn write_csv(path: &Path, keys: &[String], rows: &[RunRow]) -> std::io::Resu
             f.push(r.status.as_str().to_string());
             f.push(csv_field(&r.message));
             f.push(r.task.clone());
-            f.extend(r.numbers.iter().map(|v| v.to_string()));
+            // A number the run did not produce (no contact, no path, a
+            // failed run) is an empty cell, not a number.
+            f.extend(r.numbers.iter().map(|v| {
+                if v.is_nan() {
+                    String::new()
+                } else {
+                    v.to_string()
+                }
+            }));
             writeln!(w, "{}", f.join(","))?;
         }
         Ok(())
