@@ -448,12 +448,12 @@ impl Summariser {
             saturated_fraction: self.saturated as f64 / (rows * n).max(1) as f64,
             command_chatter_nm: chatter,
             contact_onset_s: self.onset.map(|(_, t)| t),
-            contact_onset_predicted_s: {
-                let (x_start, u_d) = p.reference_start;
+            // When the path reaches the face; a held pose has no path.
+            contact_onset_predicted_s: p.reference_start.and_then(|(x_start, u_d)| {
                 let x0 = p.surface_x0;
                 (p.surface && x0 > 0.0 && x0 < x_start && u_d < 0.0)
                     .then(|| (x0 / x_start).ln() / u_d)
-            },
+            }),
             contact_transitions: self.transitions,
             peak_force_n: self.peak_force,
             task,

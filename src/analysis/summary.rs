@@ -37,8 +37,9 @@ pub struct SummaryParams {
     pub task_origin: [f64; 3],
     /// Surface stiffness `G_E`, N/m.
     pub surface_stiffness: f64,
-    /// The reference's `(x_start, U_d)`, eq. (6) along the normal.
-    pub reference_start: (f64, f64),
+    /// The reference's `(x_start, U_d)`, eq. (6) along the normal; absent
+    /// when the task holds a pose and follows no path.
+    pub reference_start: Option<(f64, f64)>,
     /// Cost (9) weights `Q_E1`, `R_E`.
     pub q_e1: f64,
     /// See [`SummaryParams::q_e1`].
@@ -153,7 +154,8 @@ pub struct Summary {
     pub contact_onset_s: Option<f64>,
     /// When the desired trajectory reaches the face, `ln(x0 / x_start) /
     /// U_d`, s: where first contact is expected; absent when it never does
-    /// (no surface, or the face not between the start and the task origin).
+    /// (no surface, the face not between the start and the task origin, or
+    /// a held pose, which follows no path).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub contact_onset_predicted_s: Option<f64>,
     /// Number of contact ↔ no-contact changes.
@@ -336,4 +338,34 @@ pub fn summarise(
     s.rows(&r.record.values);
     s.log_rows(&r.log.values);
     s.finish(r, clamped, learned)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Against the rectangle rule's closed form: with `x = t_i = i dt`,
+    /// `x_d = 0` and a constant `F`, `Σ (Q t_i² + R F²) dt` is
+    /// `Q dt³ Σ i² + R F² N dt`, and `Σ_{i<N} i² = (N − 1) N (2N − 1) / 6`.
+    #[test]
+    fn cost9_is_the_rectangle_rule_of_its_integrand() {
+        let (n, dt, q, r, f) = (50usize, 0.01, 2.0, 0.5, 3.0);
+        let x: Vec<f64> = (0..n).map(|i| i as f64 * dt).collect();
+        let run = cost9_running(&x, &vec![0.0; n], &vec![f; n], q, r, dt);
+        let closed = |m: usize| {
+            let m = m as f64;
+            q * dt.powi(3) * (m - 1.0) * m * (2.0 * m - 1.0) / 6.0 + r * f * f * m * dt
+        };
+        for (i, c) in run.iter().enumerate() {
+            assert!(
+                (c - closed(i + 1)).abs() < 1e-12 * closed(i + 1),
+                "{i}: {c}"
+            );
+        }
+        // The error is x − x_d: shifting both leaves the cost as it was.
+        let shifted: Vec<f64> = x.iter().map(|v| v + 0.3).collect();
+        let c = cost9(&shifted, &vec![0.3; n], &vec![f; n], q, r, dt);
+        assert!((c - closed(n)).abs() < 1e-12 * closed(n), "{c}");
+        assert_eq!(cost9(&[], &[], &[], q, r, dt), 0.0);
+    }
 }

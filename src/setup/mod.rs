@@ -479,7 +479,8 @@ impl Setup {
             surface_normal: s.surface.surface().map_or([1.0, 0.0, 0.0], |f| f.normal),
             task_origin: s.reference.origin,
             surface_stiffness: s.surface.stiffness,
-            reference_start: (s.reference.x_start, s.reference.u_d),
+            reference_start: (s.controller.target != TargetKind::Hold)
+                .then_some((s.reference.x_start, s.reference.u_d)),
             q_e1: s.admittance.q_e1,
             r_e: s.admittance.force_weight(s.surface.stiffness),
             ke: k,

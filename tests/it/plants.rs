@@ -784,6 +784,95 @@ fn holding_a_pose_against_gravity_stays_put_on_both_plants() {
     }
 }
 
+/// The predicted first contact is where the path reaches the face
+/// (`ln(x0 / x_start) / U_d`, eq. (6)), and absent without a surface to
+/// reach.
+#[test]
+fn first_contact_is_predicted_only_with_a_surface() {
+    let onset = |enabled: bool| {
+        let s = scenario(&[
+            &format!("surface.enabled={enabled}"),
+            "timing.duration=0.01",
+        ]);
+        let model = adpsim::setup::load_model(&s).unwrap();
+        let k = adpsim::setup::optimal_gain(&s).unwrap();
+        let cancel = adpsim::sim::CancelToken::new();
+        let run =
+            adpsim::experiment::run_task(&s, PlantKind::Analytic, &model, k, None, &cancel, None)
+                .unwrap();
+        let expected = (s.surface.x0 / s.reference.x_start).ln() / s.reference.u_d;
+        (run.summary.contact_onset_predicted_s, expected)
+    };
+    let (with, expected) = onset(true);
+    assert_eq!(with, Some(expected));
+    assert_eq!(onset(false).0, None);
+}
+
+/// A held pose's summary against the stored rows: arm7 holding its ready
+/// pose while a wall at x = 0.08 m presses its lower links (as in the CLI's
+/// link-contact test), so the hold errors are not zero. Each hold metric and
+/// the link contact's onset and duration, computed here from the record;
+/// and the path's metrics absent, since a hold follows none.
+#[test]
+fn a_held_poses_summary_equals_a_direct_computation_over_the_stored_rows() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/arm7_hold.toml");
+    let sets: Vec<String> = [
+        "timing.duration=0.05",
+        "surface.enabled=true",
+        "surface.x0=0.08",
+        "surface.size=[3.0, 2.0]",
+        "robot.link_collisions=true",
+    ]
+    .map(String::from)
+    .to_vec();
+    let s = Scenario::load(Some(std::path::Path::new(path)), &sets).unwrap();
+    let model = adpsim::setup::load_model(&s).unwrap();
+    let cancel = adpsim::sim::CancelToken::new();
+    let run = adpsim::experiment::run_task(
+        &s,
+        PlantKind::Analytic,
+        &model,
+        [0.0, 0.0],
+        None,
+        &cancel,
+        None,
+    )
+    .unwrap();
+    let (rec, sum) = (&run.result.record, &run.summary);
+    let t = rec.column("t").unwrap();
+    let rows = t.len();
+    assert_eq!(rows as u64, sum.steps);
+    let (mut rms, mut max, mut last) = (vec![], vec![], vec![]);
+    for j in 0..7 {
+        let q = rec.column(&format!("q{j}")).unwrap();
+        let qr = rec.column(&format!("q_r{j}")).unwrap();
+        let e: Vec<f64> = q.iter().zip(&qr).map(|(a, b)| a - b).collect();
+        let mut s2 = 0.0;
+        for v in &e {
+            s2 += v * v;
+        }
+        rms.push((s2 / rows as f64).sqrt());
+        max.push(e.iter().fold(0.0f64, |m, v| m.max(v.abs())));
+        last.push(e[rows - 1]);
+    }
+    // The wall moves the arm: the metrics measure something.
+    assert!(max.iter().any(|&m| m > 1e-6), "{max:?}");
+    assert_eq!(sum.hold_error_rms.as_ref(), Some(&rms));
+    assert_eq!(sum.hold_error_max.as_ref(), Some(&max));
+    assert_eq!(sum.hold_error_final.as_ref(), Some(&last));
+    let mask = rec.column("link_contact").unwrap();
+    let touching: Vec<usize> = (0..rows).filter(|&i| mask[i] > 0.0).collect();
+    assert!(!touching.is_empty());
+    let lc = sum.link_contact.as_ref().unwrap();
+    assert_eq!(lc.onset_s, Some(t[touching[0]]));
+    let dt = s.timing.control_period;
+    assert_eq!(lc.duration_s, touching.len() as f64 * dt);
+    // No path: no cost (9), no predicted onset, no tracking.
+    assert_eq!(sum.cost_admittance, None);
+    assert_eq!(sum.contact_onset_predicted_s, None);
+    assert_eq!(sum.tracking_rms_m, None);
+}
+
 /// The summary measures the sensed force along the surface's normal: a face
 /// with normal +y, 10 mm into which the paper's arm holds its start pose,
 /// peaks near `G_E · 10 mm` (less what the held pose yields), not at the
