@@ -86,11 +86,6 @@ pub struct RunResult {
     pub wall_time_s: f64,
 }
 
-/// Column names the runner records for `n` joints before the controller's.
-pub fn base_columns(n: usize) -> Vec<String> {
-    base_signals(n).into_iter().map(|s| s.name).collect()
-}
-
 /// The signals the runner records for `n` joints before the controller's:
 /// the observation at the start of each control period, the command and
 /// the torque the actuator applied over it.

@@ -351,6 +351,77 @@ fn a_non_finite_command_stops_the_run() {
     }
 }
 
+/// A working plant whose step fails after `after` steps, as a diverging
+/// integrator's does.
+struct FailsAfter {
+    inner: Box<dyn adpsim::plant::Plant>,
+    after: u64,
+    taken: u64,
+}
+impl adpsim::plant::Plant for FailsAfter {
+    fn name(&self) -> &'static str {
+        "fails"
+    }
+    fn dof(&self) -> usize {
+        self.inner.dof()
+    }
+    fn control_period(&self) -> f64 {
+        self.inner.control_period()
+    }
+    fn observation(&self) -> &adpsim::plant::Observation {
+        self.inner.observation()
+    }
+    fn applied_torque(&self) -> &[f64] {
+        self.inner.applied_torque()
+    }
+    fn step(&mut self, tau: &[f64]) -> Result<(), adpsim::plant::PlantError> {
+        if self.taken == self.after {
+            return Err(adpsim::plant::PlantError::Diverged {
+                signal: "the test's plant failed".into(),
+                t: self.observation().t,
+            });
+        }
+        self.taken += 1;
+        self.inner.step(tau)
+    }
+}
+
+/// The period whose step failed is kept as the record's last row: its
+/// observation and command as they were, its applied torque NaN (none was
+/// applied), every row before it whole.
+#[test]
+fn a_failed_plant_step_keeps_its_row_with_no_applied_torque() {
+    let s = scenario(&["surface.enabled=false"]);
+    let model = adpsim::setup::load_model(&s).unwrap();
+    let mut plant = FailsAfter {
+        inner: adpsim::setup::build_plant(&s, PlantKind::Analytic, &model).unwrap(),
+        after: 10,
+        taken: 0,
+    };
+    let r = sim::run(&mut plant, &mut NanAfter(1.0), &RunOptions::default());
+    assert!(!r.completed);
+    assert_eq!(r.steps, 10);
+    assert_eq!(r.record.rows(), 11);
+    assert!(r
+        .stop_reason
+        .unwrap()
+        .contains("the test's plant failed at t = "));
+    let rec = &r.record;
+    for j in 0..2 {
+        let (cmd, tau) = (
+            rec.column(&format!("tau_cmd{j}")).unwrap(),
+            rec.column(&format!("tau{j}")).unwrap(),
+        );
+        assert!(cmd.iter().all(|&v| v == 0.1), "{cmd:?}");
+        assert!(tau[..10].iter().all(|&v| v == 0.1), "{tau:?}");
+        assert!(tau[10].is_nan(), "{tau:?}");
+    }
+    let t = rec.column("t").unwrap();
+    assert_eq!(t[10], plant.inner.observation().t);
+    let (q, qd) = (rec.column("q0").unwrap(), rec.column("qd0").unwrap());
+    assert_eq!(q[10], plant.inner.observation().q[0]);
+    assert_eq!(qd[10], plant.inner.observation().qd[0]);
+}
 #[test]
 fn plant_configs_read_as_sections_with_defaults_and_refuse_unknown_keys() {
     use adpsim::plant::{AnalyticConfig, Integrator, RapierConfig};

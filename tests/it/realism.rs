@@ -629,11 +629,20 @@ fn ctrl_c_stops_a_run_and_keeps_what_it_recorded() {
     let mut stderr = Stderr::of(&mut child);
     stderr.wait_for("Ctrl-C ");
     // The run is under way once its first chunk of rows reaches the partial file.
+    // A run that dies first fails the test rather than hanging it.
     let partial = dir.join(".timeseries.csv.partial");
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(120);
     while std::fs::read_to_string(&partial)
         .map(|t| t.lines().count() < 2)
         .unwrap_or(true)
     {
+        if let Some(status) = child.try_wait().unwrap() {
+            panic!(
+                "the run ended ({status}) before any rows: {}",
+                stderr.rest()
+            );
+        }
+        assert!(std::time::Instant::now() < deadline, "no rows after 120 s");
         std::thread::sleep(std::time::Duration::from_millis(5));
     }
     // SAFETY: sending SIGINT to our own child process.
