@@ -422,6 +422,47 @@ fn a_failed_plant_step_keeps_its_row_with_no_applied_torque() {
     assert_eq!(q[10], plant.inner.observation().q[0]);
     assert_eq!(qd[10], plant.inner.observation().qd[0]);
 }
+
+/// Counts what reaches a sink: the chunks' row counts.
+#[derive(Default)]
+struct Chunks {
+    width: usize,
+    rows: Vec<usize>,
+}
+impl adpsim::sim::RowSink for Chunks {
+    fn header(&mut self, columns: &[adpsim::control::Signal]) {
+        self.width = columns.len();
+    }
+    fn rows(&mut self, rows: &[f64]) {
+        assert_eq!(rows.len() % self.width, 0);
+        self.rows.push(rows.len() / self.width);
+    }
+}
+
+/// The runner hands its rows to a sink in chunks of `SINK_CHUNK_ROWS` and
+/// the rest at the end, and without `keep_record` holds none itself: what
+/// keeps a long run's memory bounded.
+#[test]
+fn rows_reach_the_sink_in_whole_chunks_and_the_rest_at_the_end() {
+    use adpsim::sim::SINK_CHUNK_ROWS;
+    let s = scenario(&["surface.enabled=false"]);
+    let model = adpsim::setup::load_model(&s).unwrap();
+    let steps = common::steps(2.0);
+    assert!(steps > 3 * SINK_CHUNK_ROWS);
+    let mut plant = adpsim::setup::build_plant(&s, PlantKind::Analytic, &model).unwrap();
+    let mut sink = Chunks::default();
+    let opts = RunOptions {
+        keep_record: false,
+        ..RunOptions::default()
+    };
+    let r = sim::run_with_sink(plant.as_mut(), &mut NanAfter(10.0), &opts, Some(&mut sink));
+    assert!(r.completed);
+    assert_eq!(r.record.rows(), 0);
+    let full = steps / SINK_CHUNK_ROWS;
+    let mut expected = vec![SINK_CHUNK_ROWS; full];
+    expected.push(steps - full * SINK_CHUNK_ROWS);
+    assert_eq!(sink.rows, expected);
+}
 #[test]
 fn plant_configs_read_as_sections_with_defaults_and_refuse_unknown_keys() {
     use adpsim::plant::{AnalyticConfig, Integrator, RapierConfig};
@@ -881,7 +922,8 @@ fn first_contact_is_predicted_only_with_a_surface() {
 
 /// A held pose's summary against the stored rows: arm7 holding its ready
 /// pose while a wall at x = 0.08 m presses its lower links (as in the CLI's
-/// link-contact test), so the hold errors are not zero. Each hold metric and
+/// link-contact test), so the hold errors are not zero; the ADP critic holds
+/// it, so that its weights are logged. Each hold metric and
 /// the link contact's onset and duration, computed here from the record;
 /// and the path's metrics absent, since a hold follows none.
 #[test]
@@ -893,6 +935,7 @@ fn a_held_poses_summary_equals_a_direct_computation_over_the_stored_rows() {
         "surface.x0=0.08",
         "surface.size=[3.0, 2.0]",
         "robot.link_collisions=true",
+        "controller.kind=\"adp\"",
     ]
     .map(String::from)
     .to_vec();
@@ -938,6 +981,13 @@ fn a_held_poses_summary_equals_a_direct_computation_over_the_stored_rows() {
     assert_eq!(lc.onset_s, Some(t[touching[0]]));
     let dt = s.timing.control_period;
     assert_eq!(lc.duration_s, touching.len() as f64 * dt);
+    // The critic under the hold logs its weights: `t` and one per node.
+    let log = &run.result.log;
+    let nodes = model.dof() * 7;
+    assert_eq!(log.names.len(), 1 + nodes, "{:?}", log.names);
+    assert_eq!(log.names[0], "t");
+    assert_eq!(log.names[nodes], format!("w{}", nodes - 1));
+    assert!(log.rows() > 0);
     // No path: no cost (9), no predicted onset, no tracking.
     assert_eq!(sum.cost_admittance, None);
     assert_eq!(sum.contact_onset_predicted_s, None);
