@@ -386,6 +386,19 @@ mod tests {
         assert_eq!(d.column("q0").unwrap(), [0.5, 0.5, 0.5, 0.5, 1.5]);
     }
 
+    /// The same with the first run the shorter: the second's rows past its
+    /// end are read to the last.
+    #[test]
+    fn a_shorter_first_run_leaves_the_second_read_to_its_end() {
+        let a: Vec<[f64; 4]> = (0..3).map(|i| [i as f64, 0.1, 0.0, 0.0]).collect();
+        let b: Vec<[f64; 4]> = (0..8).map(|i| [i as f64, 0.1, 0.0, 1.0]).collect();
+        let p = pair_rows([send(&a, 2), send(&b, 3)], 1);
+        assert_eq!(p.joints.result(), Some((1.0, 1.0)));
+        assert_eq!(p.last[0], [2.0, 0.1, 0.0, 0.0]);
+        assert_eq!(p.last[1], [7.0, 0.1, 0.0, 1.0]);
+        assert_eq!(p.diff.record().rows(), 3);
+    }
+
     #[test]
     fn two_runs_without_rows_compare_to_nothing() {
         let p = pair_rows([send(&[], 1), send(&[], 1)], 1);

@@ -1024,3 +1024,73 @@ fn a_run_starts_from_the_weights_an_earlier_run_wrote() {
         );
     }
 }
+
+/// One column of a `timeseries.csv`, by its label.
+fn csv_column(path: &std::path::Path, label: &str) -> Vec<f64> {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let k = lines
+        .next()
+        .unwrap()
+        .split(',')
+        .position(|c| c == label)
+        .unwrap_or_else(|| panic!("no {label} in {}", path.display()));
+    lines
+        .map(|l| l.split(',').nth(k).unwrap().parse().unwrap())
+        .collect()
+}
+
+/// `adpsim compare` pairs the two plants' rows as they run: its joint-angle
+/// difference equals the one computed here from the two folders'
+/// `timeseries.csv` (whose numbers read back to the same `f64`), over every
+/// row and joint, in the same order.
+#[test]
+fn compare_reports_the_joint_difference_of_the_two_records() {
+    let dir = tmp("compare");
+    let out = adpsim()
+        .args([
+            "compare",
+            "--set",
+            "timing.duration=1",
+            "--set",
+            "output.plots=false",
+            "--out",
+        ])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let cmp: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("comparison.json")).unwrap()).unwrap();
+    let q = |plant: &str, j: usize| {
+        csv_column(
+            &dir.join(plant).join("timeseries.csv"),
+            &format!("q{j}_rad"),
+        )
+    };
+    let (a, b) = (
+        [q("analytic", 0), q("analytic", 1)],
+        [q("rapier", 0), q("rapier", 1)],
+    );
+    assert_eq!(a[0].len(), b[0].len());
+    assert!(a[0].len() > 1000);
+    let (mut max, mut sum, mut count) = (0.0f64, 0.0, 0);
+    for i in 0..a[0].len() {
+        for j in 0..2 {
+            let d = a[j][i] - b[j][i];
+            max = max.max(d.abs());
+            sum += d * d;
+            count += 1;
+        }
+    }
+    let rms = (sum / count as f64).sqrt();
+    // The plants differ (their integrators do): the numbers measure something.
+    assert!(max > 0.0);
+    assert_eq!(cmp["max_joint_angle_difference_rad"].as_f64(), Some(max));
+    assert_eq!(cmp["rms_joint_angle_difference_rad"].as_f64(), Some(rms));
+}

@@ -85,8 +85,10 @@ fn holds_the_task(
     let along = sum.tracking_rms_tangential_m.unwrap();
     assert!(along < tangential, "{what}: tangential RMS {along} m");
     if let Some(orientation) = sum.orientation_error_max_rad {
+        // Not zero either: contact forces turn the tool a little, and a
+        // column never written would read 0.
         assert!(
-            orientation < 0.01,
+            orientation < 0.01 && orientation > 0.0,
             "{what}: orientation error {orientation} rad"
         );
     }
