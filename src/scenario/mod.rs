@@ -198,25 +198,19 @@ impl Scenario {
         };
         let mut s = Scenario::from_toml_str(&text, overrides)?;
         if let Some(dir) = path.and_then(Path::parent) {
-            let urdf = Path::new(&s.robot.urdf);
-            let beside = dir.join(urdf);
-            if urdf.is_relative() && beside.is_file() {
-                s.robot.urdf = beside.display().to_string();
-            }
-            // A waypoint file, likewise.
+            let beside = |file: &mut String| {
+                let there = dir.join(&*file);
+                if Path::new(file).is_relative() && there.is_file() {
+                    *file = there.display().to_string();
+                }
+            };
+            beside(&mut s.robot.urdf);
             if let Some(crate::control::PathConfig::Waypoints { file, .. }) = &mut s.reference.path
             {
-                let beside = dir.join(&*file);
-                if Path::new(file).is_relative() && beside.is_file() {
-                    *file = beside.display().to_string();
-                }
+                beside(file);
             }
-            // And a weights file for the critic's start.
             if let crate::control::inner::InitialWeights::File(file) = &mut s.critic.w0 {
-                let beside = dir.join(&*file);
-                if Path::new(file).is_relative() && beside.is_file() {
-                    *file = beside.display().to_string();
-                }
+                beside(file);
             }
         }
         Ok(s)
