@@ -11,6 +11,7 @@ mod envelope;
 pub mod learning;
 mod summariser;
 mod summary;
+pub mod verdict;
 
 pub use compare::{joint_difference, JointDifference};
 pub use envelope::{plot_envelope, COST9, FORCE_NORM};
@@ -20,6 +21,7 @@ pub use summary::{
     cost9, cost9_running, summarise, LinkContact, Summary, SummaryParams, TaskOutcome,
     CHATTER_WARNING, SATURATION_WARNING, STEADY_WINDOW_S,
 };
+pub use verdict::{judge, Check, Verdict, VerdictConfig};
 
 use crate::sim::MissingSignal;
 

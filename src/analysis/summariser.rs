@@ -431,7 +431,7 @@ impl Summariser {
         } else {
             None
         };
-        Ok(Summary {
+        let mut summary = Summary {
             plant: p.plant,
             scenario: p.scenario.clone(),
             controller: p.controller.clone(),
@@ -439,6 +439,7 @@ impl Summariser {
             duration_s: p.duration_s,
             control_period_s: dt,
             steps: r.steps,
+            plant_step: p.plant_step.clone(),
             q0_solved_rad: p.q0_solved.clone(),
             completed: r.completed,
             stop_reason: r.stop_reason.clone(),
@@ -457,6 +458,10 @@ impl Summariser {
             contact_transitions: self.transitions,
             peak_force_n: self.peak_force,
             task,
+            verdict: super::Verdict {
+                passed: false,
+                checks: Vec::new(),
+            },
             steady_penetration_m: steady,
             steady_window_s: steady_window,
             predicted_penetration_m: predicted,
@@ -495,7 +500,9 @@ impl Summariser {
             workspace_clamped_steps: clamped,
             wall_time_s: r.wall_time_s,
             render: None,
-        })
+        };
+        summary.verdict = super::judge(&summary, &p.verdict);
+        Ok(summary)
     }
 }
 

@@ -61,6 +61,10 @@ pub struct SummaryParams {
     /// carries), for [`LinkContact::links`]; only read when the record
     /// has a `link_contact` column.
     pub body_names: Vec<String>,
+    /// The thresholds the run's [`Verdict`](super::Verdict) judges by.
+    pub verdict: super::VerdictConfig,
+    /// The plant's integration step and why it was chosen.
+    pub plant_step: crate::plant::stability::StepChoice,
 }
 
 /// Link shapes touching the surface (`robot.link_collisions`): when, how
@@ -122,6 +126,10 @@ pub struct Summary {
     pub control_period_s: f64,
     /// Control steps taken.
     pub steps: u64,
+    /// The plant's integration step: substeps per control period (on
+    /// Rapier, physics steps × solver iterations), whether chosen from the
+    /// model, and the arm's fastest modes at the start pose that set it.
+    pub plant_step: crate::plant::stability::StepChoice,
     /// The start pose `q(0)`, rad (m for a slide), per joint, solved by
     /// inverse kinematics because the scenario omitted `robot.q0`; absent
     /// when the scenario gave it.
@@ -163,8 +171,13 @@ pub struct Summary {
     /// Largest sensed force along the surface normal (x for the paper's
     /// wall), N.
     pub peak_force_n: f64,
-    /// What happened to the task (contact held, lost, never made).
+    /// What happened to the contact (held, lost, never made).
     pub task: TaskOutcome,
+    /// Whether the run did its task: every check (contact, tracking along
+    /// the normal and the face, penetration against the law, orientation,
+    /// saturation, chatter, link contact) with its measured value and
+    /// threshold (`[verdict]`).
+    pub verdict: super::Verdict,
     /// Mean of `x0 − x` over the steady-contact window, m; absent when the
     /// sensor did not read contact throughout the last
     /// [`STEADY_WINDOW_S`] seconds of the run.

@@ -296,13 +296,8 @@ fn dispatch(cli: Cli) -> Result<ExitCode, AppError> {
             )?;
             print!("{}", run::describe(&summary));
             println!("  wrote {}", out.display());
-            let task_failed = !summary.task.succeeded()
-                || summary.saturated_fraction > crate::analysis::SATURATION_WARNING
-                || !summary.chattering_joints().is_empty()
-                || summary
-                    .link_contact
-                    .as_ref()
-                    .is_some_and(|l| l.onset_s.is_some());
+            // Any check of the verdict failed: the task was not done.
+            let task_failed = !summary.verdict.passed;
             Ok(if summary.completed && strict && task_failed {
                 ExitCode::from(2)
             } else if summary.completed {

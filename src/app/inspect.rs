@@ -30,6 +30,40 @@ pub struct Inspection {
     pub tip: String,
     /// Joints off the chain and the values they are held at.
     pub locked: Vec<Locked>,
+    /// What sets the scheme for this arm.
+    pub scheme: SchemeFacts,
+}
+
+/// The facts of an arm that its plants' step and its controller's settings
+/// follow from, at the inspected pose.
+#[derive(Debug, Clone, Serialize)]
+pub struct SchemeFacts {
+    /// Mass of each moving body (its link and what is welded to it), kg, n.
+    pub body_mass_kg: Vec<f64>,
+    /// The moving bodies' total mass, kg.
+    pub total_mass_kg: f64,
+    /// The reachable shell about the first joint, `[inner, outer]`, m.
+    pub reach_m: [f64; 2],
+    /// Each joint's URDF effort limit, N·m (N for a slide); absent where
+    /// the URDF gives none (a run then needs `robot.torque_limit`).
+    pub effort_limit: Vec<Option<f64>>,
+    /// Each joint's URDF damping, N·m·s/rad.
+    pub damping: Vec<f64>,
+    /// The highest undamped natural frequency of the arm linearised at the
+    /// inspected pose with the torque held (gravity's stiffness), rad/s.
+    pub natural_frequency_rad_s: f64,
+    /// Its fastest damping rate (joint damping through `M⁻¹`), 1/s.
+    pub damping_rate_per_s: f64,
+    /// The analytic plant's substeps at the default control period and
+    /// integrator, no surface, from this pose (`analytic.substeps` left
+    /// out); absent where no count up to 10 000 holds the step.
+    pub analytic_substeps: Option<usize>,
+    /// The default control period those substeps are for, s.
+    pub control_period_s: f64,
+    /// What the tip touches a surface with: `ball r = … m`, the shape of its
+    /// `<collision>` or `<visual>` element, or `nothing` (a run with a
+    /// surface then needs `robot.tip_radius`).
+    pub tip_contact: String,
 }
 
 /// A locked joint as `inspect` prints it.
@@ -92,6 +126,7 @@ pub fn inspect(
     let ee_rotation = (0..3)
         .map(|i| (0..3).map(|j| r[(i, j)]).collect())
         .collect();
+    let scheme = scheme_facts(model, &q, &qd);
     Ok(Inspection {
         joints: model.joint_names(),
         q,
@@ -103,6 +138,7 @@ pub fn inspect(
         ee_rotation,
         jacobian,
         tip: model.ee.link.clone(),
+        scheme,
         locked: model
             .locked
             .iter()
@@ -112,4 +148,50 @@ pub fn inspect(
             })
             .collect(),
     })
+}
+
+/// [`SchemeFacts`] at `(q, q̇)`.
+fn scheme_facts(model: &Model, q: &[f64], qd: &[f64]) -> SchemeFacts {
+    let defaults = crate::scenario::Scenario::default();
+    let cfg = crate::plant::PlantConfig {
+        control_period: defaults.timing.control_period,
+        torque_limit: model
+            .joints
+            .iter()
+            .map(|j| j.effort_limit.unwrap_or(1.0))
+            .collect(),
+        surface: None,
+        q0: q.to_vec(),
+        qd0: qd.to_vec(),
+        joint_friction: Vec::new(),
+        link_collisions: false,
+    };
+    let modes = crate::plant::stability::modes(model, &cfg, q);
+    let substeps = crate::plant::AnalyticConfig::default()
+        .step_choice(model, &cfg)
+        .ok()
+        .map(|c| c.substeps);
+    let body_mass_kg: Vec<f64> = model.joints.iter().map(|j| j.inertia.mass).collect();
+    let (inner, outer) = model.reach_radii();
+    let tip_contact = match (&model.ee.sphere_radius, &model.ee.contact) {
+        (Some(r), _) => format!("ball r = {r} m about the tip's origin"),
+        (None, Some(c)) => format!("{:?}", c.geometry)
+            .split([' ', '{', '('])
+            .next()
+            .unwrap_or("shape")
+            .to_lowercase(),
+        (None, None) => "nothing (a run with a surface needs robot.tip_radius)".into(),
+    };
+    SchemeFacts {
+        total_mass_kg: body_mass_kg.iter().sum(),
+        body_mass_kg,
+        reach_m: [inner, outer],
+        effort_limit: model.joints.iter().map(|j| j.effort_limit).collect(),
+        damping: model.joints.iter().map(|j| j.damping).collect(),
+        natural_frequency_rad_s: modes.natural_frequency,
+        damping_rate_per_s: modes.damping_rate,
+        analytic_substeps: substeps,
+        control_period_s: cfg.control_period,
+        tip_contact,
+    }
 }

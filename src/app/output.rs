@@ -177,7 +177,7 @@ pub fn run_into_folder(
     series.finish()?;
     weights.finish()?;
     let plot = envelope.record();
-    write_provenance(out, s, run.summary.plant)?;
+    write_provenance(out, s, &run.summary)?;
     write_json(&out.join("summary.json"), &run.summary)?;
     let hold = s.controller.target == crate::scenario::TargetKind::Hold;
     if s.output.plots && s.controller.kind != ControllerKind::OpenLoop {
@@ -222,9 +222,12 @@ pub struct Provenance {
     pub git_commit: &'static str,
     /// The plant that ran.
     pub plant: crate::plant::PlantKind,
-    /// Its settings: `[analytic]` or `[rapier]` of the scenario (Rapier's
-    /// `solver_iterations` as the run took them).
+    /// Its settings: `[analytic]` or `[rapier]` of the scenario, with the
+    /// counts the run took where the scenario left them to the model
+    /// (`analytic.substeps`, Rapier's `solver_iterations`).
     pub plant_settings: serde_json::Value,
+    /// The plant's integration step and what set it (as `summary.json`'s).
+    pub plant_step: crate::plant::stability::StepChoice,
 }
 
 /// Write what made a run folder: `out/scenario.toml`, the exact scenario
@@ -233,19 +236,24 @@ pub struct Provenance {
 pub fn write_provenance(
     out: &Path,
     s: &Scenario,
-    plant: crate::plant::PlantKind,
+    summary: &analysis::Summary,
 ) -> Result<(), AppError> {
+    let plant = summary.plant;
+    let step = &summary.plant_step;
     let mut exact = s.clone();
     exact.critic.w0 = crate::setup::initial_weights(&s.critic.w0)?;
     sim::write_atomic(&out.join("scenario.toml"), |w| {
         w.write_all(exact.to_toml().as_bytes())
     })?;
+    // The counts the run took, also where the scenario left them to the
+    // model and the control period.
     let plant_settings = match plant {
-        crate::plant::PlantKind::Analytic => serde_json::to_value(s.analytic)?,
-        // The iterations the run took, also where the scenario left them
-        // to the control period.
+        crate::plant::PlantKind::Analytic => serde_json::to_value(crate::plant::AnalyticConfig {
+            substeps: Some(step.substeps),
+            ..s.analytic
+        })?,
         crate::plant::PlantKind::Rapier => serde_json::to_value(crate::plant::RapierConfig {
-            solver_iterations: Some(s.rapier.iterations(s.timing.control_period)),
+            solver_iterations: Some(step.substeps / s.rapier.substeps),
             ..s.rapier
         })?,
     };
@@ -257,6 +265,7 @@ pub fn write_provenance(
             git_commit: env!("ADPSIM_GIT_COMMIT"),
             plant,
             plant_settings,
+            plant_step: step.clone(),
         },
     )?;
     Ok(())

@@ -2,7 +2,7 @@
 
 use super::output::{run_into_folder, write_json};
 use super::AppError;
-use crate::analysis::{Summary, SATURATION_WARNING, STEADY_WINDOW_S};
+use crate::analysis::{Summary, Verdict, SATURATION_WARNING, STEADY_WINDOW_S};
 use crate::experiment;
 use crate::plant::PlantKind;
 use crate::scenario::Scenario;
@@ -137,6 +137,21 @@ pub fn render_run(
     }
 }
 
+/// The verdict in one line: passed, or each check that failed.
+fn verdict_line(v: &Verdict) -> String {
+    if v.passed {
+        format!("  verdict: PASSED ({} checks)\n", v.checks.len())
+    } else {
+        format!(
+            "  verdict: FAILED: {}\n",
+            v.failed()
+                .map(|c| c.to_string())
+                .collect::<Vec<_>>()
+                .join("; ")
+        )
+    }
+}
+
 /// A short human summary of a run.
 pub fn describe(s: &Summary) -> String {
     let mut o = String::new();
@@ -155,6 +170,31 @@ pub fn describe(s: &Summary) -> String {
         } else {
             format!(", STOPPED: {}", s.stop_reason.clone().unwrap_or_default())
         }
+    );
+    let st = &s.plant_step;
+    o += &format!(
+        "  plant step {:.4} ms: {} per control period ({}{})\n",
+        st.step_s * 1e3,
+        match s.plant {
+            crate::plant::PlantKind::Analytic => format!("{} substeps", st.substeps),
+            crate::plant::PlantKind::Rapier => format!("{} physics x solver steps", st.substeps),
+        },
+        if st.automatic {
+            "chosen from the arm"
+        } else {
+            "as set"
+        },
+        st.longest_stable_step_s
+            .map(|h| format!(
+                "; longest stable step {:.4} ms at the start pose{}",
+                h * 1e3,
+                if st.stable {
+                    ""
+                } else {
+                    ": UNSTABLE, the step is longer"
+                }
+            ))
+            .unwrap_or_default()
     );
     if let Some(q0) = &s.q0_solved_rad {
         o += &format!(
@@ -204,6 +244,7 @@ pub fn describe(s: &Summary) -> String {
             )
         }
     );
+    o += &verdict_line(&s.verdict);
     if let Some(l) = &s.link_contact {
         o += &match l.onset_s {
             Some(t) => format!(

@@ -111,51 +111,72 @@ pub fn link_shapes(model: &Model) -> Result<Vec<LinkShape>, CollisionError> {
     let mut out = Vec::new();
     for c in &model.collisions {
         let Some(body) = c.body else { continue };
-        let shape = match &c.geometry {
-            Geometry::Sphere { radius } => Convex::Sphere { radius: *radius },
-            Geometry::Box { size } => Convex::Box { half: size * 0.5 },
-            Geometry::Cylinder { radius, length } => Convex::Cylinder {
-                radius: *radius,
-                half_length: 0.5 * length,
-            },
-            Geometry::Capsule { radius, length } => Convex::Capsule {
-                radius: *radius,
-                half_length: 0.5 * length,
-            },
-            Geometry::Mesh {
-                filename,
-                resolved,
-                scale,
-            } => {
-                let path = resolved
-                    .as_ref()
-                    .map_err(|why| CollisionError::MeshNotFound {
-                        link: c.link.clone(),
-                        filename: filename.clone(),
-                        why: why.clone(),
-                    })?;
-                let read_error = |message: String| CollisionError::MeshRead {
-                    link: c.link.clone(),
-                    filename: filename.clone(),
-                    path: path.display().to_string(),
-                    message,
-                };
-                let points = mesh_vertices(path)
-                    .map_err(read_error)?
-                    .into_iter()
-                    .map(|p| Point3::new(p.x * scale.x, p.y * scale.y, p.z * scale.z))
-                    .collect();
-                Convex::Hull { points }
-            }
-        };
         out.push(LinkShape {
             link: c.link.clone(),
             body,
             origin: c.origin,
-            shape,
+            shape: convex(c)?,
         });
     }
     Ok(out)
+}
+
+/// The shape the tip touches the surface with when it has no ball about
+/// its point ([`EndEffector::contact`](super::EndEffector::contact)), its
+/// mesh read from its file; `None` without one.
+///
+/// Errors: as [`link_shapes`], for the tip's mesh.
+pub fn tip_shape(model: &Model) -> Result<Option<LinkShape>, CollisionError> {
+    let Some(c) = &model.ee.contact else {
+        return Ok(None);
+    };
+    Ok(Some(LinkShape {
+        link: c.link.clone(),
+        body: c.body.unwrap_or(model.ee.body),
+        origin: c.origin,
+        shape: convex(c)?,
+    }))
+}
+
+/// An element's geometry as a convex shape, a mesh read from its file.
+fn convex(c: &Collision) -> Result<Convex, CollisionError> {
+    Ok(match &c.geometry {
+        Geometry::Sphere { radius } => Convex::Sphere { radius: *radius },
+        Geometry::Box { size } => Convex::Box { half: size * 0.5 },
+        Geometry::Cylinder { radius, length } => Convex::Cylinder {
+            radius: *radius,
+            half_length: 0.5 * length,
+        },
+        Geometry::Capsule { radius, length } => Convex::Capsule {
+            radius: *radius,
+            half_length: 0.5 * length,
+        },
+        Geometry::Mesh {
+            filename,
+            resolved,
+            scale,
+        } => {
+            let path = resolved
+                .as_ref()
+                .map_err(|why| CollisionError::MeshNotFound {
+                    link: c.link.clone(),
+                    filename: filename.clone(),
+                    why: why.clone(),
+                })?;
+            let read_error = |message: String| CollisionError::MeshRead {
+                link: c.link.clone(),
+                filename: filename.clone(),
+                path: path.display().to_string(),
+                message,
+            };
+            let points = mesh_vertices(path)
+                .map_err(read_error)?
+                .into_iter()
+                .map(|p| Point3::new(p.x * scale.x, p.y * scale.y, p.z * scale.z))
+                .collect();
+            Convex::Hull { points }
+        }
+    })
 }
 
 /// Every finite vertex of a mesh file (STL, OBJ, COLLADA), in the file's

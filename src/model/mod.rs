@@ -25,7 +25,7 @@ mod urdf_shapes;
 
 #[cfg(feature = "render")]
 pub(crate) use collision::read_mesh_scene;
-pub use collision::{link_shapes, Collision, CollisionError, Convex, LinkShape};
+pub use collision::{link_shapes, tip_shape, Collision, CollisionError, Convex, LinkShape};
 pub use dynamics::{
     bias_torques, coriolis_matrix, crba, gravity_acts, gravity_torques, kinetic_energy,
     mass_matrix_from_jacobians, potential_energy, rnea,
@@ -210,6 +210,13 @@ pub struct EndEffector {
     /// Radius of a sphere centred at the point in the tip link's collision
     /// (or, failing that, visual) geometry, m; `None` if there is none.
     pub sphere_radius: Option<f64>,
+    /// Without such a sphere, what the tip touches the surface with: the
+    /// tip link's first `<collision>` element, else its first `<visual>`
+    /// one (a box, cylinder, capsule, sphere off the point, or a mesh,
+    /// which touches as its convex hull; see [`collision::tip_shape`]);
+    /// `None` when the link has neither. A collision element taken here is
+    /// not in [`Model::collisions`].
+    pub contact: Option<Collision>,
 }
 
 /// A serial-chain robot built once from URDF. Never mutated after
@@ -228,8 +235,9 @@ pub struct Model {
     pub joints: Vec<Joint>,
     /// Every visual element of every link.
     pub visuals: Vec<Visual>,
-    /// Every `<collision>` element of every link, except the tip's contact
-    /// sphere (the end-effector ball, [`EndEffector::sphere_radius`]).
+    /// Every `<collision>` element of every link, except the one the tip
+    /// touches with (the end-effector ball, [`EndEffector::sphere_radius`],
+    /// or [`EndEffector::contact`]).
     pub collisions: Vec<Collision>,
     /// The end-effector point.
     pub ee: EndEffector,

@@ -2,7 +2,7 @@
 
 use super::resolve::Resolver;
 use super::urdf_shapes::{add_shapes, Shapes};
-use super::{EndEffector, Inertia, Joint, JointKind, LockedJoint, Model};
+use super::{Collision, EndEffector, Inertia, Joint, JointKind, LockedJoint, Model};
 use nalgebra::{Isometry3, Matrix3, Translation3, Unit, UnitQuaternion, Vector3};
 use std::collections::HashMap;
 
@@ -549,17 +549,36 @@ pub(super) fn build(
             .filter(|v| at_origin(&v.origin))
             .find_map(|v| sphere(&v.geometry)),
     };
-    if let Some(i) = ball {
-        // The end-effector ball is that element: it is not a link shape too.
-        let k = shapes
+    // The element the tip touches with is not a link shape too.
+    let of_tip = |shapes: &Shapes, i: usize| {
+        shapes
             .collisions
             .iter()
             .enumerate()
             .filter(|(_, c)| c.link == tip.name)
             .nth(i)
             .map(|(k, _)| k)
-            .expect("the tip's collision elements were gathered");
+    };
+    let mut contact = None;
+    if let Some(i) = ball {
+        let k = of_tip(&shapes, i).expect("the tip's collision elements were gathered");
         shapes.collisions.remove(k);
+    } else if sphere_radius.is_none() {
+        // No ball about the point: the tip touches with its first
+        // collision element, else its first visual one.
+        contact = match of_tip(&shapes, 0) {
+            Some(k) => Some(shapes.collisions.remove(k)),
+            None => shapes
+                .visuals
+                .iter()
+                .find(|v| v.link == tip.name)
+                .map(|v| Collision {
+                    link: v.link.clone(),
+                    body: v.body,
+                    origin: v.origin,
+                    geometry: v.geometry.clone(),
+                }),
+        };
     }
     let q0 = joints
         .iter()
@@ -576,6 +595,7 @@ pub(super) fn build(
             offset: link_in_body.translation.vector,
             rotation: link_in_body.rotation,
             sphere_radius,
+            contact,
         },
         joints,
         visuals: shapes.visuals,

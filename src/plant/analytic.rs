@@ -6,6 +6,8 @@
 //! side does not depend on time; each stage costs one forward-kinematics,
 //! RNEA and CRBA pass and one Cholesky solve.
 
+use super::stability::StepChoice;
+use super::tip::TipContact;
 use super::{Actuator, FaceRect, Integrator, Observation, Plant, PlantConfig, PlantError, Surface};
 use crate::config::{check_count, InvalidSetting};
 use crate::model::{self, linalg, Data, LinkShape, Model};
@@ -23,15 +25,18 @@ pub struct AnalyticConfig {
     /// `rk4`. Default `ode3`.
     pub integrator: Integrator,
     /// Integration substeps per control period (each one step of
-    /// `integrator`). Integer in 1..=10000, default 1.
-    pub substeps: usize,
+    /// `integrator`). Integer in 1..=10000; left out, the fewest that keep
+    /// the step within half the longest stable step of the arm linearised
+    /// at its start pose (see [`super::stability`]): 1 for the paper's arm.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub substeps: Option<usize>,
 }
 
 impl Default for AnalyticConfig {
     fn default() -> Self {
         Self {
             integrator: Integrator::Ode3,
-            substeps: 1,
+            substeps: None,
         }
     }
 }
@@ -40,7 +45,27 @@ impl AnalyticConfig {
     /// Check every field against its range (see the field docs); the error's
     /// key is the bare field name.
     pub fn validate(&self) -> Result<(), InvalidSetting> {
-        check_count("substeps", self.substeps, 1, 10_000)
+        match self.substeps {
+            Some(k) => check_count("substeps", k, 1, super::stability::MAX_SUBSTEPS),
+            None => Ok(()),
+        }
+    }
+
+    /// The substeps this plant takes for `model` under `cfg`: the set
+    /// value, or the automatic choice (see [`AnalyticConfig::substeps`]).
+    ///
+    /// Errors: [`PlantError::Unstable`] when no count up to
+    /// [`MAX_SUBSTEPS`](super::stability::MAX_SUBSTEPS) keeps the step stable.
+    pub fn step_choice(&self, model: &Model, cfg: &PlantConfig) -> Result<StepChoice, PlantError> {
+        let modes = super::stability::modes(model, cfg, &cfg.q0);
+        let h_max = super::stability::longest_stable_step(self.integrator.tableau(), &modes);
+        StepChoice::new(
+            "analytic.substeps",
+            self.substeps,
+            cfg.control_period,
+            h_max,
+            &modes,
+        )
     }
 }
 
@@ -54,6 +79,8 @@ pub struct AnalyticPlant {
     data: Data,
     cfg: PlantConfig,
     acfg: AnalyticConfig,
+    /// Integration substeps per control period, resolved from `acfg`.
+    substeps: usize,
     actuator: Actuator,
     /// State `[q; q̇]`, 2n.
     state: Vec<f64>,
@@ -75,6 +102,8 @@ pub struct AnalyticPlant {
     damping: Vec<f64>,
     /// The links' contact shapes; empty with link collisions off.
     shapes: Vec<LinkShape>,
+    /// What the tip touches with: its shape, or a ball of radius `reach`.
+    tip: TipContact,
     /// The surface's rectangle, worked out once.
     rect: Option<FaceRect>,
     obs: Observation,
@@ -95,6 +124,10 @@ impl AnalyticPlant {
         let n = model.dof();
         cfg.validate(n)?;
         acfg.validate().map_err(|e| e.in_section("analytic"))?;
+        let substeps = match acfg.substeps {
+            Some(k) => k,
+            None => acfg.step_choice(&model, &cfg)?.substeps,
+        };
         let mut state = cfg.q0.clone();
         state.extend_from_slice(&cfg.qd0);
         let z = vec![0.0; 2 * n];
@@ -107,8 +140,10 @@ impl AnalyticPlant {
         } else {
             Vec::new()
         };
+        let tip = TipContact::of(&model, &cfg)?;
         let mut plant = Self {
             shapes,
+            tip,
             rect: cfg.surface.as_ref().map(Surface::rect),
             data: Data::new(&model),
             actuator: Actuator {
@@ -127,6 +162,7 @@ impl AnalyticPlant {
             model,
             cfg,
             acfg,
+            substeps,
         };
         plant.update_observation();
         Ok(plant)
@@ -147,6 +183,7 @@ impl AnalyticPlant {
             model: &self.model,
             surface: self.cfg.surface.as_ref().zip(self.rect.as_ref()),
             shapes: &self.shapes,
+            tip: self.tip.shape.as_ref(),
             face: self.face(),
         };
         let (ok, mask) = prepare(
@@ -169,7 +206,22 @@ impl AnalyticPlant {
         self.obs.qd.copy_from_slice(qd);
         self.obs.ee_position = x;
         self.obs.ee_velocity = v;
+        let tip_shape = links
+            .tip
+            .map(|shape| links.tip_point(&self.data, shape, qd));
         let (f, contact, sx) = match self.cfg.surface.as_ref().zip(self.rect.as_ref()) {
+            // The tip's shape: the law at its deepest point.
+            Some((s, _)) if tip_shape.is_some() => match tip_shape.flatten() {
+                Some((_, vp, d)) => {
+                    let fn_ = s.force(d, vp.dot(&s.n()));
+                    let mut f = s.n() * fn_;
+                    if s.friction > 0.0 {
+                        f += s.friction_force(fn_, &vp);
+                    }
+                    (f, d <= 0.0, s.offset())
+                }
+                None => (Vector3::zeros(), false, s.offset()),
+            },
             Some((s, rect)) if rect.covers(&x) => {
                 let d = s.distance(&x);
                 let fn_ = s.force(d, v.dot(&s.n()));
@@ -190,10 +242,11 @@ impl AnalyticPlant {
     }
 
     /// Offset along the normal of the face the links touch: the surface's
-    /// less `r`, where the ball of radius `r` about the end-effector point
+    /// less the tip's reach `r`, where the ball of radius `r` about the
+    /// end-effector point (or the tip's shape at its start orientation)
     /// touches it (law (48) begins there), m.
     fn face(&self) -> f64 {
-        let r = self.model.ee.sphere_radius.unwrap_or(0.0);
+        let r = self.tip.reach;
         self.cfg
             .surface
             .as_ref()
@@ -209,11 +262,47 @@ struct LinkContact<'a> {
     /// The surface and its rectangle.
     surface: Option<(&'a Surface, &'a FaceRect)>,
     shapes: &'a [LinkShape],
+    /// The tip's own shape, when it touches with one (else the ball about
+    /// the end-effector point, whose law is evaluated at the point).
+    tip: Option<&'a LinkShape>,
     /// Offset of the face along the normal, m.
     face: f64,
 }
 
 impl LinkContact<'_> {
+    /// The tip's shape against the surface at the state `data` holds:
+    /// its deepest point, that point's velocity (from `qd`), and its
+    /// penetration `d` (≤ 0 in contact), when the point is over the face.
+    fn tip_point(
+        &self,
+        data: &Data,
+        shape: &LinkShape,
+        qd: &[f64],
+    ) -> Option<(Vector3<f64>, Vector3<f64>, f64)> {
+        let (s, rect) = self.surface?;
+        let n = s.n();
+        let p = super::tip::deepest_point(data, shape, &n);
+        if !rect.covers(&p) {
+            return None;
+        }
+        let mut v = Vector3::zeros();
+        for (i, w) in qd.iter().enumerate().take(shape.body + 1) {
+            v += self.column(data, i, &p) * *w;
+        }
+        Some((p, v, p.dot(&n) - self.face))
+    }
+
+    /// Column `i` of the point `p`'s Jacobian on a body that joint `i`
+    /// moves: `z_i × (p − o_i)` about an axis, `z_i` along one.
+    fn column(&self, data: &Data, i: usize, p: &Vector3<f64>) -> Vector3<f64> {
+        let z = data.joint_axis[i];
+        if self.model.joints[i].kind.slides() {
+            z
+        } else {
+            z.cross(&(p - data.joint_origin[i]))
+        }
+    }
+
     /// Add each touching shape's generalised force `J_pᵀ F n` to `rhs` (n)
     /// at the state whose forward kinematics `data` holds, with rates `qd`;
     /// return the touching bodies as a bit mask (see
@@ -272,6 +361,52 @@ fn prepare(
     let (q, qd) = y.split_at(n);
     model::forward_kinematics(model, data, q);
     model::jacobian_after_fk(model, data);
+    if let Some(shape) = links.tip {
+        tip_shape_force(links, data, shape, qd, ext);
+    } else {
+        tip_ball_force(links, data, qd, ext);
+    }
+    let mask = if links.shapes.is_empty() {
+        0
+    } else {
+        links.add_forces(data, qd, ext)
+    };
+    model::rnea_after_fk(model, data, Some(qd), None, model.gravity);
+    model::crba_after_fk(model, data);
+    (linalg::cholesky_in_place(&mut data.mass_matrix), mask)
+}
+
+/// The tip's shape's law (48) at its deepest point, with friction, as the
+/// generalised force `J_pᵀ F` into `ext` (n).
+fn tip_shape_force(
+    links: &LinkContact<'_>,
+    data: &Data,
+    shape: &LinkShape,
+    qd: &[f64],
+    ext: &mut [f64],
+) {
+    ext.fill(0.0);
+    let (Some((s, _)), Some((p, v, d))) = (links.surface, links.tip_point(data, shape, qd)) else {
+        return;
+    };
+    let n = s.n();
+    let f = s.force(d, v.dot(&n));
+    if f == 0.0 {
+        return;
+    }
+    let mut force = n * f;
+    if s.friction > 0.0 {
+        force += s.friction_force(f, &v);
+    }
+    for (i, e) in ext.iter_mut().enumerate().take(shape.body + 1) {
+        *e = links.column(data, i, &p).dot(&force);
+    }
+}
+
+/// The tip ball's law (48) at the end-effector point, with friction, as
+/// the generalised force `Jᵀ F` into `ext` (n).
+fn tip_ball_force(links: &LinkContact<'_>, data: &Data, qd: &[f64], ext: &mut [f64]) {
+    let n = qd.len();
     // The tip's force along the normal, through the point Jacobian's
     // projection on it.
     let (normal, f, surface) = match links.surface {
@@ -302,14 +437,6 @@ fn prepare(
     } else {
         ext.fill(0.0);
     }
-    let mask = if links.shapes.is_empty() {
-        0
-    } else {
-        links.add_forces(data, qd, ext)
-    };
-    model::rnea_after_fk(model, data, Some(qd), None, model.gravity);
-    model::crba_after_fk(model, data);
-    (linalg::cholesky_in_place(&mut data.mass_matrix), mask)
 }
 
 /// `dy = [q̇; q̈]` at a state [`prepare`]d in `data` (and `ext`, which this
@@ -345,19 +472,20 @@ impl Plant for AnalyticPlant {
 
     fn step(&mut self, tau_cmd: &[f64]) -> Result<(), PlantError> {
         self.actuator.saturate(tau_cmd, &mut self.tau);
-        let h = self.cfg.control_period / self.acfg.substeps as f64;
+        let h = self.cfg.control_period / self.substeps as f64;
         let m = &*self.model;
         let links = LinkContact {
             model: m,
             surface: self.cfg.surface.as_ref().zip(self.rect.as_ref()),
             shapes: &self.shapes,
+            tip: self.tip.shape.as_ref(),
             face: self.face(),
         };
         let tableau = self.acfg.integrator.tableau();
         // The first stage evaluates the derivative at the current state,
         // which `update_observation` has prepared.
         let mut prepared = self.prepared.take();
-        for _ in 0..self.acfg.substeps {
+        for _ in 0..self.substeps {
             let (data, rhs, ext, damping, tau) = (
                 &mut self.data,
                 &mut self.rhs,

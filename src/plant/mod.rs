@@ -18,6 +18,8 @@ pub mod imperfect;
 pub mod integrator;
 mod kind;
 pub mod rapier;
+pub mod stability;
+pub mod tip;
 
 pub use analytic::{AnalyticConfig, AnalyticPlant};
 pub use imperfect::{ActuatorConfig, Imperfect, SensorConfig};
@@ -332,6 +334,38 @@ pub enum PlantError {
         value: String,
         /// What would be accepted.
         expected: String,
+    },
+    /// A surface, and a tip with nothing to touch it with.
+    #[error(
+        "the tip link `{link}` has no <collision> or <visual> geometry to touch the \
+         surface with: give it one in the URDF (a sphere, box, cylinder, capsule or mesh), \
+         or set `robot.tip_radius` (m) for a ball about its origin"
+    )]
+    NoTipGeometry {
+        /// The tip link.
+        link: String,
+    },
+    /// No step count keeps the plant's integration stable at this control
+    /// period: refused before simulating.
+    #[error(
+        "`{key}`: the arm's fastest mode needs a step of at most {step_s:.3e} s \
+         (half its longest stable step), more than {max} substeps of the control \
+         period {period_s} s; set `timing.control_period` to at most {period_max_s:.3e} s \
+         (or check the URDF's damping and inertias: {why})"
+    )]
+    Unstable {
+        /// The setting, e.g. `analytic.substeps`.
+        key: &'static str,
+        /// The step needed, s.
+        step_s: f64,
+        /// The control period, s.
+        period_s: f64,
+        /// The most substeps allowed.
+        max: usize,
+        /// The longest control period the most substeps would keep stable, s.
+        period_max_s: f64,
+        /// The fastest modes, in words.
+        why: String,
     },
     /// A signal became NaN/inf or ran past its bound.
     #[error("simulation diverged at t = {t:.4} s: {signal}")]

@@ -21,6 +21,7 @@ pub use sections::{
     TimeseriesFormat, TimingSection, TorqueLimit,
 };
 
+use crate::analysis::VerdictConfig;
 use crate::config::InvalidSetting;
 use crate::control::admittance::{AdmittanceConfig, LearningConfig};
 use crate::control::clik::ClikConfig;
@@ -108,6 +109,8 @@ pub struct Scenario {
     pub output: OutputSection,
     /// Frames and video.
     pub render: RenderConfig,
+    /// What a run is judged by: the thresholds of its verdict's checks.
+    pub verdict: VerdictConfig,
 }
 
 impl Default for Scenario {
@@ -132,6 +135,7 @@ impl Default for Scenario {
             actuator: ActuatorConfig::default(),
             output: OutputSection::default(),
             render: RenderConfig::default(),
+            verdict: VerdictConfig::default(),
         }
     }
 }
@@ -232,7 +236,7 @@ impl Scenario {
     /// (sizes of `q0`, joint limits, reach) need the URDF: see
     /// [`crate::setup::load_model`].
     pub fn validate(&self) -> Result<(), ScenarioError> {
-        let sections: [(&str, Result<(), InvalidSetting>); 18] = [
+        let sections: [(&str, Result<(), InvalidSetting>); 19] = [
             ("robot", self.robot.validate()),
             ("timing", self.timing.validate()),
             ("surface", self.surface.validate()),
@@ -254,6 +258,7 @@ impl Scenario {
             ("actuator", self.actuator.validate()),
             ("output", self.output.validate()),
             ("render", self.render.validate()),
+            ("verdict", self.verdict.validate()),
         ];
         for (name, result) in sections {
             result.map_err(|e| ScenarioError::from(e.in_section(name)))?;

@@ -39,6 +39,14 @@ pub struct RobotSection {
     /// lists the candidates when there are several). Joints off the path
     /// from the root to it are locked at 0 (clamped into their limits).
     pub tip: Option<String>,
+    /// Radius of a ball about the tip link's origin that touches the
+    /// surface, m, > 0. Default unset: the tip touches with a sphere about
+    /// its origin in its URDF geometry, else with its first `<collision>`
+    /// element (a mesh as its convex hull), else its first `<visual>` one;
+    /// a tip with none of these needs this key when there is a surface.
+    /// Set, the ball replaces the link's own geometry.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tip_radius: Option<f64>,
     /// Gravity, world frame `[x, y, z]`, m/s², finite. Default `[0, 0, −9.81]`
     /// (the paper's arm moves in the horizontal plane, so it feels none).
     pub gravity: [f64; 3],
@@ -65,6 +73,7 @@ impl Default for RobotSection {
             qd0: Some(vec![0.0, 0.0]),
             torque_limit: None,
             tip: None,
+            tip_radius: None,
             gravity: [0.0, 0.0, -9.81],
             package_paths: Vec::new(),
             link_collisions: false,
@@ -90,6 +99,9 @@ impl RobotSection {
             check_each("qd0", qd0, |_| true, "a finite rate, rad/s")?;
         }
         check_each("gravity", &self.gravity, |_| true, "finite, m/s²")?;
+        if let Some(r) = self.tip_radius {
+            check("tip_radius", r, |v| v > 0.0, "a radius > 0 m")?;
+        }
         match self.package_paths.iter().position(|p| p.trim().is_empty()) {
             Some(i) => Err(InvalidSetting::new(
                 format!("package_paths[{i}]"),

@@ -14,6 +14,7 @@ use crate::control::stack::TaskSetup;
 use crate::control::OrientationChoice;
 use crate::control::{ControlError, Controller, HoldPose, SinusoidTorque, Stack, TaskFrame};
 use crate::model::{Model, ModelError};
+use crate::plant::stability::StepChoice;
 use crate::plant::{
     AnalyticPlant, Imperfect, Plant, PlantConfig, PlantError, PlantKind, RapierPlant,
 };
@@ -227,6 +228,17 @@ pub fn plant_config(s: &Scenario, model: &Model) -> PlantConfig {
         },
         link_collisions: s.robot.link_collisions,
     }
+}
+
+/// The integration step the plant of `kind` takes for the scenario's arm:
+/// the set substeps (solver iterations on Rapier), or the count chosen from
+/// the arm's modes at its start pose (see [`crate::plant::stability`]).
+pub fn plant_step(s: &Scenario, kind: PlantKind, model: &Model) -> Result<StepChoice, SetupError> {
+    let cfg = plant_config(s, model);
+    Ok(match kind {
+        PlantKind::Analytic => s.analytic.step_choice(model, &cfg)?,
+        PlantKind::Rapier => s.rapier.step_choice(model, &cfg)?,
+    })
 }
 
 /// Build the plant of the given kind, wrapped in the sensor and actuator
@@ -490,6 +502,8 @@ impl Setup {
             hold: s.controller.target == TargetKind::Hold
                 && s.controller.kind != ControllerKind::OpenLoop,
             body_names: body_names(model),
+            verdict: s.verdict,
+            plant_step: plant_step(s, kind, model)?,
         };
         Ok(Setup {
             model: model.clone(),

@@ -70,6 +70,11 @@ pub fn load_model(s: &Scenario) -> Result<Arc<Model>, SetupError> {
     let mut model =
         resolve_urdf_with_packages(&s.robot.urdf, s.robot.tip.as_deref(), &package_paths(s))?;
     model.gravity = nalgebra::Vector3::from(s.robot.gravity);
+    // A ball given in the scenario replaces the tip's own geometry.
+    if let Some(r) = s.robot.tip_radius {
+        model.ee.sphere_radius = Some(r);
+        model.ee.contact = None;
+    }
     let n = model.dof();
     let bad = |key: String, value: String, expected: String| {
         Err(SetupError::OutOfRange {

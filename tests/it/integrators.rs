@@ -59,7 +59,7 @@ fn integrate(
         cfg,
         AnalyticConfig {
             integrator,
-            substeps,
+            substeps: Some(substeps),
         },
     )
     .unwrap();

@@ -103,10 +103,10 @@ fn layers_depend_one_way() {
             "analysis",
             &["scenario", "setup", "experiment", "app", "render"],
         ),
-        (
-            "scenario",
-            &["setup", "experiment", "app", "analysis", "sim"],
-        ),
+        // The scenario is data: it names the settings types of the layers
+        // below it (the plants', the blocks', the verdict's thresholds in
+        // analysis), never the runner.
+        ("scenario", &["setup", "experiment", "app", "sim"]),
         ("setup", &["experiment", "app"]),
         ("experiment", &["app"]),
         (

@@ -31,6 +31,7 @@ mod model_fixtures;
 mod paper;
 #[cfg(feature = "cli")]
 mod pinned;
+mod plant_step;
 mod plants;
 mod prismatic;
 mod rapier_plant;
@@ -44,4 +45,6 @@ mod stiffness;
 #[cfg(feature = "cli")]
 mod sweep;
 #[cfg(all(feature = "render", feature = "cli"))]
+mod tip_contact;
+mod verdict;
 mod video;

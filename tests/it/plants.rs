@@ -512,7 +512,7 @@ fn out_of_range_plant_settings_are_refused_with_their_key() {
     };
     for (substeps, bad) in [(0, true), (1, false), (10_000, false), (10_001, true)] {
         let acfg = AnalyticConfig {
-            substeps,
+            substeps: Some(substeps),
             ..AnalyticConfig::default()
         };
         assert_eq!(acfg.validate().is_err(), bad, "substeps {substeps}");

@@ -84,7 +84,7 @@ fn open_loop_max_diff(rcfg: RapierConfig) -> f64 {
     let mut rapier = RapierPlant::new(model.clone(), cfg.clone(), rcfg).unwrap();
     let acfg = AnalyticConfig {
         integrator: Integrator::Rk4,
-        substeps: 4,
+        substeps: Some(4),
     };
     let mut analytic = AnalyticPlant::new(model.clone(), cfg, acfg).unwrap();
     let mut data = Data::new(&model);
@@ -164,7 +164,7 @@ fn body_poses_match_forward_kinematics() {
 }
 
 #[test]
-fn surface_needs_an_end_effector_sphere() {
+fn a_surface_needs_something_at_the_tip_to_touch_it_with() {
     let text = std::fs::read_to_string(concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/urdf/two_link_planar.urdf"
@@ -173,13 +173,14 @@ fn surface_needs_an_end_effector_sphere() {
     let start = text.find("<collision>").unwrap();
     let end = text.find("</collision>").unwrap() + "</collision>".len();
     let mut stripped = text[..start].to_string() + &text[end..];
-    // Drop the visual sphere too.
+    // Drop the visual sphere too: the tip link has no geometry at all.
     stripped = stripped.replace(
-        "<geometry><sphere radius=\"0.02\"/></geometry>",
-        "<geometry><box size=\"0.02 0.02 0.02\"/></geometry>",
+        "<visual>\n      <origin xyz=\"0 0 0\" rpy=\"0 0 0\"/>\n      <geometry><sphere radius=\"0.02\"/></geometry>\n      <material name=\"ee_red\"/>\n    </visual>",
+        "",
     );
     let model = Arc::new(Model::from_urdf_str(&stripped, None).unwrap());
     assert_eq!(model.ee.sphere_radius, None);
+    assert!(model.ee.contact.is_none(), "{:?}", model.ee.contact);
     // Free space is fine without one.
     assert!(RapierPlant::new(
         model.clone(),
@@ -193,11 +194,8 @@ fn surface_needs_an_end_effector_sphere() {
         RapierConfig::default(),
     )
     .err()
-    .expect("a surface without an end-effector sphere must be refused");
-    assert!(
-        matches!(err, PlantError::BadConfig { key: "surface", .. }),
-        "{err}"
-    );
+    .expect("a surface without anything at the tip must be refused");
+    assert!(matches!(err, PlantError::NoTipGeometry { .. }), "{err}");
     let zero = RapierConfig {
         substeps: 0,
         ..RapierConfig::default()
@@ -466,7 +464,7 @@ fn spatial_arm_matches_kinematics_and_dynamics() {
     let cfg = config(&model, &q0, &[0.0; 3], None);
     let acfg = AnalyticConfig {
         integrator: Integrator::Rk4,
-        substeps: 8,
+        substeps: Some(8),
     };
     let mut undamped_model = (*model).clone();
     for j in &mut undamped_model.joints {

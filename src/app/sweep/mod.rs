@@ -425,7 +425,7 @@ fn run_one(
             let _ = std::fs::create_dir_all(dir)
                 .map_err(AppError::from)
                 .and_then(|_| Ok(write_json(&dir.join("summary.json"), &r.summary)?))
-                .and_then(|_| super::output::write_provenance(dir, &s, sweep.plant))
+                .and_then(|_| super::output::write_provenance(dir, &s, &r.summary))
                 .and_then(|_| Ok(write_json(&dir.join(ROW_FILE), &out)?));
             Some(out)
         }

@@ -7,6 +7,7 @@
 use super::convert::{mass_properties, to_pose, to_vec};
 use super::{Plate, RapierConfig, RapierPlant, EE_GROUP, LINK_GROUP, PLATE_GROUP};
 use crate::model::{self, Convex, LinkShape, Model};
+use crate::plant::tip::TipContact;
 use crate::plant::{Actuator, Observation, PlantConfig, PlantError, Surface};
 use nalgebra::{Isometry3, UnitQuaternion};
 use rapier3d_f64::dynamics::{GenericJointBuilder, RigidBodyVelocity};
@@ -20,9 +21,6 @@ use std::sync::Arc;
 
 /// Plate thickness along x, m.
 const PLATE_THICKNESS: f64 = 0.02;
-/// Ball radius when there is no surface: the ball touches nothing then, so
-/// any small radius will do, m.
-const FREE_SPACE_RADIUS: f64 = 0.01;
 
 /// The arm in the world: its multibody and, per joint, its body and link.
 struct Arm {
@@ -56,10 +54,15 @@ impl RapierPlant {
         let n = model.dof();
         cfg.validate(n)?;
         rcfg.validate().map_err(|e| e.in_section("rapier"))?;
-        let ee_radius = contact_radius(&model, &cfg)?;
-        let mut world = physics_world(&model, &cfg, &rcfg);
+        let tip = TipContact::of(&model, &cfg)?;
+        let ee_radius = tip.reach;
+        let iterations = rcfg.step_choice(&model, &cfg)?.substeps / rcfg.substeps;
+        let mut world = physics_world(&model, &cfg, &rcfg, iterations);
         let arm = build_arm(&mut world, &model, &cfg.q0)?;
-        let ee_collider = attach_ball(&mut world, &model, arm.bodies[model.ee.body], ee_radius);
+        let ee_collider = match &tip.shape {
+            None => attach_ball(&mut world, &model, arm.bodies[model.ee.body], ee_radius),
+            Some(shape) => attach_tip_shape(&mut world, shape, arm.bodies[shape.body])?,
+        };
         let link_colliders = if cfg.link_collisions {
             attach_link_shapes(&mut world, &model, &arm.bodies)?
         } else {
@@ -92,6 +95,7 @@ impl RapierPlant {
             ee_collider,
             link_colliders,
             ee_radius,
+            tip_shape: tip.shape,
             plate,
             substeps: rcfg.substeps,
             tau: vec![0.0; n],
@@ -127,34 +131,22 @@ impl RapierPlant {
     }
 }
 
-/// Radius of the end-effector ball: the model's end-effector sphere, which a
-/// surface needs (contact begins when the point reaches `x0`, the ball's
-/// radius ahead of the plate face).
-fn contact_radius(model: &Model, cfg: &PlantConfig) -> Result<f64, PlantError> {
-    match (model.ee.sphere_radius, &cfg.surface) {
-        (Some(r), _) if r.is_finite() && r > 0.0 => Ok(r),
-        (_, Some(_)) => Err(bad(
-            "surface",
-            format!(
-                "{:?} with end-effector sphere radius {:?}",
-                cfg.surface, model.ee.sphere_radius
-            ),
-            "a model whose end-effector link has a sphere (its radius sets the contact)",
-        )),
-        _ => Ok(FREE_SPACE_RADIUS),
-    }
-}
-
 /// An empty world with the model's gravity and the solver parameters: step
-/// `control_period / substeps`, [`RapierConfig::iterations`] solver substeps, the
+/// `control_period / substeps`, `iterations` solver substeps
+/// ([`RapierConfig::step_choice`]), the
 /// contact's natural frequency, no contact recycling and no CCD (see the
 /// module doc).
-fn physics_world(model: &Model, cfg: &PlantConfig, rcfg: &RapierConfig) -> PhysicsWorld {
+fn physics_world(
+    model: &Model,
+    cfg: &PlantConfig,
+    rcfg: &RapierConfig,
+    iterations: usize,
+) -> PhysicsWorld {
     let mut world = PhysicsWorld::new();
     world.gravity = to_vec(&model.gravity);
     let p = &mut world.integration_parameters;
     p.dt = cfg.control_period / rcfg.substeps as f64;
-    p.num_solver_iterations = rcfg.iterations(cfg.control_period);
+    p.num_solver_iterations = iterations;
     p.contact_recycling = false;
     p.max_ccd_substeps = 0;
     p.contact_softness.natural_frequency = rcfg.contact_frequency;
@@ -273,6 +265,25 @@ fn attach_ball(
         body,
         &mut world.bodies,
     )
+}
+
+/// The tip's own shape ([`TipContact::shape`]) as the end-effector
+/// collider on `body`: density 0, frictionless, no bounce, meeting only the
+/// plate.
+fn attach_tip_shape(
+    world: &mut PhysicsWorld,
+    shape: &LinkShape,
+    body: RigidBodyHandle,
+) -> Result<ColliderHandle, PlantError> {
+    let builder = link_collider(shape)?
+        .density(0.0)
+        .friction(0.0)
+        .restitution(0.0)
+        .collision_groups(only_with(EE_GROUP, PLATE_GROUP))
+        .solver_groups(only_with(EE_GROUP, PLATE_GROUP));
+    Ok(world
+        .colliders
+        .insert_with_parent(builder, body, &mut world.bodies))
 }
 
 /// The links' contact shapes ([`model::link_shapes`]) as colliders on

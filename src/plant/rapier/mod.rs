@@ -61,6 +61,7 @@ mod build;
 mod convert;
 mod sensor;
 
+use super::stability::{self, StepChoice, MAX_SUBSTEPS};
 use super::{Actuator, Observation, Plant, PlantConfig, PlantError};
 use crate::config::{check, check_count, InvalidSetting};
 use crate::model::Model;
@@ -86,9 +87,11 @@ pub struct RapierConfig {
     /// In Rapier 0.36 each iteration is a solver substep, so the arm's
     /// integration step is `control_period / (substeps ·
     /// solver_iterations)` (see the module doc). Omitted (the default): the
-    /// fewest that keep that step within 0.5 ms, 1 at the default 0.5 ms
-    /// control period and 2 at 1 ms (a 1 ms step loses the surface's
-    /// damping term).
+    /// fewest that keep that step within 0.5 ms (1 at the default 0.5 ms
+    /// control period and 2 at 1 ms: a 1 ms step loses the surface's
+    /// damping term) and within half the longest step its semi-implicit
+    /// Euler keeps stable on the arm's gravity modes at the start pose,
+    /// `2 / ω_g` (see [`crate::plant::stability`]).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub solver_iterations: Option<usize>,
     /// Mass of the surface plate, kg. > 0, default 1e−4.
@@ -132,11 +135,55 @@ impl RapierConfig {
     /// `solver_iterations` when given, else the fewest (at least 1) that keep
     /// the solver substep within [`MAX_SOLVER_STEP`].
     pub fn iterations(&self, control_period: f64) -> usize {
+        self.iterations_within(control_period, MAX_SOLVER_STEP)
+    }
+
+    /// [`iterations`](Self::iterations) with the solver substep kept within
+    /// `max_step` (s) instead.
+    fn iterations_within(&self, control_period: f64, max_step: f64) -> usize {
         self.solver_iterations.unwrap_or_else(|| {
             let step = control_period / self.substeps as f64;
             // A hair of slack so that 1 ms / 0.5 ms counts as 2, not 3.
-            ((step / MAX_SOLVER_STEP) * (1.0 - 1e-12)).ceil().max(1.0) as usize
+            let k = ((step / max_step) * (1.0 - 1e-12)).ceil().max(1.0);
+            if k < (MAX_SUBSTEPS / self.substeps) as f64 {
+                k as usize
+            } else {
+                usize::MAX
+            }
         })
+    }
+
+    /// The integration step this plant takes for `model` under `cfg`
+    /// ([`StepChoice::substeps`] counts `substeps · solver_iterations`).
+    /// Rapier's damping, joint motors and contact are implicit in its
+    /// step; what it integrates explicitly is gravity, a symplectic Euler
+    /// step stable while `h ω_g < 2`.
+    ///
+    /// Errors: [`PlantError::Unstable`] when no iteration count keeps it
+    /// within half of that.
+    pub fn step_choice(&self, model: &Model, cfg: &PlantConfig) -> Result<StepChoice, PlantError> {
+        let modes = stability::modes(model, cfg, &cfg.q0);
+        let h_max = 2.0 / modes.gravity_frequency;
+        let cap = MAX_SOLVER_STEP.min(stability::STEP_MARGIN * h_max);
+        let iterations = self.iterations_within(cfg.control_period, cap);
+        if iterations == usize::MAX {
+            return StepChoice::new(
+                "rapier.solver_iterations",
+                None,
+                cfg.control_period,
+                h_max,
+                &modes,
+            );
+        }
+        let mut choice = StepChoice::new(
+            "rapier.solver_iterations",
+            Some(self.substeps * iterations),
+            cfg.control_period,
+            h_max,
+            &modes,
+        )?;
+        choice.automatic = self.solver_iterations.is_none();
+        Ok(choice)
     }
 
     /// Check every field against its range (see the field docs); the error's
@@ -220,6 +267,9 @@ pub struct RapierPlant {
     /// collisions off.
     link_colliders: Vec<(ColliderHandle, usize)>,
     ee_radius: f64,
+    /// The tip's own shape, when it touches with one instead of a ball
+    /// of radius `ee_radius` ([`TipContact`](crate::plant::tip::TipContact)).
+    tip_shape: Option<crate::model::LinkShape>,
     plate: Option<Plate>,
     substeps: usize,
     /// Applied torque (after saturation), n.

@@ -21,7 +21,15 @@ impl RapierPlant {
                 .plate
                 .as_ref()
                 .zip(self.plate_face())
-                .is_some_and(|(pl, face)| self.ee_point().dot(pl.normal) - face < self.ee_radius);
+                .is_some_and(|(pl, face)| match &self.tip_shape {
+                    None => self.ee_point().dot(pl.normal) - face < self.ee_radius,
+                    Some(shape) => {
+                        let rb = &self.world.bodies[self.bodies[shape.body]];
+                        let pose = super::convert::to_iso(rb.position()) * shape.origin;
+                        let n = to_na(pl.normal);
+                        shape.shape.support_point(&pose, &-n).coords.dot(&n) < face
+                    }
+                });
             self.dropouts += overlap as u64;
         }
         self.last_impulse = imp;
