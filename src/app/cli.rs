@@ -4,7 +4,7 @@ use super::{compare, inspect, output, reproduce, run, sweep, AppError};
 use crate::control::admittance::GainChoice;
 use crate::plant::PlantKind;
 use crate::scenario::Scenario;
-use crate::setup::resolve_urdf;
+use crate::setup::resolve_urdf_with_options;
 use crate::sim::CancelToken;
 use clap::{Parser, Subcommand};
 use std::path::PathBuf;
@@ -36,6 +36,9 @@ enum Command {
         /// Joint rates, rad/s, comma-separated (default: zero).
         #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
         qd: Option<Vec<f64>>,
+        /// Repair a non-physical link inertia to the nearest physical one, with a warning, instead of refusing the URDF (robot.balance_inertia).
+        #[arg(long)]
+        balance_inertia: bool,
     },
     /// Open-loop torque profile on both plants, no contact; prints how far apart they are.
     Demo {
@@ -200,8 +203,22 @@ pub fn main() -> ExitCode {
 fn dispatch(cli: Cli) -> Result<ExitCode, AppError> {
     let cancel = CancelToken::new();
     match cli.command {
-        Command::Inspect { urdf, tip, q, qd } => {
-            let model = resolve_urdf(&urdf, tip.as_deref())?;
+        Command::Inspect {
+            urdf,
+            tip,
+            q,
+            qd,
+            balance_inertia,
+        } => {
+            let options = crate::model::UrdfOptions {
+                tip,
+                packages: crate::model::PackagePaths::from_env(Vec::new()),
+                balance_inertia,
+            };
+            let model = resolve_urdf_with_options(&urdf, &options)?;
+            for w in &model.inertia_warnings {
+                eprintln!("warning: {w}");
+            }
             let report = inspect::inspect(&model, q, qd)?;
             println!("{}", serde_json::to_string_pretty(&report)?);
             Ok(ExitCode::SUCCESS)

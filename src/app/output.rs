@@ -177,7 +177,7 @@ pub fn run_into_folder(
     series.finish()?;
     weights.finish()?;
     let plot = envelope.record();
-    write_provenance(out, s, run.summary.plant)?;
+    write_provenance(out, s, run.summary.plant, model)?;
     write_json(&out.join("summary.json"), &run.summary)?;
     let hold = s.controller.target == crate::scenario::TargetKind::Hold;
     if s.output.plots && s.controller.kind != ControllerKind::OpenLoop {
@@ -225,15 +225,22 @@ pub struct Provenance {
     /// Its settings: `[analytic]` or `[rapier]` of the scenario (Rapier's
     /// `solver_iterations` as the run took them).
     pub plant_settings: serde_json::Value,
+    /// The links whose inertia was not physical and loaded anyway (repaired
+    /// by `robot.balance_inertia`, or of negligible mass), with what was
+    /// done and by how much; absent when there are none.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub inertia_warnings: Vec<crate::model::InertiaWarning>,
 }
 
 /// Write what made a run folder: `out/scenario.toml`, the exact scenario
 /// (`adpsim run scenario.toml` runs it again; a `critic.w0` file is written
-/// as the weights it held), and `out/provenance.json`.
+/// as the weights it held), and `out/provenance.json` (with `model`'s
+/// inertia warnings).
 pub fn write_provenance(
     out: &Path,
     s: &Scenario,
     plant: crate::plant::PlantKind,
+    model: &Model,
 ) -> Result<(), AppError> {
     let mut exact = s.clone();
     exact.critic.w0 = crate::setup::initial_weights(&s.critic.w0)?;
@@ -257,6 +264,7 @@ pub fn write_provenance(
             git_commit: env!("ADPSIM_GIT_COMMIT"),
             plant,
             plant_settings,
+            inertia_warnings: model.inertia_warnings.clone(),
         },
     )?;
     Ok(())

@@ -21,6 +21,9 @@ pub fn run(
     cancel: &CancelToken,
 ) -> Result<Summary, AppError> {
     let model = setup::load_model(s)?;
+    for w in &model.inertia_warnings {
+        eprintln!("warning: {w}");
+    }
     // A mesh the frames need and cannot have is refused before the run.
     #[cfg(feature = "render")]
     if render.frames || render.video {

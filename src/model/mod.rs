@@ -16,6 +16,7 @@
 mod collision;
 mod diagnose;
 mod dynamics;
+pub mod inertia_check;
 mod kinematics;
 pub mod linalg;
 mod planar;
@@ -31,6 +32,7 @@ pub use dynamics::{
     mass_matrix_from_jacobians, potential_energy, rnea,
 };
 pub(crate) use dynamics::{crba_after_fk, rnea_after_fk};
+pub use inertia_check::{InertiaAction, InertiaFlaw, InertiaWarning};
 pub use kinematics::{
     ee_frame_jacobian, ee_jacobian, ee_velocity, forward_kinematics, is_planar, Data,
 };
@@ -240,6 +242,29 @@ pub struct Model {
     /// `setup::load_model` sets `robot.q0`, or solves it by inverse
     /// kinematics from there.
     pub q0: Vec<f64>,
+    /// The model's warnings: the links whose inertia failed the checks of
+    /// [`inertia_check`] and loaded anyway, in the file's walk order — of
+    /// negligible mass off the chain or welded to the world, or repaired
+    /// with [`UrdfOptions::balance_inertia`] — each with what was done and
+    /// how much its principal moments moved. Empty for a description
+    /// whose inertias are all physical. The commands print them and
+    /// record them in `provenance.json`.
+    pub inertia_warnings: Vec<InertiaWarning>,
+}
+
+/// How a URDF is read into a [`Model`].
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct UrdfOptions {
+    /// The link that ends the chain (`None`: the description's one
+    /// obvious end, see [`ModelError::AmbiguousTip`]).
+    pub tip: Option<String>,
+    /// Where `package://` meshes are looked for (then above the file).
+    pub packages: PackagePaths,
+    /// Repair a non-physical inertia to the nearest physical one
+    /// ([`inertia_check::nearest_physical`]) with a warning, rather than
+    /// refuse the description (`robot.balance_inertia`, MuJoCo's
+    /// `balanceinertia`).
+    pub balance_inertia: bool,
 }
 
 impl Model {
@@ -283,7 +308,27 @@ impl Model {
         tip: Option<&str>,
         packages: &PackagePaths,
     ) -> Result<Model, ModelError> {
-        urdf::build(text, &resolve::Resolver::new(packages, base_dir), tip)
+        urdf::build(
+            text,
+            &resolve::Resolver::new(packages, base_dir),
+            tip,
+            false,
+        )
+    }
+
+    /// Read a model from URDF text as `options` say; `base_dir` as for
+    /// [`Model::from_urdf_str`].
+    pub fn from_urdf_str_with_options(
+        text: &str,
+        base_dir: Option<&std::path::Path>,
+        options: &UrdfOptions,
+    ) -> Result<Model, ModelError> {
+        urdf::build(
+            text,
+            &resolve::Resolver::new(&options.packages, base_dir),
+            options.tip.as_deref(),
+            options.balance_inertia,
+        )
     }
 
     /// Read a model from a URDF file (packages from `ROS_PACKAGE_PATH`).
@@ -306,12 +351,27 @@ impl Model {
         tip: Option<&str>,
         packages: &PackagePaths,
     ) -> Result<Model, ModelError> {
+        Model::from_urdf_file_with_options(
+            path,
+            &UrdfOptions {
+                tip: tip.map(str::to_string),
+                packages: packages.clone(),
+                balance_inertia: false,
+            },
+        )
+    }
+
+    /// Read a model from a URDF file as `options` say.
+    pub fn from_urdf_file_with_options(
+        path: impl AsRef<std::path::Path>,
+        options: &UrdfOptions,
+    ) -> Result<Model, ModelError> {
         let path = path.as_ref();
         let text = std::fs::read_to_string(path).map_err(|e| ModelError::Io {
             path: path.display().to_string(),
             message: e.to_string(),
         })?;
-        Model::from_urdf_str_with_packages(&text, path.parent(), tip, packages).map_err(|e| {
+        Model::from_urdf_str_with_options(&text, path.parent(), options).map_err(|e| {
             ModelError::InFile {
                 path: path.display().to_string(),
                 source: Box::new(e),

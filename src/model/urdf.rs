@@ -1,5 +1,6 @@
 //! URDF → [`Model`]: parse with `urdf-rs`, check the chain, fold fixed joints.
 
+use super::inertia_check::{InertiaFlaw, InertiaPolicy, Place};
 use super::resolve::Resolver;
 use super::urdf_shapes::{add_shapes, Shapes};
 use super::{EndEffector, Inertia, Joint, JointKind, LockedJoint, Model};
@@ -101,11 +102,21 @@ pub enum ModelError {
         /// The joint that moves it.
         joint: String,
     },
-    /// A non-physical inertia tensor.
-    #[error("link `{link}`: inertia is not positive semi-definite or not finite")]
+    /// A negative `<mass value>`.
+    #[error("link `{link}`: <mass value> {mass} kg is negative")]
+    NegativeMass {
+        /// The link's name.
+        link: String,
+        /// The mass as written, kg.
+        mass: f64,
+    },
+    /// An inertia tensor no rigid body has (see [`InertiaFlaw`]).
+    #[error("link `{link}`: inertia is not physical: {flaw}; set robot.balance_inertia = true (adpsim inspect: --balance-inertia) to repair it")]
     BadInertia {
         /// The link's name.
         link: String,
+        /// What is wrong, with the principal moments.
+        flaw: InertiaFlaw,
     },
     /// A zero or non-finite joint axis.
     #[error("joint `{joint}` has an invalid axis {axis:?}")]
@@ -156,7 +167,11 @@ pub(super) fn finite_pose(
     }
 }
 
-fn link_inertia(link: &urdf_rs::Link) -> Result<Inertia, ModelError> {
+fn link_inertia(
+    link: &urdf_rs::Link,
+    place: Place,
+    policy: &InertiaPolicy,
+) -> Result<Inertia, ModelError> {
     let i = &link.inertial;
     let t = &i.inertia;
     let vals = [i.mass.value, t.ixx, t.ixy, t.ixz, t.iyy, t.iyz, t.izz];
@@ -168,14 +183,16 @@ fn link_inertia(link: &urdf_rs::Link) -> Result<Inertia, ModelError> {
     let origin = finite_pose(&i.origin, || {
         format!("link `{}` <inertial><origin>", link.name)
     })?;
+    if i.mass.value < 0.0 {
+        return Err(ModelError::NegativeMass {
+            link: link.name.clone(),
+            mass: i.mass.value,
+        });
+    }
     let local = Matrix3::new(
         t.ixx, t.ixy, t.ixz, t.ixy, t.iyy, t.iyz, t.ixz, t.iyz, t.izz,
     );
-    if i.mass.value < 0.0 || local.symmetric_eigenvalues().iter().any(|&e| e < -1e-12) {
-        return Err(ModelError::BadInertia {
-            link: link.name.clone(),
-        });
-    }
+    let local = policy.admit(&link.name, i.mass.value, local, place)?;
     // Express in the link frame: com at origin.translation, axes rotated.
     let r = origin.rotation.to_rotation_matrix();
     Ok(Inertia {
@@ -230,6 +247,7 @@ struct Branches<'a> {
     children: &'a HashMap<&'a str, Vec<&'a urdf_rs::Joint>>,
     on_path: &'a [&'a str],
     resolver: &'a Resolver<'a>,
+    policy: &'a InertiaPolicy,
 }
 
 impl Branches<'_> {
@@ -290,7 +308,12 @@ impl Branches<'_> {
             };
             let child = self.links[j.child.link.as_str()];
             let pose = link_in_body * origin * motion;
-            let inertia = link_inertia(child)?;
+            let place = if body.is_some() {
+                Place::OffChain
+            } else {
+                Place::World
+            };
+            let inertia = link_inertia(child, place, self.policy)?;
             if let Some(b) = body {
                 joints[b].inertia = joints[b].inertia.combined(&inertia, &pose);
             }
@@ -302,11 +325,14 @@ impl Branches<'_> {
 }
 
 /// Build a [`Model`] from URDF text; `tip` selects the chain's end link
-/// (`None`: the one obvious end, see [`ModelError::AmbiguousTip`]).
+/// (`None`: the one obvious end, see [`ModelError::AmbiguousTip`]);
+/// `balance_inertia` repairs a non-physical inertia rather than refusing
+/// it.
 pub(super) fn build(
     text: &str,
     resolver: &Resolver<'_>,
     tip: Option<&str>,
+    balance_inertia: bool,
 ) -> Result<Model, ModelError> {
     let robot = parse(text)?;
     let links: HashMap<&str, &urdf_rs::Link> =
@@ -409,6 +435,29 @@ pub(super) fn build(
     };
     let path = path_to(&tip_name);
     let on_path: Vec<&str> = path.iter().map(|j| j.name.as_str()).collect();
+    // The mass the chain's joints move: every link below the first moving
+    // joint, on the chain or off it.
+    let mut moving_mass = 0.0;
+    let mut stack: Vec<&str> = path
+        .iter()
+        .find(|j| moving(j))
+        .map(|j| j.child.link.as_str())
+        .into_iter()
+        .collect();
+    while let Some(l) = stack.pop() {
+        let m = links[l].inertial.mass.value;
+        if m.is_finite() && m > 0.0 {
+            moving_mass += m;
+        }
+        stack.extend(
+            children
+                .get(l)
+                .into_iter()
+                .flatten()
+                .map(|j| j.child.link.as_str()),
+        );
+    }
+    let policy = InertiaPolicy::new(balance_inertia, moving_mass);
 
     // Walk the chain, folding fixed joints and locked branches into the
     // body they hang from.
@@ -423,6 +472,7 @@ pub(super) fn build(
         children: &children,
         on_path: &on_path,
         resolver,
+        policy: &policy,
     };
     add_shapes(
         &robot,
@@ -434,7 +484,7 @@ pub(super) fn build(
     )?;
     // The root is welded to the world: its mass never matters, but a
     // malformed inertial is still reported.
-    link_inertia(links[root])?;
+    link_inertia(links[root], Place::World, &policy)?;
     ctx.fold_branches(
         root,
         None,
@@ -446,13 +496,35 @@ pub(super) fn build(
     for j in &path {
         let child = links[j.child.link.as_str()];
         let origin = finite_pose(&j.origin, || format!("joint `{}` <origin>", j.name))?;
-        let inertia = link_inertia(child)?;
         if j.mimic.is_some() && moving(j) {
             return Err(ModelError::UnsupportedJoint {
                 joint: j.name.clone(),
                 kind: "mimic".into(),
             });
         }
+        let carried = matches!(
+            j.joint_type,
+            urdf_rs::JointType::Revolute
+                | urdf_rs::JointType::Continuous
+                | urdf_rs::JointType::Prismatic
+        );
+        let place = if carried {
+            // A moving link without mass is refused as that, before its
+            // (then zero) inertia is judged; a negative mass by
+            // `link_inertia`.
+            if child.inertial.mass.value == 0.0 {
+                return Err(ModelError::MissingInertial {
+                    link: child.name.clone(),
+                    joint: j.name.clone(),
+                });
+            }
+            Place::JointLink
+        } else if joints.is_empty() {
+            Place::World
+        } else {
+            Place::Chain
+        };
+        let inertia = link_inertia(child, place, &policy)?;
         match j.joint_type {
             urdf_rs::JointType::Fixed => {
                 link_in_body *= origin;
@@ -487,12 +559,6 @@ pub(super) fn build(
                 if !damping.is_finite() || damping < 0.0 {
                     return Err(ModelError::NotFinite {
                         element: format!("joint `{}` <dynamics damping>", j.name),
-                    });
-                }
-                if inertia.mass <= 0.0 {
-                    return Err(ModelError::MissingInertial {
-                        link: child.name.clone(),
-                        joint: j.name.clone(),
                     });
                 }
                 joints.push(Joint {
@@ -581,6 +647,7 @@ pub(super) fn build(
         visuals: shapes.visuals,
         collisions: shapes.collisions,
         gravity: Vector3::new(0.0, 0.0, -9.81),
+        inertia_warnings: policy.into_warnings(),
     })
 }
 

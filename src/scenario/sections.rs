@@ -55,6 +55,17 @@ pub struct RobotSection {
     /// contact (the `link_contact` column, `summary.json`'s `link_contact`).
     /// Default `false`: only the ball touches.
     pub link_collisions: bool,
+    /// Whether a link inertia no rigid body can have (a principal moment
+    /// not positive, or one above the sum of the other two: `izz > ixx +
+    /// iyy` for a diagonal tensor) is repaired to the nearest physical one
+    /// (its principal moments projected onto the physical set, in its
+    /// principal frame) instead of refused; the run warns with each
+    /// repair's largest change of a principal moment, kg·m² and relative,
+    /// and records it in `provenance.json`. A link of negligible mass (under
+    /// 1/1000 of the mass the joints move) off the chain or welded to the
+    /// world is never refused: it is warned about either way. Default
+    /// `false` (MuJoCo's `balanceinertia`).
+    pub balance_inertia: bool,
 }
 
 impl Default for RobotSection {
@@ -68,6 +79,7 @@ impl Default for RobotSection {
             gravity: [0.0, 0.0, -9.81],
             package_paths: Vec::new(),
             link_collisions: false,
+            balance_inertia: false,
         }
     }
 }

@@ -24,8 +24,8 @@ use std::sync::Arc;
 
 mod robot;
 pub use robot::{
-    body_names, load_model, package_paths, resolve_urdf, resolve_urdf_with_packages, start_pose,
-    workspace, BUILTIN_URDFS,
+    body_names, load_model, package_paths, resolve_urdf, resolve_urdf_with_options,
+    resolve_urdf_with_packages, start_pose, workspace, BUILTIN_URDFS,
 };
 
 /// Why a scenario could not be built into a run.

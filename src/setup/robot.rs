@@ -6,7 +6,7 @@ use super::{held_orientation, task_frame, SetupError};
 use crate::control::clik::{inverse_kinematics_pose, TaskSpace};
 use crate::control::outer::Workspace;
 use crate::control::OrientationChoice;
-use crate::model::{Model, PackagePaths};
+use crate::model::{Model, PackagePaths, UrdfOptions};
 use crate::scenario::{ControllerKind, Scenario, TargetKind, TorqueLimit};
 use std::path::PathBuf;
 use std::sync::Arc;
@@ -38,14 +38,24 @@ pub fn resolve_urdf_with_packages(
     tip: Option<&str>,
     packages: &PackagePaths,
 ) -> Result<Model, SetupError> {
+    resolve_urdf_with_options(
+        name,
+        &UrdfOptions {
+            tip: tip.map(str::to_string),
+            packages: packages.clone(),
+            balance_inertia: false,
+        },
+    )
+}
+
+/// A URDF path, or a built-in arm's name, read as `options` say.
+pub fn resolve_urdf_with_options(name: &str, options: &UrdfOptions) -> Result<Model, SetupError> {
     let path = PathBuf::from(name);
     if path.exists() || name.ends_with(".urdf") || name.contains(std::path::MAIN_SEPARATOR) {
-        return Ok(Model::from_urdf_file_with_packages(&path, tip, packages)?);
+        return Ok(Model::from_urdf_file_with_options(&path, options)?);
     }
     match BUILTIN_URDFS.iter().find(|(n, _)| *n == name) {
-        Some((_, text)) => Ok(Model::from_urdf_str_with_packages(
-            text, None, tip, packages,
-        )?),
+        Some((_, text)) => Ok(Model::from_urdf_str_with_options(text, None, options)?),
         None => Err(SetupError::OutOfRange {
             key: "robot.urdf".into(),
             value: name.into(),
@@ -65,10 +75,16 @@ pub fn resolve_urdf_with_packages(
 /// against it (sizes of `q0`/`qd0`, joint limits, the reference in reach).
 /// Its `package://` meshes are looked for in `ROS_PACKAGE_PATH`, then in
 /// `robot.package_paths`, then above the file; one not found is no error
-/// here (only rendering needs it).
+/// here (only rendering needs it). With `robot.balance_inertia` a
+/// non-physical inertia is repaired (the model's `inertia_warnings` say
+/// how) rather than refused.
 pub fn load_model(s: &Scenario) -> Result<Arc<Model>, SetupError> {
-    let mut model =
-        resolve_urdf_with_packages(&s.robot.urdf, s.robot.tip.as_deref(), &package_paths(s))?;
+    let options = UrdfOptions {
+        tip: s.robot.tip.clone(),
+        packages: package_paths(s),
+        balance_inertia: s.robot.balance_inertia,
+    };
+    let mut model = resolve_urdf_with_options(&s.robot.urdf, &options)?;
     model.gravity = nalgebra::Vector3::from(s.robot.gravity);
     let n = model.dof();
     let bad = |key: String, value: String, expected: String| {

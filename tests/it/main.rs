@@ -19,6 +19,7 @@ mod contact_force;
 mod critic_basis;
 mod docs;
 mod fuzz;
+mod inertia;
 mod integrators;
 mod interaction3d;
 mod layout;

@@ -360,7 +360,7 @@ fn malformed_urdfs_give_errors_naming_the_problem() {
         joint("j1", "revolute", "a", "b")
     ));
     assert!(
-        matches!(e, ModelError::BadInertia { ref link } if link == "b"),
+        matches!(e, ModelError::BadInertia { ref link, .. } if link == "b"),
         "{e}"
     );
     // A number that is not a number.

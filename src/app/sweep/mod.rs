@@ -35,6 +35,7 @@ use super::output::write_json;
 use super::AppError;
 use crate::analysis::Summary;
 use crate::experiment::{self, TaskRun};
+use crate::model::Model;
 use crate::plant::PlantKind;
 use crate::scenario::{Scenario, ScenarioError};
 use crate::setup;
@@ -43,6 +44,7 @@ use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::Arc;
 
 /// Errors of the sweep jobs.
 #[derive(Debug, thiserror::Error)]
@@ -373,7 +375,7 @@ fn run_one(
         numbers,
         scenario: scenario.clone(),
     };
-    let result = (|| -> Result<(Scenario, TaskRun), AppError> {
+    let result = (|| -> Result<(Scenario, TaskRun, Arc<Model>), AppError> {
         let s = resolved?;
         let model = setup::load_model(&s)?;
         let (k, learned) = experiment::resolve_gain(&s, sweep.plant, &model, cancel)?;
@@ -404,11 +406,11 @@ fn run_one(
         if let Some(t) = series {
             t.finish()?;
         }
-        Ok((s, r))
+        Ok((s, r, model))
     })();
     match result {
-        Ok((_, r)) if !r.summary.completed && cancel.is_cancelled() => None,
-        Ok((s, r)) => {
+        Ok((_, r, _)) if !r.summary.completed && cancel.is_cancelled() => None,
+        Ok((s, r, model)) => {
             let status = if r.summary.completed {
                 RunStatus::Ok
             } else {
@@ -425,7 +427,7 @@ fn run_one(
             let _ = std::fs::create_dir_all(dir)
                 .map_err(AppError::from)
                 .and_then(|_| Ok(write_json(&dir.join("summary.json"), &r.summary)?))
-                .and_then(|_| super::output::write_provenance(dir, &s, sweep.plant))
+                .and_then(|_| super::output::write_provenance(dir, &s, sweep.plant, &model))
                 .and_then(|_| Ok(write_json(&dir.join(ROW_FILE), &out)?));
             Some(out)
         }
