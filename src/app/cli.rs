@@ -293,7 +293,10 @@ fn dispatch(cli: Cli) -> Result<ExitCode, AppError> {
             output::claim_folder(&out, force)?;
             let token = cancel.clone();
             if ctrlc::set_handler(move || {
-                eprintln!("interrupted: stopping the run and writing what it recorded");
+                // Once: a second Ctrl-C finds the run already stopping.
+                if !token.is_cancelled() {
+                    eprintln!("interrupted: stopping the run and writing what it recorded");
+                }
                 token.cancel();
             })
             .is_ok()

@@ -213,6 +213,7 @@ pub fn reproduce(
                 video: true,
                 from: 0.0,
             },
+            cancel,
         )
     });
     let rep = Reproduction {

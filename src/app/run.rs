@@ -52,7 +52,13 @@ pub fn run(
     let frames = (render.frames || render.video).then_some(render.from);
     let mut run = run_into_folder(s, kind, &model, gain, cancel, out, frames, None)?;
     if let Some(rows) = &run.frames {
-        run.run.summary.render = Some(render_run(s, &model, rows, &run.plot, out, render));
+        let report = render_run(s, &model, rows, &run.plot, out, render, cancel);
+        // Ctrl-C after the simulation: the data are whole, the run is not.
+        if run.run.summary.completed && cancel.is_cancelled() {
+            run.run.summary.completed = false;
+            run.run.summary.stop_reason = Some(interrupted_rendering(&report));
+        }
+        run.run.summary.render = Some(report);
         write_json(&out.join("summary.json"), &run.run.summary)?;
     }
     Ok(run.run.summary)
@@ -94,10 +100,23 @@ pub struct RenderRequest {
     pub from: f64,
 }
 
+/// The stop reason of a run whose simulation completed and whose
+/// rendering Ctrl-C stopped (`report`: what [`render_run`] returned).
+fn interrupted_rendering(report: &serde_json::Value) -> String {
+    let n = |k: &str| report.get(k).and_then(serde_json::Value::as_u64);
+    let done = match (n("frames"), n("frames_planned")) {
+        (Some(d), Some(p)) => format!(", after {d} of {p} frames"),
+        _ => String::new(),
+    };
+    format!("interrupted while rendering{done} (the simulation completed: its data are whole)")
+}
+
 /// Render a run from `frames` (its rows at the frame times, or every row)
 /// with the live strip drawn from `timeline` (its envelope, or every row);
 /// a renderer failure (no adapter, …) is reported in the returned value
-/// and on stderr, and the run's data stay as written.
+/// and on stderr, and the run's data stay as written. `cancel` stops it
+/// between frames, keeping those rendered; cancelled before, it renders
+/// nothing.
 pub fn render_run(
     s: &Scenario,
     model: &crate::model::Model,
@@ -105,7 +124,12 @@ pub fn render_run(
     timeline: &Record,
     out: &Path,
     render: RenderRequest,
+    cancel: &CancelToken,
 ) -> serde_json::Value {
+    if cancel.is_cancelled() {
+        eprintln!("  no frames or video: the run was interrupted");
+        return serde_json::json!({ "frames": 0, "interrupted": true });
+    }
     #[cfg(feature = "render")]
     {
         match super::video::render_record(
@@ -116,12 +140,15 @@ pub fn render_run(
             render.frames,
             render.video,
             render.from,
+            cancel,
         ) {
             Ok(rep) => {
-                eprintln!(
-                    "  rendered {} frames in {:.1} s ({:.1} frames/s) on {}",
-                    rep.frames, rep.wall_time_s, rep.frames_per_second, rep.adapter.name
-                );
+                if !rep.interrupted {
+                    eprintln!(
+                        "  rendered {} frames in {:.1} s ({:.1} frames/s) on {}",
+                        rep.frames, rep.wall_time_s, rep.frames_per_second, rep.adapter.name
+                    );
+                }
                 serde_json::to_value(&rep).unwrap_or(serde_json::Value::Null)
             }
             Err(e) => {

@@ -7,7 +7,7 @@ use crate::model::Model;
 use crate::plant::Surface;
 use crate::render::{FrameSink, FrameState, Renderer, Timeline};
 use crate::scenario::Scenario;
-use crate::sim::Record;
+use crate::sim::{CancelToken, Record};
 use serde::Serialize;
 use std::path::Path;
 
@@ -18,6 +18,12 @@ pub struct RenderReport {
     pub adapter: crate::render::AdapterSummary,
     /// Frames rendered.
     pub frames: u64,
+    /// Frames the run's span holds at `render.fps`: `frames` unless
+    /// interrupted.
+    pub frames_planned: u64,
+    /// Whether Ctrl-C stopped the rendering (the frames and the video hold
+    /// those rendered before it).
+    pub interrupted: bool,
     /// Folder of the PNG frames, if kept.
     pub frames_dir: Option<String>,
     /// The MP4, if written.
@@ -114,7 +120,10 @@ pub fn timeline(
 /// each frame shows the row of `record` nearest its time (`record` holds
 /// every row, or those a [`Sampler`](crate::sim::Sampler) kept at the
 /// frame times); the live strip is drawn from `timeline_record` (see
-/// [`timeline`]).
+/// [`timeline`]). `cancel` stops it between two frames: the frames
+/// rendered are kept and the video closed with them (none rendered: no
+/// video).
+#[allow(clippy::too_many_arguments)]
 pub fn render_record(
     s: &Scenario,
     model: &Model,
@@ -123,6 +132,7 @@ pub fn render_record(
     frames: bool,
     video: bool,
     from: f64,
+    cancel: &CancelToken,
 ) -> Result<RenderReport, AppError> {
     let mut cfg = s.render.clone();
     cfg.face = s.surface.surface().map(|f| (f.point, f.normal));
@@ -189,9 +199,14 @@ pub fn render_record(
         q: vec![0.0; n],
         ..FrameState::default()
     };
+    let mut interrupted = false;
     for k in 0..count {
         let tf = (first + k) as f64 / cfg.fps;
         if rows == 0 {
+            break;
+        }
+        if cancel.is_cancelled() {
+            interrupted = true;
             break;
         }
         // The row nearest the frame's time.
@@ -222,14 +237,38 @@ pub fn render_record(
             eprintln!("  frame {k}/{count}");
         }
     }
-    let summary = sink.finish()?;
-    if let Some(b) = bar {
+    if let Some(b) = &bar {
         b.finish_and_clear();
+    }
+    let summary = if interrupted && sink.frames_pushed() == 0 {
+        // No frame to close a video with: dropping the sink removes its
+        // partial file.
+        drop(sink);
+        crate::render::SinkSummary {
+            frames: 0,
+            frames_dir: frames.then_some(frames_dir),
+            video: None,
+        }
+    } else {
+        sink.finish()?
+    };
+    if interrupted {
+        eprintln!(
+            "  rendering interrupted after {} of {count} frames{}",
+            summary.frames,
+            match &summary.video {
+                Some(v) => format!(": {} holds them", v.path.display()),
+                None if video => ": no video (no frame)".to_string(),
+                None => String::new(),
+            }
+        );
     }
     let wall = start.elapsed().as_secs_f64();
     Ok(RenderReport {
         adapter: renderer.adapter().clone(),
         frames: summary.frames,
+        frames_planned: count,
+        interrupted,
         from_s: first as f64 / cfg.fps,
         frames_dir: summary.frames_dir.map(|p| p.display().to_string()),
         video: summary.video,

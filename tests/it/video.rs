@@ -291,3 +291,120 @@ fn no_wayland_noise_even_without_a_private_runtime_dir() {
     );
     let _ = std::fs::remove_dir_all(&base);
 }
+
+/// Ctrl-C while the frames are drawn stops the rendering at the next frame:
+/// the frames drawn so far are kept, the video is closed with them, the
+/// message is printed once for two Ctrl-Cs, and the run reads interrupted
+/// (exit 130, `completed: false`), as an interrupted simulation does.
+#[cfg(unix)]
+#[test]
+fn ctrl_c_while_rendering_stops_it_and_keeps_the_frames() {
+    use std::io::BufRead;
+    let dir = tmp("ctrl-c");
+    // 4 s at 50 frames/s: 200 frames (0 to 3.98 s; the last row is at
+    // 3.9995 s), seconds of llvmpipe's time.
+    let mut child = Command::new(env!("CARGO_BIN_EXE_adpsim"))
+        .args([
+            "run",
+            "--plant",
+            "analytic",
+            "--render",
+            "--video",
+            "--set",
+            "timing.duration=4",
+            "--set",
+            "output.plots=false",
+            "--set",
+            "render.width=480",
+            "--set",
+            "render.height=270",
+            "--set",
+            "render.fps=50",
+            "--out",
+        ])
+        .arg(&dir)
+        .env_remove("XDG_RUNTIME_DIR")
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let (tx, rx) = std::sync::mpsc::channel();
+    let pipe = child.stderr.take().unwrap();
+    std::thread::spawn(move || {
+        for line in std::io::BufReader::new(pipe).lines() {
+            if tx.send(line.unwrap_or_default()).is_err() {
+                break;
+            }
+        }
+    });
+    let mut seen = Vec::new();
+    // The renderer is up once it names its adapter; the frames follow.
+    loop {
+        let line = rx
+            .recv_timeout(std::time::Duration::from_secs(120))
+            .unwrap_or_else(|_| panic!("no `rendering with` line: {seen:?}"));
+        let hit = line.starts_with("rendering with");
+        seen.push(line);
+        if hit {
+            break;
+        }
+    }
+    // A few frames written: the video has frames to be closed with.
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(120);
+    while !dir.join("frames/frame_00002.png").exists() {
+        if let Some(status) = child.try_wait().unwrap() {
+            panic!("the run ended ({status}) before its third frame: {seen:?}");
+        }
+        assert!(
+            std::time::Instant::now() < deadline,
+            "no frames after 120 s"
+        );
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    let pid = child.id() as libc::pid_t;
+    // SAFETY: sending SIGINT to our own child process, twice.
+    assert_eq!(unsafe { libc::kill(pid, libc::SIGINT) }, 0);
+    std::thread::sleep(std::time::Duration::from_millis(50));
+    assert_eq!(unsafe { libc::kill(pid, libc::SIGINT) }, 0);
+    let status = child.wait().unwrap();
+    seen.extend(rx.iter());
+    let stderr = seen.join("\n");
+    assert_eq!(status.code(), Some(130), "{stderr}");
+    assert_eq!(
+        seen.iter()
+            .filter(|l| l.starts_with("interrupted:"))
+            .count(),
+        1,
+        "{stderr}"
+    );
+    let sum: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(sum["completed"], false, "{sum}");
+    let reason = sum["stop_reason"].as_str().unwrap();
+    assert!(
+        reason.starts_with("interrupted while rendering"),
+        "{reason}"
+    );
+    let r = &sum["render"];
+    assert_eq!(r["interrupted"], true, "{r}");
+    assert_eq!(r["frames_planned"], 200, "{r}");
+    let n = r["frames"].as_u64().unwrap();
+    assert!(n < 200, "the render ran to its end: {r}");
+    // The frames drawn before the stop are all there, and the video holds
+    // them: a closed MP4 (its index written), no partial file left.
+    assert!(n >= 3, "{r}");
+    let pngs = std::fs::read_dir(dir.join("frames")).unwrap().count() as u64;
+    assert_eq!(pngs, n, "{r}");
+    assert_eq!(r["video"]["frames"], n, "{r}");
+    let mp4 = std::fs::read(dir.join("video.mp4")).unwrap();
+    assert!(mp4.windows(4).any(|w| w == b"moov"), "no MP4 index");
+    assert!(!dir.join(".video.mp4.partial").exists());
+    // The simulation's data are whole: every step's row.
+    let rows = std::fs::read_to_string(dir.join("timeseries.csv"))
+        .unwrap()
+        .lines()
+        .count()
+        - 1;
+    assert_eq!(rows as u64, sum["steps"].as_u64().unwrap());
+    let _ = std::fs::remove_dir_all(&dir);
+}
