@@ -177,7 +177,7 @@ pub fn run_into_folder(
     series.finish()?;
     weights.finish()?;
     let plot = envelope.record();
-    write_provenance(out, s, &run.summary)?;
+    write_provenance(out, s, &run.summary, model)?;
     write_json(&out.join("summary.json"), &run.summary)?;
     let hold = s.controller.target == crate::scenario::TargetKind::Hold;
     if s.output.plots && s.controller.kind != ControllerKind::OpenLoop {
@@ -228,15 +228,22 @@ pub struct Provenance {
     pub plant_settings: serde_json::Value,
     /// The plant's integration step and what set it (as `summary.json`'s).
     pub plant_step: crate::plant::stability::StepChoice,
+    /// The links whose inertia was not physical and loaded anyway (repaired
+    /// by `robot.balance_inertia`, or of negligible mass), with what was
+    /// done and by how much; absent when there are none.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub inertia_warnings: Vec<crate::model::InertiaWarning>,
 }
 
 /// Write what made a run folder: `out/scenario.toml`, the exact scenario
 /// (`adpsim run scenario.toml` runs it again; a `critic.w0` file is written
-/// as the weights it held), and `out/provenance.json`.
+/// as the weights it held), and `out/provenance.json` (with `model`'s
+/// inertia warnings).
 pub fn write_provenance(
     out: &Path,
     s: &Scenario,
     summary: &analysis::Summary,
+    model: &Model,
 ) -> Result<(), AppError> {
     let plant = summary.plant;
     let step = &summary.plant_step;
@@ -266,6 +273,7 @@ pub fn write_provenance(
             plant,
             plant_settings,
             plant_step: step.clone(),
+            inertia_warnings: model.inertia_warnings.clone(),
         },
     )?;
     Ok(())
