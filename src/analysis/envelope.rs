@@ -2,6 +2,8 @@
 //! from: every recorded signal's envelope plus the derived signals they
 //! show, computed row by row before decimation.
 
+use super::task_signals::{Affine, TaskSignal};
+use crate::control::TaskFrame;
 use crate::sim::envelope::{DeriveFn, Derived};
 use crate::sim::{Envelope, ENVELOPE_BUCKETS};
 
@@ -11,21 +13,25 @@ pub const COST9: &str = "cost9";
 pub const FORCE_NORM: &str = "force_norm";
 
 /// The envelope plots read ([`ENVELOPE_BUCKETS`] buckets): the record's
-/// columns, then `x-x_r`, `y-y_r`, `x-x_d`, the running cost (9)
-/// [`COST9`] with weights `q_e1`, `r_e` at period `dt` (as
-/// [`cost9_running`](super::cost9_running) computes it), `|F|`
-/// [`FORCE_NORM`], and `q{i}-q_r{i}` for the `n` joints (each where its
-/// signals are recorded).
-pub fn plot_envelope(q_e1: f64, r_e: f64, dt: f64, n: usize) -> Envelope {
+/// columns, then `x-x_r`, the task-frame signals of `frame` (each
+/// [`TaskSignal`] by its [`name`](TaskSignal::name)), the running cost (9)
+/// [`COST9`] with weights `q_e1`, `r_e` at period `dt` (along the normal,
+/// `(p − p_d)·n` and `F·n`, as the summary's `cost_admittance`; on the
+/// paper's wall [`cost9_running`](super::cost9_running) of `x`, `x_d`,
+/// `F_x`), `|F|` [`FORCE_NORM`], and `q{i}-q_r{i}` for the `n` joints (each
+/// where its signals are recorded).
+pub fn plot_envelope(q_e1: f64, r_e: f64, dt: f64, n: usize, frame: &TaskFrame) -> Envelope {
     let find = |names: &[String], c: &str| names.iter().position(|n| n == c);
+    let fr = *frame;
     let cost = Derived {
         name: COST9.into(),
         make: Box::new(move |names| {
-            let (x, xd, f) = (find(names, "x")?, find(names, "x_d")?, find(names, "fx")?);
+            let e = Affine::new(TaskSignal::ErrorDesiredNormal, &fr, names)?;
+            let f = Affine::new(TaskSignal::ForceNormal, &fr, names)?;
             let mut cost = 0.0;
             let f: DeriveFn = Box::new(move |row: &[f64]| {
-                let e = row[x] - row[xd];
-                cost += (q_e1 * e * e + r_e * row[f] * row[f]) * dt;
+                let (e, f) = (e.eval(row), f.eval(row));
+                cost += (q_e1 * e * e + r_e * f * f) * dt;
                 cost
             });
             Some(f)
@@ -43,13 +49,17 @@ pub fn plot_envelope(q_e1: f64, r_e: f64, dt: f64, n: usize) -> Envelope {
             Some(f)
         }),
     };
-    let mut derived = vec![
-        Derived::difference("x", "x_r"),
-        Derived::difference("y", "y_r"),
-        Derived::difference("x", "x_d"),
-        cost,
-        norm,
-    ];
+    // `x-x_r` for the video's strip on the paper's wall.
+    let mut derived = vec![Derived::difference("x", "x_r")];
+    derived.extend(TaskSignal::ALL.map(|s| Derived {
+        name: s.name().into(),
+        make: Box::new(move |names| {
+            let a = Affine::new(s, &fr, names)?;
+            let f: DeriveFn = Box::new(move |row: &[f64]| a.eval(row));
+            Some(f)
+        }),
+    }));
+    derived.extend([cost, norm]);
     derived.extend((0..n).map(|i| Derived::difference(&format!("q{i}"), &format!("q_r{i}"))));
     Envelope::new(ENVELOPE_BUCKETS, derived)
 }

@@ -11,6 +11,7 @@ mod envelope;
 pub mod learning;
 mod summariser;
 mod summary;
+mod task_signals;
 
 pub use compare::{joint_difference, JointDifference};
 pub use envelope::{plot_envelope, COST9, FORCE_NORM};
@@ -20,6 +21,7 @@ pub use summary::{
     cost9, cost9_running, summarise, LinkContact, Summary, SummaryParams, TaskOutcome,
     CHATTER_WARNING, SATURATION_WARNING, STEADY_WINDOW_S,
 };
+pub use task_signals::{task_column, Affine, TaskSignal};
 
 use crate::sim::MissingSignal;
 

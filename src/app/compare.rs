@@ -3,7 +3,7 @@
 use super::output::{run_into_folder, write_json, FolderRun};
 use super::plot;
 use super::AppError;
-use crate::analysis::{JointDifference, Summary};
+use crate::analysis::{Affine, JointDifference, Summary, TaskSignal};
 use crate::control::SinusoidTorque;
 use crate::experiment;
 use crate::plant::PlantKind;
@@ -60,26 +60,39 @@ fn summarise(plant: PlantKind, r: &RunResult, q_final: Vec<f64>, duration: f64) 
 }
 
 /// Hands chosen columns of every row to the thread that compares two runs
-/// going side by side, a chunk at a time through a bounded channel.
+/// going side by side, a chunk at a time through a bounded channel: the
+/// time, the task-frame signals of [`plot::comparison_signals`] (computed
+/// from the row's world columns in `frame`), the joint angles.
 struct ChannelSink {
     want: Vec<String>,
-    idx: Vec<usize>,
+    frame: crate::control::TaskFrame,
+    idx: Vec<Pick>,
     width: usize,
     tx: std::sync::mpsc::SyncSender<Vec<f64>>,
+}
+
+/// Where a compared value comes from.
+enum Pick {
+    Column(usize),
+    Task(Affine),
+    /// Not in the run's columns: NaN.
+    Missing,
 }
 
 impl sim::RowSink for ChannelSink {
     fn header(&mut self, columns: &[crate::control::Signal]) {
         self.width = columns.len();
+        let names: Vec<String> = columns.iter().map(|c| c.name.clone()).collect();
         // Both plants record the runner's columns; a missing one reads NaN.
         self.idx = self
             .want
             .iter()
             .map(|w| {
-                columns
-                    .iter()
-                    .position(|c| c.name == *w)
-                    .unwrap_or(usize::MAX)
+                match TaskSignal::ALL.into_iter().find(|s| s.name() == w) {
+                    Some(s) => Affine::new(s, &self.frame, &names).map(Pick::Task),
+                    None => names.iter().position(|c| c == w).map(Pick::Column),
+                }
+                .unwrap_or(Pick::Missing)
             })
             .collect();
     }
@@ -87,11 +100,11 @@ impl sim::RowSink for ChannelSink {
     fn rows(&mut self, rows: &[f64]) {
         let mut chunk = Vec::with_capacity(rows.len() / self.width.max(1) * self.idx.len());
         for row in rows.chunks_exact(self.width.max(1)) {
-            chunk.extend(
-                self.idx
-                    .iter()
-                    .map(|&i| row.get(i).copied().unwrap_or(f64::NAN)),
-            );
+            chunk.extend(self.idx.iter().map(|p| match p {
+                Pick::Column(i) => row[*i],
+                Pick::Task(a) => a.eval(row),
+                Pick::Missing => f64::NAN,
+            }));
         }
         // The comparer hung up only if it failed; the run goes on.
         let _ = self.tx.send(chunk);
@@ -107,7 +120,7 @@ struct Paired {
     last: [Vec<f64>; 2],
 }
 
-/// Pair the rows of two runs as they arrive (`[t, x, fx, q0 …]` each, see
+/// Pair the rows of two runs as they arrive (`[t, c_n, f_n, q0 …]` each, see
 /// [`plot::comparison_signals`]): the joint difference and the difference
 /// envelope over every common row; the rows of the longer run past the
 /// shorter's end are read and only their last kept.
@@ -177,10 +190,14 @@ fn compared_columns(n: usize) -> Vec<String> {
     v
 }
 
-fn channel(n: usize) -> (ChannelSink, std::sync::mpsc::Receiver<Vec<f64>>) {
+fn channel(
+    n: usize,
+    frame: crate::control::TaskFrame,
+) -> (ChannelSink, std::sync::mpsc::Receiver<Vec<f64>>) {
     let (tx, rx) = std::sync::mpsc::sync_channel(4);
     let sink = ChannelSink {
         want: compared_columns(n),
+        frame,
         idx: Vec::new(),
         width: 0,
         tx,
@@ -209,7 +226,8 @@ pub fn demo(
     opts.keep_record = false;
     std::fs::create_dir_all(out)?;
     let kinds = [PlantKind::Analytic, PlantKind::Rapier];
-    let (sinks, rxs): (Vec<_>, Vec<_>) = (0..2).map(|_| channel(n)).unzip();
+    let frame = setup::task_frame(&s);
+    let (sinks, rxs): (Vec<_>, Vec<_>) = (0..2).map(|_| channel(n, frame)).unzip();
     let rx: [_; 2] = rxs
         .try_into()
         .map_err(|_| AppError::Usage("channels".into()))?;
@@ -293,7 +311,8 @@ pub fn compare(s: &Scenario, out: &Path, cancel: &CancelToken) -> Result<Compari
     let (k, learned) = experiment::resolve_gain(s, PlantKind::Rapier, &model, cancel)?;
     std::fs::create_dir_all(out)?;
     let kinds = [PlantKind::Analytic, PlantKind::Rapier];
-    let (sinks, rxs): (Vec<_>, Vec<_>) = (0..2).map(|_| channel(n)).unzip();
+    let frame = setup::task_frame(s);
+    let (sinks, rxs): (Vec<_>, Vec<_>) = (0..2).map(|_| channel(n, frame)).unzip();
     let rx: [_; 2] = rxs
         .try_into()
         .map_err(|_| AppError::Usage("channels".into()))?;
@@ -341,6 +360,7 @@ pub fn compare(s: &Scenario, out: &Path, cancel: &CancelToken) -> Result<Compari
             ("rapier", &runs[1].plot),
             &paired.diff.record(),
             n,
+            &frame,
         )?;
     }
     Ok(cmp)
@@ -350,7 +370,7 @@ pub fn compare(s: &Scenario, out: &Path, cancel: &CancelToken) -> Result<Compari
 mod tests {
     use super::*;
 
-    /// Rows `[t, x, fx, q0]` of one joint, sent in chunks of `chunk` rows.
+    /// Rows `[t, c_n, f_n, q0]` of one joint, sent in chunks of `chunk` rows.
     fn send(rows: &[[f64; 4]], chunk: usize) -> std::sync::mpsc::Receiver<Vec<f64>> {
         let (tx, rx) = std::sync::mpsc::sync_channel(1000);
         for c in rows.chunks(chunk) {
@@ -375,11 +395,11 @@ mod tests {
         assert_eq!(p.last[1], [4.0, 0.3, 0.0, 5.5]);
         // The difference b − a row by row, at a's times.
         let d = p.diff.record();
-        assert_eq!(d.names, ["t", "x", "fx", "q0"]);
+        assert_eq!(d.names, ["t", "c_n", "f_n", "q0"]);
         assert_eq!(d.rows(), 5);
         assert_eq!(d.column("t").unwrap(), [0.0, 1.0, 2.0, 3.0, 4.0]);
         assert!(d
-            .column("x")
+            .column("c_n")
             .unwrap()
             .iter()
             .all(|v| (v - 0.2).abs() < 1e-15));

@@ -143,6 +143,7 @@ pub fn run_into_folder(
         s.admittance.force_weight(s.surface.stiffness),
         dt,
         model.dof(),
+        &setup::task_frame(s),
     );
     let mut weight_envelope = sim::LogRows(sim::Envelope::new(sim::ENVELOPE_BUCKETS, vec![]));
     let mut sampler = frames.map(|from| sim::Sampler::new(s.render.fps, dt, from));
@@ -193,6 +194,7 @@ pub fn run_into_folder(
                 &out.join("fig4_tracking.png"),
                 &plot,
                 run.summary.plant.as_str(),
+                &setup::task_frame(s),
             )?;
         }
         plot::fig5_control(

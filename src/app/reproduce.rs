@@ -150,6 +150,7 @@ pub fn reproduce(
         plot::fig6_gains(
             &out.join("fig6_gains.png"),
             &recs,
+            &setup::task_frame(s),
             s.admittance.q_e1,
             s.admittance.force_weight(s.surface.stiffness),
             s.timing.control_period,

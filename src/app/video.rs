@@ -72,11 +72,20 @@ pub fn timeline(
             };
             // A planar task has no z_r: its tip's own height.
             let zr = if col("z_r").is_ok() { "z_r" } else { "z" };
+            // The plot envelope's own columns where present: taken row by
+            // row before bucketing (the envelope of F·n is not n dotted
+            // with the envelopes of F's components).
+            use crate::analysis::TaskSignal;
             (
-                along(["fx", "fy", "fz"]).unwrap_or_else(zeros),
-                along(["x", "y", "z"])
-                    .zip(along(["x_r", "y_r", zr]))
-                    .map(|(p, r)| p.iter().zip(&r).map(|(a, b)| a - b).collect()),
+                col(TaskSignal::ForceNormal.name())
+                    .ok()
+                    .or_else(|| along(["fx", "fy", "fz"]))
+                    .unwrap_or_else(zeros),
+                col(TaskSignal::ErrorNormal.name()).ok().or_else(|| {
+                    along(["x", "y", "z"])
+                        .zip(along(["x_r", "y_r", zr]))
+                        .map(|(p, r)| p.iter().zip(&r).map(|(a, b)| a - b).collect())
+                }),
             )
         }
         None => (

@@ -2,16 +2,47 @@
 
 use super::axis::Scale;
 use super::{column, figure, figure_grid, Panel, PlotError, Series, COLORS};
-use crate::sim::{MissingSignal, Record};
+use crate::analysis::{task_column, TaskSignal};
+use crate::control::TaskFrame;
+use crate::sim::Record;
 use plotters::prelude::*;
 use std::path::Path;
 
-/// Fig. 4: (a) the reference, modified and actual x with the surface's
-/// face `x0`; (b) the x and y tracking errors; (c) the contact force `F_x`
-/// in mN, the signal the interaction control acts on.
-pub fn fig4_tracking(path: &Path, rec: &Record, plant: &str) -> Result<(), PlotError> {
+/// Fig. 4 in the surface's task frame `frame` (on the paper's wall the
+/// world's, where each signal is the paper's): (a) the normal coordinate
+/// `c_n = (p − o)·n` of the desired, modified and actual tip with the face
+/// `x0`; (b) the tracking error `p − p_r` along the normal and the
+/// tangents; (c) the sensed normal force `F_n = F·n` in mN, the signal the
+/// interaction control acts on.
+pub fn fig4_tracking(
+    path: &Path,
+    rec: &Record,
+    plant: &str,
+    frame: &TaskFrame,
+) -> Result<(), PlotError> {
     let t = column(rec, "t", "fig4_tracking.png")?;
-    figure(path, 1200, 380, &fig4_panels(&t, rec, plant)?)
+    figure(path, 1200, 380, &fig4_panels(&t, rec, plant, frame)?)
+}
+
+/// `signal` of `rec` in `frame`: its column where the record has one (a
+/// plot envelope computes it row by row before bucketing, in the same
+/// frame), else computed from the world columns row by row.
+pub fn task_signal(
+    rec: &Record,
+    signal: TaskSignal,
+    frame: &TaskFrame,
+    plot: &str,
+) -> Result<Vec<f64>, PlotError> {
+    if let Ok(c) = rec.column(signal.name()) {
+        return Ok(c);
+    }
+    task_column(signal, frame, &rec.names, &rec.values).ok_or_else(|| PlotError::MissingColumn {
+        plot: plot.into(),
+        column: format!(
+            "{} (or the world columns it is computed from)",
+            signal.name()
+        ),
+    })
 }
 
 /// The three panels of [`fig4_tracking`] over the times `t` of `rec`.
@@ -19,51 +50,65 @@ pub fn fig4_panels<'a>(
     t: &'a [f64],
     rec: &Record,
     plant: &str,
+    frame: &TaskFrame,
 ) -> Result<Vec<Panel<'a>>, PlotError> {
     let p = "fig4_tracking.png";
-    let (x, xd, xr, fx) = (
-        column(rec, "x", p)?,
-        column(rec, "x_d", p)?,
-        column(rec, "x_r", p)?,
-        column(rec, "fx", p)?,
-    );
-    let (ex, ey) = (
-        difference(rec, "x", "x_r", p)?,
-        difference(rec, "y", "y_r", p)?,
+    let get = |s: TaskSignal| task_signal(rec, s, frame, p);
+    let (x, xd, xr, f_n) = (
+        get(TaskSignal::Normal)?,
+        get(TaskSignal::NormalDesired)?,
+        get(TaskSignal::NormalReference)?,
+        get(TaskSignal::ForceNormal)?,
     );
     let mut xs = vec![
         Series::line("desired x_d", t, xd, COLORS[7]).dashed(),
         Series::line("modified x_r", t, xr, COLORS[1]),
         Series::line("actual x", t, x, COLORS[0]),
     ];
-    // Without a surface the column is absent or holds no number.
+    // The face's offset along its normal. Without a surface the column is
+    // absent or holds no number.
     if let Ok(sx) = rec.column("surface_x") {
         if sx.iter().any(|v| v.is_finite()) {
             xs.insert(0, Series::line("surface x0", t, sx, BLACK).dashed());
         }
     }
-    let fx_mn: Vec<f64> = fx.iter().map(|f| f * 1e3).collect();
+    let mut errors = vec![
+        Series::line(
+            "normal (p − p_r)·n",
+            t,
+            get(TaskSignal::ErrorNormal)?,
+            COLORS[0],
+        ),
+        Series::line(
+            "tangent (p − p_r)·t₁",
+            t,
+            get(TaskSignal::ErrorTangent1)?,
+            COLORS[2],
+        ),
+    ];
+    // A planar task tracks no second tangent.
+    if let Ok(e2) = get(TaskSignal::ErrorTangent2) {
+        errors.push(Series::line("tangent (p − p_r)·t₂", t, e2, COLORS[3]));
+    }
+    let f_mn: Vec<f64> = f_n.iter().map(|f| f * 1e3).collect();
     Ok(vec![
         Panel::new(
-            format!("Fig. 4a — end-effector x and the surface ({plant} plant)"),
+            format!("Fig. 4a — normal coordinate (the paper's x) and the surface ({plant} plant)"),
             "time t (s)",
-            "x (m)",
+            "c_n = (p − o)·n (m)",
             xs,
         ),
         Panel::new(
-            "Fig. 4b — tracking errors",
+            "Fig. 4b — tracking errors in the task frame (n, t₁, t₂)",
             "time t (s)",
             "error (m)",
-            vec![
-                Series::line("x − x_r", t, ex, COLORS[0]),
-                Series::line("y − y_r", t, ey, COLORS[2]),
-            ],
+            errors,
         ),
         Panel::new(
-            "Fig. 4c — contact force (the signal of interaction control)",
+            "Fig. 4c — normal contact force (the signal of interaction control)",
             "time t (s)",
-            "force F_x (mN)",
-            vec![Series::line("sensed F_x", t, fx_mn, COLORS[4])],
+            "F_n = F·n (mN)",
+            vec![Series::line("sensed F_n", t, f_mn, COLORS[4])],
         ),
     ])
 }
@@ -181,24 +226,39 @@ pub fn fig5_control(
     figure(path, 1200, 420, &panels)
 }
 
-/// Running integral of cost (9) of a record: its derived column
-/// [`COST9`](crate::analysis::COST9) where it has one, else computed.
-fn cumulative_cost9(rec: &Record, q_e1: f64, r_e: f64, dt: f64) -> Result<Vec<f64>, MissingSignal> {
+/// Running integral of cost (9) of a record along the normal of `frame`:
+/// its derived column [`COST9`](crate::analysis::COST9) where it has one,
+/// else computed from `(p − p_d)·n` and `F·n`.
+fn cumulative_cost9(
+    rec: &Record,
+    frame: &TaskFrame,
+    (q_e1, r_e, dt): (f64, f64, f64),
+    plot: &str,
+) -> Result<Vec<f64>, PlotError> {
     if let Ok(c) = rec.column(crate::analysis::COST9) {
         return Ok(c);
     }
-    let (x, xd, f) = (rec.column("x")?, rec.column("x_d")?, rec.column("fx")?);
-    Ok(crate::analysis::cost9_running(&x, &xd, &f, q_e1, r_e, dt))
+    let e = task_signal(rec, TaskSignal::ErrorDesiredNormal, frame, plot)?;
+    let f = task_signal(rec, TaskSignal::ForceNormal, frame, plot)?;
+    Ok(crate::analysis::cost9_running(
+        &e,
+        &vec![0.0; e.len()],
+        &f,
+        q_e1,
+        r_e,
+        dt,
+    ))
 }
 
 /// Fig. 6: (a) cost (9) accumulated over time, every gain on one log axis
 /// (their costs differ by decades; where two coincide the earlier line is
-/// wider and the later one dashed over it); (b…) the tracking error
-/// `x − x_d`, one panel per gain on its own scale, so that each gain's
-/// curve is seen.
+/// wider and the later one dashed over it); (b…) the tracking error along
+/// the normal of `frame`, `(p − p_d)·n` (the paper's `x − x_d`), one panel
+/// per gain on its own scale, so that each gain's curve is seen.
 pub fn fig6_gains(
     path: &Path,
     runs: &[(&str, &Record)],
+    frame: &TaskFrame,
     q_e1: f64,
     r_e: f64,
     dt: f64,
@@ -212,12 +272,18 @@ pub fn fig6_gains(
         .zip(&ts)
         .map(|((l, r), t)| (*l, *r, t.as_slice()))
         .collect();
-    figure(path, 1200, 340, &fig6_panels(&with_t, q_e1, r_e, dt)?)
+    figure(
+        path,
+        1200,
+        340,
+        &fig6_panels(&with_t, frame, q_e1, r_e, dt)?,
+    )
 }
 
 /// The panels of [`fig6_gains`]: each run by its gain's label, with its times.
 pub fn fig6_panels<'a>(
     runs: &[(&str, &Record, &'a [f64])],
+    frame: &TaskFrame,
     q_e1: f64,
     r_e: f64,
     dt: f64,
@@ -226,10 +292,7 @@ pub fn fig6_panels<'a>(
     let mut cost = Vec::new();
     let mut errors = Vec::new();
     for (i, &(label, rec, t)) in runs.iter().enumerate() {
-        let c = cumulative_cost9(rec, q_e1, r_e, dt).map_err(|_| PlotError::MissingColumn {
-            plot: p.into(),
-            column: "x, x_d, fx".into(),
-        })?;
+        let c = cumulative_cost9(rec, frame, (q_e1, r_e, dt), p)?;
         let last = c.last().copied().unwrap_or(f64::NAN);
         let mut line = Series::line(
             format!("K_e^{label}: {} at the end", significant(last, 3)),
@@ -242,14 +305,14 @@ pub fn fig6_panels<'a>(
             line = line.dashed();
         }
         cost.push(line);
-        let e = difference(rec, "x", "x_d", p)?;
+        let e = task_signal(rec, TaskSignal::ErrorDesiredNormal, frame, p)?;
         errors.push(Panel::new(
             format!(
-                "Fig. 6{} — tracking error x − x_d with K_e^{label}",
+                "Fig. 6{} — normal tracking error (p − p_d)·n with K_e^{label}",
                 letter(i + 1)
             ),
             "time t (s)",
-            "x − x_d (m)",
+            "(p − p_d)·n (m)",
             vec![Series::line(format!("K_e^{label}"), t, e, COLORS[i % 10])],
         ));
     }
@@ -285,10 +348,15 @@ pub const PLANT_B_COLOR: RGBColor = RGBColor(230, 97, 1);
 /// Colour of the difference `b − a`.
 pub const DIFFERENCE_COLOR: RGBColor = RGBColor(120, 40, 140);
 
-/// The signals of the plant comparison: the end-effector `x`, the force
-/// `F_x`, each joint angle `q0 …` of `n`.
+/// The signals of the plant comparison: the tip's normal coordinate
+/// `c_n = (p − o)·n` and the sensed normal force `F_n` (by their
+/// [`TaskSignal`] names; the paper's `x` and `F_x` on its wall), each joint
+/// angle `q0 …` of `n`.
 pub fn comparison_signals(n: usize) -> Vec<String> {
-    let mut v = vec!["x".to_string(), "fx".to_string()];
+    let mut v = vec![
+        TaskSignal::Normal.name().to_string(),
+        TaskSignal::ForceNormal.name().to_string(),
+    ];
     v.extend((0..n).map(|i| format!("q{i}")));
     v
 }
@@ -316,39 +384,44 @@ impl ComparisonTimes {
 }
 
 /// The panels of the plant comparison, two per signal
-/// ([`comparison_signals`]): the signal on both plants (`a` solid blue,
-/// `b` dashed orange) and beside it the difference `b − a`, from `diff`
-/// (its columns named as the signals, the difference taken row by row as
-/// the runs went). For a grid of two columns.
+/// ([`comparison_signals`], in the task frame `frame`): the signal on both
+/// plants (`a` solid blue, `b` dashed orange) and beside it the difference
+/// `b − a`, from `diff` (its columns named as the signals, the difference
+/// taken row by row as the runs went). For a grid of two columns.
 pub fn comparison_panels<'a>(
     t: &'a ComparisonTimes,
     a: (&str, &Record),
     b: (&str, &Record),
     diff: &Record,
     n: usize,
+    frame: &TaskFrame,
 ) -> Result<Vec<Panel<'a>>, PlotError> {
     let p = "comparison.png";
     let mut signals = vec![
-        ("x".to_string(), "End-effector x".to_string(), "x (m)", 1.0),
         (
-            "fx".to_string(),
-            "Contact force F_x".to_string(),
-            "F_x (mN)",
+            Some(TaskSignal::Normal),
+            "End-effector normal coordinate c_n".to_string(),
+            "c_n = (p − o)·n (m)",
+            1.0,
+        ),
+        (
+            Some(TaskSignal::ForceNormal),
+            "Normal contact force F_n".to_string(),
+            "F_n = F·n (mN)",
             1e3,
         ),
     ];
     for i in 0..n {
-        signals.push((
-            format!("q{i}"),
-            format!("Joint angle q{}", i + 1),
-            "angle (rad)",
-            1.0,
-        ));
+        signals.push((None, format!("Joint angle q{}", i + 1), "angle (rad)", 1.0));
     }
     let mut panels = Vec::new();
-    for (col, what, unit, scale) in signals {
-        let va: Vec<f64> = column(a.1, &col, p)?.iter().map(|v| v * scale).collect();
-        let vb: Vec<f64> = column(b.1, &col, p)?.iter().map(|v| v * scale).collect();
+    for ((signal, what, unit, scale), col) in signals.into_iter().zip(comparison_signals(n)) {
+        let of = |r: &Record| match signal {
+            Some(s) => task_signal(r, s, frame, p),
+            None => column(r, &col, p),
+        };
+        let va: Vec<f64> = of(a.1)?.iter().map(|v| v * scale).collect();
+        let vb: Vec<f64> = of(b.1)?.iter().map(|v| v * scale).collect();
         let d: Vec<f64> = column(diff, &col, p)?.iter().map(|v| v * scale).collect();
         panels.push(Panel::new(
             format!("{what}: {} and {}", a.0, b.0),
@@ -382,9 +455,10 @@ pub fn comparison(
     b: (&str, &Record),
     diff: &Record,
     n: usize,
+    frame: &TaskFrame,
 ) -> Result<(), PlotError> {
     let t = ComparisonTimes::of(a.1, b.1, diff)?;
-    let panels = comparison_panels(&t, a, b, diff, n)?;
+    let panels = comparison_panels(&t, a, b, diff, n, frame)?;
     figure_grid(path, 1600, 300, 2, &panels)
 }
 
@@ -399,19 +473,36 @@ mod tests {
         }
     }
 
-    const FIG4_COLUMNS: [&str; 9] = ["t", "x", "y", "x_d", "x_r", "y_r", "fx", "surface_x", "q0"];
+    const FIG4_COLUMNS: [&str; 12] = [
+        "t",
+        "x",
+        "y",
+        "z",
+        "x_d",
+        "y_d",
+        "x_r",
+        "y_r",
+        "fx",
+        "fy",
+        "surface_x",
+        "q0",
+    ];
 
     #[test]
     fn fig4_shows_the_surface_and_the_force() {
         let rec = record(
             &FIG4_COLUMNS,
             &[
-                &[0.0, 0.05, 0.5, 0.05, 0.05, 0.5, 0.0, 0.0367, 0.0],
-                &[1.0, 0.03, 0.5, 0.02, 0.03, 0.5, 0.004, 0.0367, 0.0],
+                &[
+                    0.0, 0.05, 0.5, 0.0, 0.05, 0.5, 0.05, 0.5, 0.0, 0.0, 0.0367, 0.0,
+                ],
+                &[
+                    1.0, 0.03, 0.5, 0.0, 0.02, 0.5, 0.03, 0.5, 0.004, 1.0, 0.0367, 0.0,
+                ],
             ],
         );
         let t = rec.column("t").unwrap();
-        let panels = fig4_panels(&t, &rec, "rapier").unwrap();
+        let panels = fig4_panels(&t, &rec, "rapier", &TaskFrame::world()).unwrap();
         assert_eq!(panels.len(), 3);
         let x0 = panels[0]
             .series
@@ -419,23 +510,120 @@ mod tests {
             .find(|s| s.label == "surface x0")
             .expect("x0 in Fig. 4a");
         assert_eq!(x0.y, [0.0367, 0.0367]);
+        // On the paper's wall, the paper's signals to the bit.
+        let y = |p: usize, label: &str| {
+            panels[p]
+                .series
+                .iter()
+                .find(|s| s.label == label)
+                .unwrap_or_else(|| panic!("{label}"))
+                .y
+                .clone()
+        };
+        assert_eq!(y(0, "actual x"), [0.05, 0.03]);
+        assert_eq!(y(0, "desired x_d"), [0.05, 0.02]);
+        assert_eq!(y(1, "tangent (p − p_r)·t₁"), [0.0, 0.0]);
+        // A planar record has no second tangent.
+        assert_eq!(panels[1].series.len(), 2);
         let f = &panels[2];
         assert!(f.title.contains("force"), "{}", f.title);
-        assert_eq!(f.y_label, "force F_x (mN)");
-        assert_eq!(f.series[0].y, [0.0, 4.0], "in mN");
+        assert_eq!(f.y_label, "F_n = F·n (mN)");
+        assert_eq!(f.series[0].y, [0.0, 4.0], "in mN, fy not in it");
         // No surface: no x0 line.
         let rec = record(
             &FIG4_COLUMNS,
-            &[&[0.0, 0.05, 0.5, 0.05, 0.05, 0.5, 0.0, f64::NAN, 0.0]],
+            &[&[
+                0.0,
+                0.05,
+                0.5,
+                0.0,
+                0.05,
+                0.5,
+                0.05,
+                0.5,
+                0.0,
+                0.0,
+                f64::NAN,
+                0.0,
+            ]],
         );
         let t = rec.column("t").unwrap();
-        let panels = fig4_panels(&t, &rec, "rapier").unwrap();
+        let panels = fig4_panels(&t, &rec, "rapier", &TaskFrame::world()).unwrap();
         assert!(panels[0].series.iter().all(|s| s.label != "surface x0"));
+    }
+
+    /// A face tilted out of every world axis: normal `n = (0.6, 0, 0.8)`,
+    /// origin `o = (0.1, 0.2, 0.3)`, first tangent `t_1 = ŷ`, so `t_2 =
+    /// n × t_1 = (−0.8, 0, 0.6)`. At the tip `p = (0.5, 0.25, 0.9)`, `(p −
+    /// o)·n = 0.4·0.6 + 0.6·0.8 = 0.72`; the force `(3, 1, 4)` has
+    /// `F·n = 1.8 + 3.2 = 5 N`; `p − p_r = (0.05, 0.05, 0.05)` is `0.07`
+    /// along `n`, `0.05` along `t_1`, `−0.01` along `t_2`. The second row
+    /// is built from the frame: `p = o + 0.1 n`, `F = 2 n + 5 ŷ + t_2`.
+    /// (World x and F_x would read 0.5 and 3.)
+    #[test]
+    fn fig4_plots_the_normal_coordinate_and_force_of_a_tilted_face() {
+        let frame = TaskFrame::new(
+            nalgebra::Vector3::new(0.1, 0.2, 0.3),
+            nalgebra::Vector3::new(0.6, 0.0, 0.8),
+            Some(nalgebra::Vector3::y()),
+        )
+        .unwrap();
+        let names = [
+            "t", "x", "y", "z", "x_d", "y_d", "z_d", "x_r", "y_r", "z_r", "fx", "fy", "fz",
+        ];
+        let rows: [&[f64]; 2] = [
+            &[
+                0.0, 0.5, 0.25, 0.9, 0.4, 0.2, 0.8, 0.45, 0.2, 0.85, 3.0, 1.0, 4.0,
+            ],
+            &[
+                1.0, 0.16, 0.2, 0.38, 0.16, 0.2, 0.38, 0.16, 0.2, 0.38, 0.4, 5.0, 2.2,
+            ],
+        ];
+        let rec = record(&names, &rows);
+        // Through the plots' envelope (the signals computed row by row before
+        // bucketing), and straight from the world columns.
+        let mut env = crate::analysis::plot_envelope(1.0, 1.0, 1e-3, 0, &frame);
+        let signals: Vec<crate::control::Signal> = names
+            .iter()
+            .map(|n| crate::control::Signal::new(*n, "", ""))
+            .collect();
+        crate::sim::RowSink::header(&mut env, &signals);
+        crate::sim::RowSink::rows(&mut env, &rec.values);
+        let enveloped = env.record();
+        assert!(enveloped.has("c_n") && enveloped.has("f_n"), "derived");
+        for r in [&rec, &enveloped] {
+            let t = r.column("t").unwrap();
+            let panels = fig4_panels(&t, r, "analytic", &frame).unwrap();
+            let y = |p: usize, label: &str| {
+                panels[p]
+                    .series
+                    .iter()
+                    .find(|s| s.label == label)
+                    .unwrap_or_else(|| panic!("{label}"))
+                    .y
+                    .clone()
+            };
+            let close = |got: Vec<f64>, want: [f64; 2], what: &str| {
+                assert!(
+                    got.iter().zip(want).all(|(g, w)| (g - w).abs() < 1e-12),
+                    "{what}: {got:?}, want {want:?}"
+                );
+            };
+            close(y(0, "actual x"), [0.72, 0.1], "c_n");
+            // p_r − o = (0.35, 0, 0.55), p_d − o = (0.3, 0, 0.5).
+            close(y(0, "modified x_r"), [0.65, 0.1], "c_n of p_r");
+            close(y(0, "desired x_d"), [0.58, 0.1], "c_n of p_d");
+            close(y(1, "normal (p − p_r)·n"), [0.07, 0.0], "e_n");
+            close(y(1, "tangent (p − p_r)·t₁"), [0.05, 0.0], "e_t1");
+            close(y(1, "tangent (p − p_r)·t₂"), [-0.01, 0.0], "e_t2");
+            close(y(2, "sensed F_n"), [5000.0, 2000.0], "F_n in mN");
+            assert_eq!(panels[0].y_label, "c_n = (p − o)·n (m)");
+        }
     }
 
     #[test]
     fn the_comparison_has_a_difference_panel_per_signal() {
-        let names = ["t", "x", "fx", "q0", "q1"];
+        let names = ["t", "c_n", "f_n", "q0", "q1"];
         let a = record(
             &names,
             &[&[0.0, 0.3, 0.0, 0.1, 1.9], &[1.0, 0.2, 0.001, 0.2, 2.0]],
@@ -450,7 +638,15 @@ mod tests {
             &[&[0.0, 0.0, 0.0, 0.0, 0.0], &[1.0, 0.05, 0.002, 0.0, 0.1]],
         );
         let t = ComparisonTimes::of(&a, &b, &diff).unwrap();
-        let panels = comparison_panels(&t, ("analytic", &a), ("rapier", &b), &diff, 2).unwrap();
+        let panels = comparison_panels(
+            &t,
+            ("analytic", &a),
+            ("rapier", &b),
+            &diff,
+            2,
+            &TaskFrame::world(),
+        )
+        .unwrap();
         // x, F_x, q1, q2: the signal on both plants, then the difference.
         assert_eq!(panels.len(), 8);
         for pair in panels.chunks(2) {
@@ -491,7 +687,7 @@ mod tests {
             ("pro", &b, &t),
             ("pro-contact", &a, &t),
         ];
-        let panels = fig6_panels(&runs, 1.0, 1.0, 1e-3).unwrap();
+        let panels = fig6_panels(&runs, &TaskFrame::world(), 1.0, 1.0, 1e-3).unwrap();
         // The costs on a log axis; one error panel per gain.
         assert_eq!(panels.len(), 4);
         assert_eq!(panels[0].y_scale, Scale::Log);

@@ -15,8 +15,8 @@ pub mod text;
 
 pub use figs::{
     comparison, comparison_panels, comparison_signals, fig4_panels, fig4_tracking, fig5_control,
-    fig6_gains, fig6_panels, hold_errors, ComparisonTimes, DIFFERENCE_COLOR, PLANT_A_COLOR,
-    PLANT_B_COLOR,
+    fig6_gains, fig6_panels, hold_errors, task_signal, ComparisonTimes, DIFFERENCE_COLOR,
+    PLANT_A_COLOR, PLANT_B_COLOR,
 };
 pub use figure::{figure, figure_grid, grid_layout, panel_layout, PanelLayout, Rect};
 
