@@ -66,9 +66,9 @@ pub struct Summariser {
     before_stats: Option<[f64; 3]>,
     /// Largest orientation error so far, rad.
     orientation_max: f64,
-    /// `(t, contact, x0 − x)` of the rows that may fall in the final
-    /// [`STEADY_WINDOW_S`] window.
-    window: std::collections::VecDeque<(f64, bool, f64)>,
+    /// `(t, contact, x0 − c_n, F·n)` of the rows that may fall in the
+    /// final [`STEADY_WINDOW_S`] window.
+    window: std::collections::VecDeque<(f64, bool, f64, f64)>,
     /// Holding a pose: Σ e², max |e| and the last e of `q − q_r` per joint.
     hold: (Vec<f64>, Vec<f64>, Vec<f64>),
     log_width: usize,
@@ -282,7 +282,8 @@ impl Summariser {
         // The normal coordinate (p − o)·n: x on the paper's wall.
         let [o0, o1, o2] = p.task_origin;
         let along = (x - o0) * n0 + (y - o1) * n1 + (z - o2) * n2;
-        self.window.push_back((t, contact, p.surface_x0 - along));
+        self.window
+            .push_back((t, contact, p.surface_x0 - along, fx));
         if let Some(k) = c.orientation {
             if row[k].is_finite() {
                 self.orientation_max = self.orientation_max.max(row[k]);
@@ -359,7 +360,7 @@ impl Summariser {
             }
             _ => None,
         };
-        let in_window: Vec<&(f64, bool, f64)> = match window {
+        let in_window: Vec<&(f64, bool, f64, f64)> = match window {
             Some([a, _]) => self.window.iter().filter(|w| w.0 >= a).collect(),
             None => Vec::new(),
         };
@@ -367,6 +368,8 @@ impl Summariser {
         let steady_window = window.filter(|_| steady_contact);
         let steady = steady_window
             .map(|_| in_window.iter().map(|w| w.2).sum::<f64>() / in_window.len() as f64);
+        let steady_force = steady_window
+            .map(|_| in_window.iter().map(|w| w.3).sum::<f64>() / in_window.len() as f64);
         let task = if !p.surface {
             TaskOutcome::NoSurface
         } else if self.onset.is_none() {
@@ -458,6 +461,7 @@ impl Summariser {
             peak_force_n: self.peak_force,
             task,
             steady_penetration_m: steady,
+            steady_force_n: steady_force,
             steady_window_s: steady_window,
             predicted_penetration_m: predicted,
             tracking_rms_m: in_contact.map(|s| s.0),

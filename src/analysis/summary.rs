@@ -170,6 +170,11 @@ pub struct Summary {
     /// [`STEADY_WINDOW_S`] seconds of the run.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub steady_penetration_m: Option<f64>,
+    /// Mean of the sensed force along the surface's normal, `F·n` (`F_x`
+    /// on the paper's wall), over the same window, N; absent as
+    /// `steady_penetration_m` is.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub steady_force_n: Option<f64>,
     /// The window `steady_penetration_m` averages over, `[start, end]`, s.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub steady_window_s: Option<[f64; 2]>,

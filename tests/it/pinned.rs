@@ -96,7 +96,7 @@ fn run_outputs_are_pinned(plant: &str, pins: [u64; 3]) {
 fn the_paper_run_on_the_analytic_plant_is_pinned() {
     run_outputs_are_pinned(
         "analytic",
-        [0x76fc7a0ddb89d165, 0x510a88b8cb8f57ce, 0xfc526f7d1b7af2cd],
+        [0x76fc7a0ddb89d165, 0x510a88b8cb8f57ce, 0x3c5f34ba75754332],
     );
 }
 
@@ -104,7 +104,7 @@ fn the_paper_run_on_the_analytic_plant_is_pinned() {
 fn the_paper_run_on_the_rapier_plant_is_pinned() {
     run_outputs_are_pinned(
         "rapier",
-        [0xe863febd880cc682, 0xe80be599595f4990, 0x39c62f156931cc45],
+        [0xe863febd880cc682, 0xe80be599595f4990, 0xd896c0a5bebc3a17],
     );
 }
 

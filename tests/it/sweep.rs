@@ -373,3 +373,110 @@ fn a_bad_shard_is_refused_and_interrupted_runs_are_not_rows() {
     assert_eq!(csv.lines().count(), 1, "header only: {csv}");
     let _ = std::fs::remove_dir_all(&out);
 }
+
+/// A table of numbers: its header, its rows (an empty cell is NaN).
+fn read_table(path: &std::path::Path) -> (Vec<String>, Vec<Vec<f64>>) {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
+    let rows = lines
+        .map(|l| {
+            l.split(',')
+                .map(|c| c.parse::<f64>().unwrap_or(f64::NAN))
+                .collect()
+        })
+        .collect();
+    (header, rows)
+}
+
+/// A sweep over a string key on the table (normal along z; 12 s: the
+/// contact, made at 4.2 s, has settled from 5.5 s on): `sweep.csv`'s
+/// `steady_force_n`, `tracking_rms_normal_m` and `tracking_rms_tangential_m`
+/// against the same numbers recomputed from each run's `timeseries.csv` —
+/// the mean of `F·n = F_z` over the last 5 s (contact throughout them), the
+/// RMS of `(p − p_r)·n = z − z_r` and of the error's length along the face,
+/// `√((x − x_r)² + (y − y_r)²)`, from the first row in contact on. (World
+/// x's force and error would give other numbers: the tangential friction
+/// is zero, and `F_x` with it.)
+#[test]
+fn a_string_keyed_sweep_writes_the_normal_force_and_tracking_of_each_run() {
+    let f: SweepFile = toml::from_str(&format!(
+        r#"
+        name = "table_kinds"
+        base = "{}/scenarios/arm7_table.toml"
+        plant = "analytic"
+        set = ["timing.duration=12"]
+        timeseries = true
+        [grid]
+        "controller.kind" = ["adp", "computed_torque"]
+        "#,
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap();
+    let out = tmp("table_kinds");
+    let o = run_sweep(
+        &f,
+        &out,
+        opts(2, (0, 1)),
+        &AtomicBool::new(false),
+        &adpsim::sim::CancelToken::new(),
+    )
+    .unwrap();
+    assert_eq!(o.rows.len(), 2);
+    assert!(out.join("sweep.png").exists());
+    let (header, rows) = read_table(&out.join("sweep.csv"));
+    let at = |name: &str| header.iter().position(|h| h == name).unwrap();
+    for (i, row) in rows.iter().enumerate() {
+        let run = out.join("runs").join(format!("run_{i:05}"));
+        let (h, ts) = read_table(&run.join("timeseries.csv"));
+        let c = |name: &str| {
+            h.iter()
+                .position(|x| x == name)
+                .unwrap_or_else(|| panic!("{name}"))
+        };
+        let col = |name: &str| -> Vec<f64> { ts.iter().map(|r| r[c(name)]).collect() };
+        let (t, contact) = (col("t_s"), col("contact"));
+        let end = t[t.len() - 1];
+        let window: Vec<usize> = (0..t.len()).filter(|&k| t[k] >= end - 5.0).collect();
+        assert!(
+            window.iter().all(|&k| contact[k] > 0.5),
+            "run {i}: the table run holds its contact"
+        );
+        let fz = col("fz_N");
+        let force = window.iter().map(|&k| fz[k]).sum::<f64>() / window.len() as f64;
+        let (x, y, z) = (col("x_m"), col("y_m"), col("z_m"));
+        let (xr, yr, zr) = (col("x_r_m"), col("y_r_m"), col("z_r_m"));
+        let onset = contact.iter().position(|&v| v > 0.5).unwrap();
+        let m = (t.len() - onset) as f64;
+        let normal = ((onset..t.len())
+            .map(|k| (z[k] - zr[k]).powi(2))
+            .sum::<f64>()
+            / m)
+            .sqrt();
+        let tangential = ((onset..t.len())
+            .map(|k| (x[k] - xr[k]).powi(2) + (y[k] - yr[k]).powi(2))
+            .sum::<f64>()
+            / m)
+            .sqrt();
+        // The same sums in another order: round-off of ~10⁴ terms.
+        for (name, want) in [
+            ("steady_force_n", force),
+            ("tracking_rms_normal_m", normal),
+            ("tracking_rms_tangential_m", tangential),
+        ] {
+            let got = row[at(name)];
+            assert!(
+                (got - want).abs() <= 1e-12 * want.abs(),
+                "run {i} {name}: sweep.csv {got}, from the timeseries {want}"
+            );
+        }
+        // The table's normal force holds the tool down: about the law's
+        // steady force, far above the (zero) tangential friction's F_x.
+        let fx = col("fx_N");
+        let mean_fx = window.iter().map(|&k| fx[k]).sum::<f64>() / window.len() as f64;
+        assert!(
+            force > 1e-3 && mean_fx.abs() < 1e-3 * force,
+            "run {i}: {force} {mean_fx}"
+        );
+    }
+}

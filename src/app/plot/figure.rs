@@ -3,7 +3,7 @@
 
 use super::axis::{self, Axis, Scale};
 use super::text::{self, HAlign, VAlign};
-use super::{Panel, PlotError, Series};
+use super::{Marker, Panel, PlotError, Series};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
@@ -112,8 +112,15 @@ fn legend_width(panels: &[&Panel]) -> i32 {
 fn plotted(s: &Series, xa: &Axis, ya: &Axis) -> Vec<Vec<(f64, f64)>> {
     let stride = (s.x.len() / 3000).max(1);
     let mut segments = vec![Vec::new()];
+    // Marks along the bottom: a little above the frame, so that they show whole.
+    let bottom = ya.lo + 0.05 * (ya.hi - ya.lo);
     for (&x, &y) in s.x.iter().zip(&s.y).step_by(stride) {
-        let p = xa.to_plot(x).zip(ya.to_plot(y));
+        let y = if s.at_bottom {
+            ya.to_plot(y).map(|_| bottom)
+        } else {
+            ya.to_plot(y)
+        };
+        let p = xa.to_plot(x).zip(y);
         match p {
             Some((px, py)) if py >= ya.lo && py <= ya.hi && px >= xa.lo && px <= xa.hi => {
                 if let Some(seg) = segments.last_mut() {
@@ -160,11 +167,30 @@ fn value_range(values: impl Iterator<Item = f64>, scale: Scale) -> Option<(f64, 
 /// by 6 %; at most one labelled tick per 80 px across and 32 px up.
 fn panel_axes(p: &Panel, plot_w: i32, plot_h: i32) -> (Axis, Axis) {
     let xs = value_range(p.series.iter().flat_map(|s| s.x.iter().copied()), p.x_scale);
-    let ys = value_range(p.series.iter().flat_map(|s| s.y.iter().copied()), p.y_scale);
+    let ys = value_range(
+        p.series
+            .iter()
+            .filter(|s| !s.at_bottom)
+            .flat_map(|s| s.y.iter().copied()),
+        p.y_scale,
+    );
     let markers = p.series.iter().any(|s| s.markers);
     let nx = (plot_w / 80).clamp(2, 14) as usize;
     let ny = (plot_h / 32).clamp(2, 10) as usize;
     let x = match (p.x_scale, xs) {
+        // One tick per category, half a step of room either side.
+        _ if p.x_categories.is_some() => {
+            let names = p.x_categories.clone().unwrap_or_default();
+            Axis {
+                scale: Scale::Linear,
+                lo: -0.5,
+                hi: names.len().max(1) as f64 - 0.5,
+                ticks: (0..names.len()).map(|i| i as f64).collect(),
+                labels: names,
+                minor: Vec::new(),
+                multiplier: None,
+            }
+        }
         (Scale::Log, Some((a, b))) => axis::log(a, b, if markers { 0.04 } else { 0.0 }),
         (_, Some((a, b))) => {
             let pad = if markers { (b - a) * 0.04 } else { 0.0 };
@@ -246,22 +272,20 @@ fn draw_panel(
         let width = s.width.unwrap_or(if n > 400 && !s.dashed { 1 } else { 2 });
         let style = ShapeStyle::from(&color).stroke_width(width);
         for seg in &segments {
-            if s.dashed {
+            if s.line && s.dashed {
                 chart
                     .draw_series(DashedLineSeries::new(seg.iter().copied(), 9, 5, style))
                     .map_err(draw_err(plot))?;
-            } else if seg.len() > 1 {
+            } else if s.line && seg.len() > 1 {
                 chart
                     .draw_series(LineSeries::new(seg.iter().copied(), style))
                     .map_err(draw_err(plot))?;
             }
             if s.markers {
-                chart
-                    .draw_series(
-                        seg.iter()
-                            .map(|&pt| Circle::new(pt, 4, ShapeStyle::from(&color).filled())),
-                    )
-                    .map_err(draw_err(plot))?;
+                for &pt in seg {
+                    let at = chart.backend_coord(&pt);
+                    draw_marker(root, s, at, plot)?;
+                }
             }
         }
     }
@@ -335,6 +359,26 @@ fn draw_panel(
     Ok(())
 }
 
+/// One marker of `s` at pixel `at`.
+fn draw_marker(
+    root: &DrawingArea<BitMapBackend, Shift>,
+    s: &Series,
+    at: (i32, i32),
+    plot: &str,
+) -> Result<(), PlotError> {
+    let filled = ShapeStyle::from(&s.color).filled();
+    match s.shape {
+        Marker::Circle => root.draw(&Circle::new(at, 4, filled)),
+        Marker::Cross => root.draw(&Cross::new(
+            at,
+            5,
+            ShapeStyle::from(&s.color).stroke_width(2),
+        )),
+        Marker::Triangle => root.draw(&TriangleMarker::new(at, 6, filled)),
+    }
+    .map_err(draw_err(plot))
+}
+
 /// The legend in its column: a line sample (dashed where the line is, with
 /// its marker) and the label per entry, in a light box.
 fn draw_legend(
@@ -357,24 +401,19 @@ fn draw_legend(
         let y = l.y + 5 + i as i32 * LEGEND_ROW + LEGEND_ROW / 2;
         let (x0, x1) = (l.x + 8, l.x + 8 + LEGEND_SAMPLE);
         let style = ShapeStyle::from(&s.color).stroke_width(s.width.unwrap_or(2).max(2));
-        if s.dashed {
+        if s.line && s.dashed {
             let mut x = x0;
             while x < x1 {
                 root.draw(&PathElement::new(vec![(x, y), ((x + 7).min(x1), y)], style))
                     .map_err(draw_err(plot))?;
                 x += 11;
             }
-        } else {
+        } else if s.line {
             root.draw(&PathElement::new(vec![(x0, y), (x1, y)], style))
                 .map_err(draw_err(plot))?;
         }
         if s.markers {
-            root.draw(&Circle::new(
-                ((x0 + x1) / 2, y),
-                4,
-                ShapeStyle::from(&s.color).filled(),
-            ))
-            .map_err(draw_err(plot))?;
+            draw_marker(root, s, ((x0 + x1) / 2, y), plot)?;
         }
         text::draw(
             root,
@@ -541,6 +580,38 @@ mod tests {
         let b = grid_layout(1000, 300, 1, &without)[0].0;
         assert!(b.legend.is_none());
         assert!(b.plot.w > a.plot.w);
+    }
+
+    /// A categorical axis: a tick per name at 0, 1, …, half a step of room
+    /// either side; marks along the bottom set no range and sit at its foot.
+    #[test]
+    fn categories_get_a_tick_each_and_marks_sit_at_the_bottom() {
+        let x = [0.0, 1.0, 1.0, 2.0];
+        let p = Panel::new(
+            "k",
+            "controller.kind",
+            "y",
+            vec![
+                Series::line("v", &x, vec![1.0, 2.0, 3.0, 4.0], BLACK).points(),
+                Series::line("lost", &x, vec![f64::NAN, 0.0, f64::NAN, -50.0], BLACK)
+                    .shape(Marker::Cross)
+                    .at_bottom(),
+            ],
+        )
+        .x_categories(vec!["adp".into(), "computed_torque".into(), "open".into()]);
+        let (xa, ya) = panel_axes(&p, 800, 300);
+        assert_eq!(xa.ticks, [0.0, 1.0, 2.0]);
+        assert_eq!(xa.labels, ["adp", "computed_torque", "open"]);
+        assert_eq!((xa.lo, xa.hi), (-0.5, 2.5));
+        // The marks' y (−50) is not in the range; the values are.
+        assert!(ya.lo > 0.0 && ya.lo < 1.0 && ya.hi > 4.0, "{ya:?}");
+        let segs = plotted(&p.series[1], &xa, &ya);
+        let pts: Vec<(f64, f64)> = segs.concat();
+        assert_eq!(pts.len(), 2, "{pts:?}");
+        for (px, py) in &pts {
+            assert!([1.0, 2.0].contains(px));
+            assert!(*py >= ya.lo && *py < ya.lo + 0.1 * (ya.hi - ya.lo), "{py}");
+        }
     }
 
     #[test]

@@ -61,10 +61,30 @@ pub struct Series<'a> {
     pub color: RGBColor,
     /// Dashed (for bounds, references, and the second of two plants).
     pub dashed: bool,
-    /// A filled circle at every point (for few points, as a sweep's).
+    /// A marker at every point (for few points, as a sweep's).
     pub markers: bool,
+    /// The markers' shape.
+    pub shape: Marker,
+    /// The points joined by a line (off: markers alone).
+    pub line: bool,
+    /// Drawn along the bottom of the plot area whatever its `y` (a mark at
+    /// each `x` whose `y` is a number): for runs that have no value to
+    /// plot. Its `y` does not set the axis's range.
+    pub at_bottom: bool,
     /// Stroke width, px (`None`: 2, or 1 for long solid lines).
     pub width: Option<u32>,
+}
+
+/// The shape of a series' markers.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Marker {
+    /// A filled circle.
+    #[default]
+    Circle,
+    /// A cross, ×.
+    Cross,
+    /// A filled triangle, point up.
+    Triangle,
 }
 
 impl<'a> Series<'a> {
@@ -77,6 +97,9 @@ impl<'a> Series<'a> {
             color,
             dashed: false,
             markers: false,
+            shape: Marker::Circle,
+            line: true,
+            at_bottom: false,
             width: None,
         }
     }
@@ -99,6 +122,27 @@ impl<'a> Series<'a> {
         self.markers = true;
         self
     }
+
+    /// The same, its markers of `shape`.
+    pub fn shape(mut self, shape: Marker) -> Self {
+        self.markers = true;
+        self.shape = shape;
+        self
+    }
+
+    /// The same, markers without a line joining them.
+    pub fn points(mut self) -> Self {
+        self.markers = true;
+        self.line = false;
+        self
+    }
+
+    /// The same, as marks along the plot area's bottom (see
+    /// [`Series::at_bottom`]), without a line.
+    pub fn at_bottom(mut self) -> Self {
+        self.at_bottom = true;
+        self.points()
+    }
 }
 
 /// A panel: title, axis labels, scales and its lines.
@@ -118,6 +162,9 @@ pub struct Panel<'a> {
     /// How the y axis maps values (a log axis shows the positive values,
     /// down to a millionth of the largest).
     pub y_scale: Scale,
+    /// A categorical x axis: category `i` at `x = i`, a tick labelled with
+    /// its name (`None`: a numeric axis).
+    pub x_categories: Option<Vec<String>>,
 }
 
 impl<'a> Panel<'a> {
@@ -136,7 +183,16 @@ impl<'a> Panel<'a> {
             legend: true,
             x_scale: Scale::Linear,
             y_scale: Scale::Linear,
+            x_categories: None,
         }
+    }
+
+    /// The same with a categorical x axis of `names` (see
+    /// [`Panel::x_categories`]).
+    pub fn x_categories(mut self, names: Vec<String>) -> Self {
+        self.x_categories = Some(names);
+        self.x_scale = Scale::Linear;
+        self
     }
 
     /// The same without a legend.

@@ -294,6 +294,7 @@ pub const NUMBER_COLUMNS: &[&str] = &[
     "orientation_error_max_rad",
     "contact_onset_predicted_s",
     "command_chatter_max_nm",
+    "steady_force_n",
 ];
 
 fn numbers(s: &Summary) -> Vec<f64> {
@@ -324,6 +325,7 @@ fn numbers(s: &Summary) -> Vec<f64> {
         s.command_chatter_nm
             .as_ref()
             .map_or(f64::NAN, |c| c.iter().cloned().fold(0.0, f64::max)),
+        s.steady_force_n.unwrap_or(f64::NAN),
     ]
 }
 
@@ -526,7 +528,11 @@ pub fn run_sweep(
             .ok()
             .and_then(|t| serde_json::from_str::<RunRow>(&t).ok())
         {
-            Some(row) if row.scenario == planned_scenario(&base, &run_sets(sweep, r)) => {
+            // A row of an older sweep.csv layout (other columns) is run again.
+            Some(row)
+                if row.scenario == planned_scenario(&base, &run_sets(sweep, r))
+                    && row.numbers.len() == NUMBER_COLUMNS.len() =>
+            {
                 done.push(row)
             }
             Some(_) => {
