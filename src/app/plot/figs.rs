@@ -65,11 +65,18 @@ pub fn fig4_panels<'a>(
         Series::line("modified x_r", t, xr, COLORS[1]),
         Series::line("actual x", t, x, COLORS[0]),
     ];
-    // The face's offset along its normal. Without a surface the column is
-    // absent or holds no number.
+    // The face: the column is its offset along the normal from the world's
+    // origin, `point·n`; in the task frame `(point − o)·n`. Without a
+    // surface the column is absent or holds no number.
     if let Ok(sx) = rec.column("surface_x") {
         if sx.iter().any(|v| v.is_finite()) {
-            xs.insert(0, Series::line("surface x0", t, sx, BLACK).dashed());
+            let on = frame.origin.dot(&frame.normal);
+            let x0 = if on == 0.0 {
+                sx
+            } else {
+                sx.iter().map(|v| v - on).collect()
+            };
+            xs.insert(0, Series::line("surface x0", t, x0, BLACK).dashed());
         }
     }
     let mut errors = vec![
@@ -559,7 +566,9 @@ mod tests {
     /// `F·n = 1.8 + 3.2 = 5 N`; `p − p_r = (0.05, 0.05, 0.05)` is `0.07`
     /// along `n`, `0.05` along `t_1`, `−0.01` along `t_2`. The second row
     /// is built from the frame: `p = o + 0.1 n`, `F = 2 n + 5 ŷ + t_2`.
-    /// (World x and F_x would read 0.5 and 3.)
+    /// (World x and F_x would read 0.5 and 3.) The face at `point·n =
+    /// 0.35` (the `surface_x` column) is `0.35 − o·n = 0.35 − 0.3 = 0.05`
+    /// along the normal from `o`.
     #[test]
     fn fig4_plots_the_normal_coordinate_and_force_of_a_tilted_face() {
         let frame = TaskFrame::new(
@@ -569,14 +578,27 @@ mod tests {
         )
         .unwrap();
         let names = [
-            "t", "x", "y", "z", "x_d", "y_d", "z_d", "x_r", "y_r", "z_r", "fx", "fy", "fz",
+            "t",
+            "x",
+            "y",
+            "z",
+            "x_d",
+            "y_d",
+            "z_d",
+            "x_r",
+            "y_r",
+            "z_r",
+            "fx",
+            "fy",
+            "fz",
+            "surface_x",
         ];
         let rows: [&[f64]; 2] = [
             &[
-                0.0, 0.5, 0.25, 0.9, 0.4, 0.2, 0.8, 0.45, 0.2, 0.85, 3.0, 1.0, 4.0,
+                0.0, 0.5, 0.25, 0.9, 0.4, 0.2, 0.8, 0.45, 0.2, 0.85, 3.0, 1.0, 4.0, 0.35,
             ],
             &[
-                1.0, 0.16, 0.2, 0.38, 0.16, 0.2, 0.38, 0.16, 0.2, 0.38, 0.4, 5.0, 2.2,
+                1.0, 0.16, 0.2, 0.38, 0.16, 0.2, 0.38, 0.16, 0.2, 0.38, 0.4, 5.0, 2.2, 0.35,
             ],
         ];
         let rec = record(&names, &rows);
@@ -610,6 +632,7 @@ mod tests {
                 );
             };
             close(y(0, "actual x"), [0.72, 0.1], "c_n");
+            close(y(0, "surface x0"), [0.05, 0.05], "the face's c_n");
             // p_r − o = (0.35, 0, 0.55), p_d − o = (0.3, 0, 0.5).
             close(y(0, "modified x_r"), [0.65, 0.1], "c_n of p_r");
             close(y(0, "desired x_d"), [0.58, 0.1], "c_n of p_d");
