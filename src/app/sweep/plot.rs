@@ -3,6 +3,7 @@
 
 use super::{RunRow, RunStatus, NUMBER_COLUMNS};
 use crate::app::plot::{self, axis, Marker, Panel, Series, COLORS};
+use plotters::style::BLACK;
 use std::path::Path;
 
 /// The unit of a scenario key that a sweep may vary, as the README's key
@@ -127,7 +128,7 @@ pub fn lost_contact(r: &RunRow) -> bool {
 /// decades or more, a categorical one (a tick per category) when they are
 /// not numbers; every run a marker. A failed run has no values plotted
 /// (what it wrote stopped early) and one that did not hold its contact no
-/// steady ones: each is marked along every panel's bottom, a red triangle
+/// steady ones: each is marked along every panel's bottom, a black triangle
 /// for a failed run, an orange × for a lost contact, with its legend entry.
 pub fn sweep_panels<'a>(key: &str, pts: &SweepPoints<'_>, xs: &'a [f64]) -> Vec<Panel<'a>> {
     let scale = match &pts.categories {
@@ -166,7 +167,7 @@ pub fn sweep_panels<'a>(key: &str, pts: &SweepPoints<'_>, xs: &'a [f64]) -> Vec<
         let mut v = Vec::new();
         if failed_y.iter().any(|y| y.is_finite()) {
             v.push(
-                Series::line("failed (did not complete)", xs, failed_y.clone(), COLORS[1])
+                Series::line("failed (did not complete)", xs, failed_y.clone(), BLACK)
                     .shape(Marker::Triangle)
                     .at_bottom(),
             );
@@ -214,7 +215,8 @@ pub fn sweep_panels<'a>(key: &str, pts: &SweepPoints<'_>, xs: &'a [f64]) -> Vec<
             "Cost (9) over the run",
             x_label,
             "cost (9)",
-            with_marks(vec![s("cost (9)", "cost_admittance", 3)]),
+            // Not orange: the lost runs' marks are.
+            with_marks(vec![s("cost (9)", "cost_admittance", 5)]),
         ),
     ]
     .into_iter()
