@@ -11,6 +11,7 @@ mod envelope;
 pub mod learning;
 mod summariser;
 mod summary;
+mod task_signals;
 pub mod verdict;
 
 pub use compare::{joint_difference, JointDifference};
@@ -21,6 +22,7 @@ pub use summary::{
     cost9, cost9_running, summarise, LinkContact, Summary, SummaryParams, TaskOutcome,
     CHATTER_WARNING, SATURATION_WARNING, STEADY_WINDOW_S,
 };
+pub use task_signals::{task_column, Affine, TaskSignal};
 pub use verdict::{judge, Check, Verdict, VerdictConfig};
 
 use crate::sim::MissingSignal;
