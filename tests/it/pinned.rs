@@ -96,7 +96,7 @@ fn run_outputs_are_pinned(plant: &str, pins: [u64; 3]) {
 fn the_paper_run_on_the_analytic_plant_is_pinned() {
     run_outputs_are_pinned(
         "analytic",
-        [0x76fc7a0ddb89d165, 0x510a88b8cb8f57ce, 0x35ecd50108110903],
+        [0x76fc7a0ddb89d165, 0x510a88b8cb8f57ce, 0xd48883aa7441ee46],
     );
 }
 
@@ -104,7 +104,7 @@ fn the_paper_run_on_the_analytic_plant_is_pinned() {
 fn the_paper_run_on_the_rapier_plant_is_pinned() {
     run_outputs_are_pinned(
         "rapier",
-        [0xe863febd880cc682, 0xe80be599595f4990, 0x6b640b18ec4f774e],
+        [0xe863febd880cc682, 0xe80be599595f4990, 0xc322c515d169121e],
     );
 }
 

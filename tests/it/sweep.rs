@@ -478,5 +478,23 @@ fn a_string_keyed_sweep_writes_the_normal_force_and_tracking_of_each_run() {
             force > 1e-3 && mean_fx.abs() < 1e-3 * force,
             "run {i}: {force} {mean_fx}"
         );
+        // The verdict cell is the run's summary.json verdict.
+        let text = std::fs::read_to_string(out.join("sweep.csv")).unwrap();
+        let cells: Vec<&str> = text.lines().nth(i + 1).unwrap().split(',').collect();
+        let sum: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(run.join("summary.json")).unwrap()).unwrap();
+        let failed: Vec<&str> = sum["verdict"]["checks"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|c| c["passed"] == false)
+            .map(|c| c["name"].as_str().unwrap())
+            .collect();
+        let want = if failed.is_empty() {
+            "passed".to_string()
+        } else {
+            format!("failed:{}", failed.join("+"))
+        };
+        assert_eq!(cells[at("verdict")], want, "run {i}");
     }
 }

@@ -248,6 +248,11 @@ pub struct RunRow {
     /// when the run produced no summary.
     #[serde(default)]
     pub task: String,
+    /// Whether the run did its whole task (`summary.json`'s `verdict`):
+    /// `passed`, or `failed:` and the failed checks joined by `+`; empty
+    /// when the run produced no summary.
+    #[serde(default)]
+    pub verdict: String,
     /// The numbers (NaN when the run did not produce them; `null` in JSON).
     #[serde(serialize_with = "nan_as_null", deserialize_with = "null_as_nan")]
     pub numbers: Vec<f64>,
@@ -368,12 +373,16 @@ fn run_one(
     let sets = run_sets(sweep, run);
     let resolved = Scenario::from_toml_str(base, &sets);
     let scenario = identity(&resolved, base, &sets);
-    let row = |status: RunStatus, message: String, task: &str, numbers: Vec<f64>| RunRow {
+    let row = |status: RunStatus,
+               message: String,
+               summary: Option<&crate::analysis::Summary>,
+               numbers: Vec<f64>| RunRow {
         index: run.index,
         values: values.clone(),
         status,
         message,
-        task: task.to_string(),
+        task: summary.map_or(String::new(), |s| s.task.as_str().to_string()),
+        verdict: summary.map_or(String::new(), |s| verdict_cell(&s.verdict)),
         numbers,
         scenario: scenario.clone(),
     };
@@ -421,7 +430,7 @@ fn run_one(
             let out = row(
                 status,
                 r.summary.stop_reason.clone().unwrap_or_default(),
-                r.summary.task.as_str(),
+                Some(&r.summary),
                 numbers(&r.summary),
             );
             // The run's own files, as `adpsim run` writes them; `row.json`
@@ -437,13 +446,24 @@ fn run_one(
             let out = row(
                 RunStatus::Error,
                 e.to_string(),
-                "",
+                None,
                 vec![f64::NAN; NUMBER_COLUMNS.len()],
             );
             let _ =
                 std::fs::create_dir_all(dir).and_then(|_| write_json(&dir.join(ROW_FILE), &out));
             Some(out)
         }
+    }
+}
+
+/// `sweep.csv`'s `verdict` cell: `passed`, or `failed:` and the failed
+/// checks joined by `+`.
+fn verdict_cell(v: &crate::analysis::Verdict) -> String {
+    if v.passed {
+        "passed".into()
+    } else {
+        let names: Vec<&str> = v.failed().map(|c| c.name.as_str()).collect();
+        format!("failed:{}", names.join("+"))
     }
 }
 
@@ -625,12 +645,13 @@ fn csv_field(s: &str) -> String {
 }
 
 /// Write `sweep.csv`: `run`, the swept keys, `status`, `message`, `task`,
+/// `verdict`,
 /// the numbers.
 pub fn write_csv(path: &Path, keys: &[String], rows: &[RunRow]) -> std::io::Result<()> {
     crate::sim::write_atomic(path, |w| {
         let mut header = vec!["run".to_string()];
         header.extend(keys.iter().cloned());
-        header.extend(["status", "message", "task"].map(String::from));
+        header.extend(["status", "message", "task", "verdict"].map(String::from));
         header.extend(NUMBER_COLUMNS.iter().map(|s| s.to_string()));
         writeln!(
             w,
@@ -647,6 +668,7 @@ pub fn write_csv(path: &Path, keys: &[String], rows: &[RunRow]) -> std::io::Resu
             f.push(r.status.as_str().to_string());
             f.push(csv_field(&r.message));
             f.push(r.task.clone());
+            f.push(r.verdict.clone());
             // A number the run did not produce (no contact, no path, a
             // failed run) is an empty cell, not a number.
             f.extend(r.numbers.iter().map(|v| {

@@ -252,6 +252,7 @@ mod tests {
             status,
             message: String::new(),
             task: task.to_string(),
+            verdict: String::new(),
             numbers: vec![v; NUMBER_COLUMNS.len()],
             scenario: String::new(),
         }
