@@ -22,7 +22,10 @@
 
 mod ik;
 
-pub use ik::{inverse_kinematics, inverse_kinematics_pose};
+pub use ik::{
+    inverse_kinematics, inverse_kinematics_pose, inverse_kinematics_pose_search,
+    POSE_SEARCH_RESTARTS,
+};
 
 use super::ControlError;
 use crate::config::{check, InvalidSetting};

@@ -23,7 +23,7 @@ pub mod reference;
 pub mod stack;
 pub mod task;
 
-pub use error::ControlError;
+pub use error::{ControlError, PoseSearchMiss};
 pub use hold::HoldPose;
 pub use joint::{JointPd, OpenLoopConfig, SineTerm, SinusoidTorque};
 pub use reference::{OrientationChoice, PathConfig, ProbeTerm, ReferenceConfig};

@@ -383,19 +383,28 @@ pub fn build_controller(
         )?),
     };
     // q_r(0) from inverse kinematics of x_r(0) = x_d(0) (and the tool's
-    // orientation held), from the plant's start.
+    // orientation held), from the plant's start. A solved start is that
+    // pose already (inside the limits): used as it is, not solved a second
+    // time by another solver (the planar one ignores the limits).
     let frame = task_frame(s);
     let (cd0, _) = s.reference.at(0.0);
     let pd0 = frame.point(cd0);
     let held = held_orientation(s, model, &frame);
+    let solved = s.robot.q0.is_none().then(|| model.q0.clone());
     let (clik, orientation) = if space.planar {
-        let q_r0 = inverse_kinematics(model, [pd0.x, pd0.y], start_pose(s, model))?;
+        let q_r0 = match solved {
+            Some(q) => q,
+            None => inverse_kinematics(model, [pd0.x, pd0.y], start_pose(s, model))?,
+        };
         (Clik::new(model.clone(), s.clik, dt, q_r0)?, None)
     } else {
         let task = TaskSpace::Spatial {
             orientation: held.is_some(),
         };
-        let q_r0 = inverse_kinematics_pose(model, task, pd0.into(), held, start_pose(s, model))?;
+        let q_r0 = match solved {
+            Some(q) => q,
+            None => inverse_kinematics_pose(model, task, pd0.into(), held, start_pose(s, model))?,
+        };
         let clik = Clik::with_task(model.clone(), s.clik, task, dt, q_r0)?;
         (clik, held.map(|r| (r, model.clone())))
     };

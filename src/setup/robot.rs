@@ -3,7 +3,7 @@
 //! bounds, the start pose, solved when `robot.q0` is left out).
 
 use super::{held_orientation, task_frame, SetupError};
-use crate::control::clik::{inverse_kinematics_pose, TaskSpace};
+use crate::control::clik::{inverse_kinematics_pose_search, TaskSpace};
 use crate::control::outer::Workspace;
 use crate::control::OrientationChoice;
 use crate::model::{Model, PackagePaths};
@@ -198,8 +198,10 @@ pub fn start_pose<'a>(s: &'a Scenario, model: &'a Model) -> &'a [f64] {
 }
 
 /// `robot.q0` omitted: the pose with the tool at the desired trajectory's
-/// start `x_d(0)` and the orientation the task holds, by inverse kinematics
-/// from `model.q0` (the middle of each joint's range), inside the limits.
+/// start `x_d(0)` and the orientation the task holds, inside the limits, by
+/// inverse kinematics from `model.q0` (the middle of each joint's range),
+/// then, if that misses, from seeded random starts, the pose nearest the
+/// middle kept ([`inverse_kinematics_pose_search`]).
 fn solve_start_pose(s: &Scenario, model: &Model) -> Result<Vec<f64>, SetupError> {
     let planar = crate::model::is_planar(model);
     if s.reference.orientation == OrientationChoice::Start && !planar {
@@ -222,7 +224,7 @@ fn solve_start_pose(s: &Scenario, model: &Model) -> Result<Vec<f64>, SetupError>
             orientation: held.is_some(),
         }
     };
-    inverse_kinematics_pose(model, task, pd0.into(), held, &model.q0).map_err(|why| {
+    inverse_kinematics_pose_search(model, task, pd0.into(), held, &model.q0).map_err(|why| {
         SetupError::StartPose {
             target: pd0.into(),
             why,
