@@ -314,8 +314,8 @@ pub fn inverse_kinematics_pose(
 /// How many seeded random starts [`inverse_kinematics_pose_search`] tries
 /// after its first seed. If a share `f` of the joint box leads the solver
 /// to a pose, all of them miss with probability `(1 − f)³²`: 3.4 % at
-/// `f = 0.1`, 8e−4 at `f = 0.2`; a try costs the order of a millisecond,
-/// and the search runs once, when a model loads.
+/// `f = 0.1`, 8e−4 at `f = 0.2` (arm7's share and a try's cost:
+/// docs/scheme.md §6); the search runs once, when a model loads.
 pub const POSE_SEARCH_RESTARTS: usize = 32;
 
 /// The seed of the random starts' generator (ChaCha8): fixed, so a search
