@@ -54,7 +54,9 @@ pub enum SetupError {
     StartPose {
         /// The desired trajectory's start, world, m.
         target: [f64; 3],
-        /// How inverse kinematics missed.
+        /// How inverse kinematics missed: the seeds tried, the closest pose,
+        /// its misses and its joints at a limit
+        /// ([`ControlError::PoseNotFound`]).
         why: ControlError,
     },
     /// The plant rejected its configuration.
