@@ -235,3 +235,76 @@ fn box_and_mesh_tips_press_with_their_corner_on_both_plants() {
         }
     }
 }
+
+/// The force on the arm acts at the box's deepest corner, not at the
+/// end-effector point: the paper's arm at rest, its cube tip pushed 5 mm
+/// into a stiff wall, no torque, no gravity. Over one very short period
+/// `q̈ = M⁻¹ J_cᵀ n G_E δ`, `J_c` the corner's point Jacobian, worked out
+/// here from the joint frames (`z × (p_c − o_i)`), `δ` the corner's depth.
+/// The point's Jacobian would give another `q̈` (the corner is 2.8 cm off
+/// the point): with the law at the point the test fails by 2 %.
+#[test]
+fn the_law_pushes_the_arm_at_the_shapes_deepest_point() {
+    use adpsim::model::Data;
+    use adpsim::plant::{AnalyticConfig, AnalyticPlant, Plant};
+    let h = 0.02;
+    let side = 2.0 * h;
+    let model = Arc::new(
+        Model::from_urdf_str(
+            &two_link_with_tip(&format!(
+                "<geometry><box size=\"{side} {side} {side}\"/></geometry>"
+            )),
+            None,
+        )
+        .unwrap(),
+    );
+    let q0 = [0.08211, 1.897];
+    let mut data = Data::new(&model);
+    adpsim::model::forward_kinematics(&model, &mut data, &q0);
+    let theta: f64 = q0[0] + q0[1];
+    let p = data.ee_position;
+    // The corner 5 mm into the material: the material the tip meets lies
+    // the reach behind the surface's point (tip.rs), and the reach at q0 is
+    // the corner's depth below the point, so the point sits 5 mm past the
+    // surface's point.
+    let depth = 0.005;
+    let stiffness = 1000.0;
+    let wall = Surface {
+        point: [p.x + depth, 0.0, 0.0],
+        stiffness,
+        damping: 0.0,
+        ..Surface::wall(0.0, stiffness, 0.0)
+    };
+    let period = 1e-6;
+    let cfg = PlantConfig {
+        control_period: period,
+        ..plant_config(&model, Some(wall))
+    };
+    let mut plant = AnalyticPlant::new(model.clone(), cfg, AnalyticConfig::default()).unwrap();
+    assert!(plant.observation().contact);
+    let f = plant.observation().force.x;
+    assert!((f - stiffness * depth).abs() < 1e-9, "{f}");
+    plant.step(&[0.0, 0.0]).unwrap();
+    let qdd: Vec<f64> = plant.observation().qd.iter().map(|v| v / period).collect();
+    // The corner deepest along −x: the box's axes are the tip link's,
+    // e1 = (cos θ, sin θ), e2 = (−sin θ, cos θ); the corner p + h (a e1 + b e2)
+    // with a = −sgn cos θ, b = sgn sin θ has x = p_x − h (|cos θ| + |sin θ|).
+    let (c, s) = (theta.cos(), theta.sin());
+    let (a, b) = (-c.signum(), s.signum());
+    let corner = nalgebra::Vector3::new(p.x + h * (a * c - b * s), p.y + h * (a * s + b * c), 0.0);
+    assert!((corner.x - (p.x - h * (c.abs() + s.abs()))).abs() < 1e-15);
+    let jn: Vec<f64> = (0..2)
+        .map(|i| data.joint_axis[i].cross(&(corner - data.joint_origin[i])).x)
+        .collect();
+    let m = adpsim::model::crba(&model, &mut data, &q0).clone();
+    let rhs = nalgebra::DVector::from_vec(jn.iter().map(|j| j * stiffness * depth).collect());
+    let want = m.cholesky().unwrap().solve(&rhs);
+    for i in 0..2 {
+        assert!(
+            (qdd[i] - want[i]).abs() < 1e-4 * want.amax(),
+            "joint {i}: q̈ {} vs corner's {}",
+            qdd[i],
+            want[i]
+        );
+    }
+}
