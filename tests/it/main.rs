@@ -18,6 +18,7 @@ mod common;
 mod contact_force;
 mod critic_basis;
 mod docs;
+mod fleet;
 mod fuzz;
 mod integrators;
 mod interaction3d;

@@ -1,5 +1,7 @@
 //! Helpers shared by the integration tests.
 
+pub mod fleet;
+
 /// The library's seeded generator, under the name the tests use.
 #[allow(unused_imports)]
 pub use adpsim::sim::SplitMix64 as Rng;
