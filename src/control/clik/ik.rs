@@ -445,7 +445,12 @@ mod tests {
     /// without.
     #[test]
     fn the_restarts_and_the_distance_follow_each_joints_range() {
-        let mut m = crate::setup::resolve_urdf("arm7", Some("tool")).unwrap();
+        let mut m = crate::model::Model::from_urdf_str_with_tip(
+            include_str!("../../../urdf/arm7.urdf"),
+            None,
+            Some("tool"),
+        )
+        .unwrap();
         m.joints[2].limits = None;
         let mid = vec![0.1; 7];
         for k in 0..7 {
@@ -479,7 +484,12 @@ mod tests {
     /// nearest the middle (not the first reached, not the last).
     #[test]
     fn the_search_keeps_the_reached_pose_nearest_the_middle() {
-        let m = crate::setup::resolve_urdf("arm7", Some("tool")).unwrap();
+        let m = crate::model::Model::from_urdf_str_with_tip(
+            include_str!("../../../urdf/arm7.urdf"),
+            None,
+            Some("tool"),
+        )
+        .unwrap();
         let task = TaskSpace::Spatial { orientation: true };
         let (p, r) = (
             [-0.4, 0.0, 0.4],
