@@ -53,9 +53,11 @@ pub struct ReferenceConfig {
 )]
 #[serde(rename_all = "snake_case")]
 pub enum OrientationChoice {
-    /// `none` for a planar arm (the paper's: CLIK tracks the point alone);
-    /// for a spatial one `start`, or `normal` when `robot.q0` is omitted
-    /// (solved by inverse kinematics).
+    /// `none` for a planar arm (the paper's: CLIK tracks the point alone)
+    /// and for a spatial one of fewer than six joints (which cannot hold a
+    /// whole orientation besides the point); for a spatial one of six or
+    /// more `start`, or `normal` when `robot.q0` is omitted (solved by
+    /// inverse kinematics).
     #[default]
     Auto,
     /// Track the point alone; the orientation is free (a redundant arm's

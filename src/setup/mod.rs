@@ -104,7 +104,9 @@ pub fn reference(s: &Scenario) -> Result<crate::control::ReferenceConfig, SetupE
 
 /// The tool orientation a spatial task holds (`reference.orientation`), world
 /// frame, from the start pose `model.q0`; `None` for a planar arm or `none`.
-/// `auto` is `start` with `robot.q0` given, `normal` with it solved.
+/// `auto` is `start` with `robot.q0` given, `normal` with it solved, and
+/// `none` on an arm of fewer than six joints, which cannot hold a tool's
+/// whole orientation besides its point (six task rows).
 pub fn held_orientation(
     s: &Scenario,
     model: &Model,
@@ -118,6 +120,7 @@ pub fn held_orientation(
     let start = data.ee_orientation();
     match s.reference.orientation {
         OrientationChoice::None => None,
+        OrientationChoice::Auto if model.dof() < 6 => None,
         OrientationChoice::Auto | OrientationChoice::Start if s.robot.q0.is_some() => Some(start),
         OrientationChoice::Auto | OrientationChoice::Start | OrientationChoice::Normal => {
             // The smallest turn taking the tool's z axis onto −n (a half turn

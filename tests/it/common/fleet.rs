@@ -1,11 +1,10 @@
 //! A seeded fleet of physical serial arms (issue 25, item 9), and the table
 //! task placed under each: a test utility, not a tuning loop. Every arm runs
 //! the shipped table task's settings (scenarios/arm7_table.toml); only what
-//! the arm itself decides changes: its URDF, its tip, where the table stands
-//! in its reach, and, for an arm with fewer than 6 joints, no held
-//! orientation (3 task rows of position is all such an arm can track with
-//! the tool's orientation as well as its point; 6 rows on 5 joints have no
-//! solution).
+//! the arm itself decides changes: its URDF, its tip and where the table
+//! stands in its reach. (An arm with fewer than 6 joints holds no
+//! orientation: `reference.orientation = "auto"` takes `none` there, as 6
+//! task rows on 5 joints have no solution.)
 //!
 //! The arms are built like real ones (urdf/arm7.urdf, a Franka, is the model):
 //! a base, a first joint about the vertical, then shoulder, elbow and wrist
@@ -534,9 +533,6 @@ pub fn table_task(arm: &FleetArm, dir: &Path) -> Result<TableTask, String> {
                     [origin[0], origin[1], round(origin[2] + x0, 1e-6)]
                 ),
             ];
-            if arm.joints < 6 {
-                sets.push("reference.orientation=\"none\"".into());
-            }
             match check_placement(&text, &sets, x0) {
                 Ok(scenario) => {
                     return Ok(TableTask {
