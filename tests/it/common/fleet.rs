@@ -524,7 +524,7 @@ pub fn table_task(arm: &FleetArm, dir: &Path) -> Result<TableTask, String> {
                 0.0,
                 round(shoulder.z - below * reach, 1e-3),
             ];
-            let mut sets = vec![
+            let sets = vec![
                 format!("robot.urdf={:?}", path.to_string_lossy()),
                 format!("robot.tip={:?}", arm.tip),
                 format!("reference.origin={origin:?}"),
