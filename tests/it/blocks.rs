@@ -986,3 +986,93 @@ fn the_stack_on_a_turned_face_is_the_modifier_in_the_task_frame() {
     let (c_d, _) = s.reference.at(299.0 * s.timing.control_period);
     assert!(c[0] > c_d[0], "{} vs {}", c[0], c_d[0]);
 }
+
+/// The stack's `orientation_error` on the turned wall, against its closed
+/// form: the task holds the tool's start orientation `R(q_0)`, and turning
+/// one revolute joint `j` by `δ` from `q_0` turns the tool by exactly `|δ|`
+/// (with `R(q) = A R_a(q_j) B`, `A`, `B` the links before and after
+/// `j`, `R(q_0) R(q)ᵀ = A R_a(−δ) Aᵀ`, a turn of `|δ|`), whatever the
+/// axis and the other joints. (A finite value, all the old check asked,
+/// passed with any angle.)
+#[test]
+fn the_stacks_orientation_error_is_the_angle_one_joint_turns() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios/arm7_wall.toml");
+    let s = Scenario::load(Some(std::path::Path::new(path)), &[]).unwrap();
+    let m = adpsim::setup::load_model(&s).unwrap();
+    let k = adpsim::setup::optimal_gain(&s).unwrap();
+    let q0 = s.robot.q0.clone().unwrap();
+    let mut tau = [0.0; 7];
+    let mut seen = 0;
+    for j in 0..7 {
+        if m.joints[j].kind.slides() {
+            continue;
+        }
+        for delta in [0.03 * (j + 1) as f64, -0.4] {
+            let mut ctrl = build_controller(&s, &m, Purpose::Task { k }).unwrap();
+            let mut q = q0.clone();
+            q[j] += delta;
+            let c = ctrl.as_controller();
+            c.compute(&obs_at(&q, &[0.0; 7]), &mut tau);
+            let e = signals(c)("orientation_error");
+            assert!(
+                (e - delta.abs()).abs() < 1e-12,
+                "joint {j} turned {delta}: orientation error {e}"
+            );
+            seen += 1;
+        }
+    }
+    assert_eq!(seen, 14, "arm7's chain turns on seven revolute joints");
+}
+
+/// The workspace clamp, counted: the paper's reference `x_d = (0.3 e^(−0.5
+/// t), 0.5)` with a margin that leaves the reach `r_max = √(0.2² + 0.5²)`
+/// (the arm's links 0.5 m + 0.5 m less the margin) is out of reach while
+/// `x_d > 0.2`, i.e. for `t < 2 ln 1.5 = 0.8109 s`: steps `k dt < 0.8109`,
+/// 1622 of them at 0.5 ms. Out of contact `x_r = x_d`, so the count does
+/// not depend on the arm: the stack alone counts 1622, flags each, puts
+/// `x_r` on the reach, and a run's summary reports the same 1622. (No run
+/// clamped before: `+=` → `*=` on the count passed every test.)
+#[test]
+fn the_workspace_clamp_counts_the_steps_the_reference_is_out_of_reach() {
+    let r_max = 0.2f64.hypot(0.5);
+    let margin = 1.0 - r_max;
+    let set = format!("admittance.workspace_margin={margin}");
+    let mut s = Scenario::from_toml_str("", &[set, "timing.duration=1.0".into()]).unwrap();
+    let m = model();
+    let k = adpsim::setup::optimal_gain(&s).unwrap();
+    let dt = s.timing.control_period;
+    let t_c = 2.0 * 1.5f64.ln();
+    let expected = (t_c / dt).ceil() as u64;
+    assert_eq!(expected, 1622);
+    let mut ctrl = build_controller(&s, &m, Purpose::Task { k }).unwrap();
+    let mut o = obs_at(s.robot.q0.as_deref().unwrap(), &[0.0; 2]);
+    let mut tau = [0.0; 2];
+    for step in 0..2000u64 {
+        o.t = step as f64 * dt;
+        let c = ctrl.as_controller();
+        c.compute(&o, &mut tau);
+        let sig = signals(c);
+        let out = step < expected;
+        assert_eq!(sig("clamped"), if out { 1.0 } else { 0.0 }, "step {step}");
+        let r = sig("x_r").hypot(sig("y_r"));
+        if out {
+            assert!((r - r_max).abs() < 1e-12, "step {step}: |x_r| = {r}");
+        } else {
+            assert!(r <= r_max, "step {step}: |x_r| = {r}");
+        }
+    }
+    assert_eq!(ctrl.clamped_steps(), expected);
+    s.timing.duration = 1.0;
+    let sum = adpsim::experiment::run_task(
+        &s,
+        adpsim::plant::PlantKind::Analytic,
+        &m,
+        k,
+        None,
+        &adpsim::sim::CancelToken::new(),
+        None,
+    )
+    .unwrap()
+    .summary;
+    assert_eq!(sum.workspace_clamped_steps, expected);
+}

@@ -184,9 +184,13 @@ fn run_writes_its_files_and_a_bad_value_writes_nothing() {
     ] {
         assert!(summary.get(key).is_some(), "summary.json lacks {key}");
     }
-    // Contact at 4.2 s in a 5 s run: no steady contact over the last 5 s,
-    // so no steady penetration (absent, not a mean over the approach).
-    assert_ne!(summary["task"], "contact_held");
+    // Contact at 4.2 s in a 5 s run, and the lift-off as the modification
+    // starts (touch, lift-off, contact again: 3 transitions over a whole
+    // run) still under way at 5 s: out of contact at the last sample. No
+    // steady contact, so no steady penetration (absent, not a mean over
+    // the approach).
+    assert_eq!(summary["task"], "contact_lost");
+    assert_eq!(summary["contact_transitions"], 2);
     assert!(summary.get("steady_penetration_m").is_none());
     // No temporary files left behind.
     for e in std::fs::read_dir(&dir).unwrap() {
@@ -245,6 +249,22 @@ fn every_command_reports_bad_input_by_name_and_writes_nothing() {
     let short_weights = weights("w2.csv", "t,w0,w1\n0,1,2\n0.1,3,4\n");
     let bad_row = weights("w_nan.csv", "t,w0,w1\n0,1,2\n0.1,3\n");
     let malformed_s = malformed.display().to_string();
+    // Two shards of a 4-run sweep holding runs 1 and 2: merge must name
+    // runs 0 and 3.
+    let shard = |name: &str, k: usize, runs: &[usize]| {
+        let d = dir.join(name);
+        std::fs::create_dir_all(&d).unwrap();
+        std::fs::write(
+            d.join("plan.json"),
+            format!(r#"{{"name": "small", "total_runs": 4, "shard": [{k}, 2]}}"#),
+        )
+        .unwrap();
+        let rows: String = runs.iter().map(|i| format!("{i},ok\n")).collect();
+        std::fs::write(d.join("sweep.csv"), format!("run,status\n{rows}")).unwrap();
+        d.display().to_string()
+    };
+    let shard_odd = shard("odd", 1, &[1]);
+    let shard_even_but_0 = shard("even", 0, &[2]);
     let out = dir.join("out");
     let out_s = out.display().to_string();
     // (arguments, a piece of the message that names the problem)
@@ -302,6 +322,24 @@ fn every_command_reports_bad_input_by_name_and_writes_nothing() {
         (
             vec!["merge", "/no/such/shard", "--out", &out_s],
             "/no/such/shard",
+        ),
+        // README: `--jobs 0` is refused (before any run or folder).
+        (
+            vec![
+                "sweep",
+                "sweeps/surface_stiffness.toml",
+                "--jobs",
+                "0",
+                "--out",
+                &out_s,
+            ],
+            "--jobs 0",
+        ),
+        // README: merge refuses shards that miss runs, naming them (run 0
+        // among them: the first index is checked too).
+        (
+            vec!["merge", &shard_odd, &shard_even_but_0, "--out", &out_s],
+            "(runs 0, 3)",
         ),
     ];
     for (args, names) in cases {

@@ -705,3 +705,38 @@ fn the_papers_two_rows_are_solved_in_closed_form_bit_for_bit() {
         }
     }
 }
+
+/// The paper's two-link arm (links 0.5 m and 0.5 m, the URDF's) solved in
+/// closed form takes the elbow on the side of the guess's `q_2`: for a
+/// point at `r` from the base, `cos q_2 = (r² − l_1² − l_2²) / (2 l_1 l_2)`,
+/// `q_2 = ±acos(…)` with the guess's sign (`+` for 0), `q_1 = atan2(y, x) −
+/// atan2(l_2 sin q_2, l_1 + l_2 cos q_2)`. Both elbows reach the point, so
+/// only this test tells a wrong choice.
+#[test]
+fn the_two_link_arm_keeps_the_elbow_of_its_guess() {
+    use adpsim::control::clik::inverse_kinematics;
+    let m = Model::from_urdf_file(urdf("two_link_planar")).unwrap();
+    let (l1, l2) = (0.5, 0.5);
+    let mut d = Data::new(&m);
+    for target in [[0.3, 0.5], [0.6, -0.2], [-0.4, 0.3]] {
+        let [x, y] = target;
+        let c2 = (x * x + y * y - l1 * l1 - l2 * l2) / (2.0 * l1 * l2);
+        for (guess, sign) in [
+            ([0.0, 1.0], 1.0),
+            ([2.0, -0.3], -1.0),
+            ([-1.0, 0.0], 1.0),
+            ([0.5, -2.5], -1.0),
+        ] {
+            let q = inverse_kinematics(&m, target, &guess).unwrap();
+            let q2 = sign * c2.acos();
+            let q1 = y.atan2(x) - (l2 * q2.sin()).atan2(l1 + l2 * q2.cos());
+            assert!(
+                (q[0] - q1).abs() < 1e-12 && (q[1] - q2).abs() < 1e-12,
+                "{target:?} from {guess:?}: {q:?}, want [{q1}, {q2}]"
+            );
+            model::forward_kinematics(&m, &mut d, &q);
+            let miss = (d.ee_position.x - x).hypot(d.ee_position.y - y);
+            assert!(miss < 1e-12, "{target:?}: misses by {miss}");
+        }
+    }
+}

@@ -343,3 +343,90 @@ fn a_face_covers_the_rectangle_its_size_spans_along_its_tangents() {
     assert!(at(0.3, 0.0) && at(0.3, 0.249) && at(0.399, 0.0) && at(0.201, -0.249));
     assert!(!at(0.3, 0.251) && !at(0.401, 0.0) && !at(0.199, 0.0));
 }
+
+/// Law (48) alone, against its closed form `F = max(0, −C_E ḋ − G_E d)`
+/// inside the face (`d ≤ 0`) and 0 outside: the spring and the damper
+/// add moving in, the damper subtracts moving out, and the face never
+/// pulls.
+#[test]
+fn law_48_is_a_spring_and_damper_that_only_pushes() {
+    use adpsim::plant::Surface;
+    let (g, c) = (200.0, 3.0);
+    let s = Surface::wall(0.0367, g, c);
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-15 * b.abs().max(1.0);
+    // Outside, however fast it moves in: nothing.
+    assert_eq!(s.force(1e-9, -10.0), 0.0);
+    assert_eq!(s.force(0.01, 0.0), 0.0);
+    // At the face moving in: the damper alone.
+    assert!(close(s.force(0.0, -0.1), c * 0.1));
+    // Inside at rest: the spring alone.
+    assert!(close(s.force(-0.002, 0.0), g * 0.002));
+    // Inside moving in and out.
+    assert!(close(s.force(-0.002, -0.05), g * 0.002 + c * 0.05));
+    assert!(close(s.force(-0.002, 0.05), g * 0.002 - c * 0.05));
+    // Leaving faster than the spring pushes: no pull.
+    assert_eq!(s.force(-0.002, 1.0), 0.0);
+}
+
+/// On a turned face (the paper's arm against a wall whose normal is 30°
+/// off x, the tip 2 mm in and sliding along the face while it moves in),
+/// the analytic plant's two evaluations of law (48) agree with its closed
+/// form: the sensed force is `n · (−C_E v·n − G_E d)` at the state's own
+/// `d` and `v = J q̇`, and the force on the arm is `Jᵀ` of it — the step's
+/// `q̇` with the face on, less the same step's with it off, over `dt`, is
+/// `M⁻¹ Jᵀ F`. At rest, or on the x-wall, a damping rate read along the
+/// wrong axis gave the same numbers; here `v·n = −0.02 m/s` while
+/// `v_x = −0.067 m/s`.
+#[test]
+fn both_evaluations_of_law_48_agree_on_a_turned_face_in_motion() {
+    use nalgebra::{Vector2, Vector3};
+    let (mut s, model) = scene();
+    let q0 = s.robot.q0.clone().unwrap();
+    let th = 30f64.to_radians();
+    let n = Vector3::new(th.cos(), th.sin(), 0.0);
+    let t = Vector3::new(-th.sin(), th.cos(), 0.0);
+    let (depth, v_n, v_t) = (0.002, -0.02, 0.1);
+    let mut d = Data::new(&model);
+    model::ee_jacobian(&model, &mut d, &q0);
+    let p0 = d.ee_position;
+    let v = n * v_n + t * v_t;
+    let j = d.jacobian.fixed_view::<2, 2>(0, 0).into_owned();
+    let qd0 = j.lu().solve(&Vector2::new(v.x, v.y)).unwrap();
+    // 0.1 ms: the force changes by (G_E |v·n| + C_E |a·n|) dt ≈ 1e−4 N
+    // over a step of a 0.2 N force (see below).
+    s.timing.control_period = 1e-4;
+    s.surface.point = Some((p0 + n * depth).into());
+    s.surface.normal = n.into();
+    (s.surface.stiffness, s.surface.damping) = (50.0, 5.0);
+    s.robot.q0 = Some(q0.clone());
+    s.robot.qd0 = Some(qd0.as_slice().to_vec());
+    let step = |enabled: bool| {
+        let mut s = s.clone();
+        s.surface.enabled = enabled;
+        let mut plant = adpsim::setup::build_plant(&s, PlantKind::Analytic, &model).unwrap();
+        let o = plant.observation().clone();
+        plant.step(&[0.0, 0.0]).unwrap();
+        (o, qd(plant.observation()))
+    };
+    let (o, qd_on) = step(true);
+    let (_, qd_off) = step(false);
+    // The sensed force: G_E · 2 mm + C_E · 0.02 m/s = 0.1 + 0.1 N along n.
+    let f = s.surface.stiffness * depth - s.surface.damping * v_n;
+    assert!(o.contact);
+    assert!((o.force - n * f).norm() < 1e-12, "{} vs {}", o.force, n * f);
+    // The force on the arm. Over the step F changes at
+    // Ḟ = −G_E v·n − C_E a·n: |G_E v·n| = 1 N/s, and a·n (from M⁻¹ Jᵀ F and
+    // the tip's centripetal part, |q̇|² L ≈ 0.05 m/s²) under 0.5 m/s², so
+    // the mean force is F (1 ± ½ |Ḟ| dt / F) = F (1 ± 1e−3); the two runs'
+    // states part by q̈ dt² (1e−8 rad), far below that. A wrong damping
+    // rate (v_x for v·n) is off by C_E |v_x − v·n| = 0.23 N, 117 %.
+    let got = (&qd_on - &qd_off) / s.timing.control_period;
+    let jf = DVector::from_iterator(2, (0..2).map(|i| d.jacobian.column(i).dot(&(n * f))));
+    let m = model::crba(&model, &mut d, &q0).clone();
+    let want = m.cholesky().unwrap().solve(&jf);
+    let rel = (&got - &want).amax() / want.amax();
+    assert!(
+        rel < 1e-3,
+        "q̈ from the face {got} vs M⁻¹JᵀF {want}: {rel:.2e}"
+    );
+}

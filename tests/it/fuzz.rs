@@ -133,40 +133,80 @@ fn scenario_text() -> impl Strategy<Value = String> {
     })
 }
 
-fn load_scenario(text: &str, sets: &[String]) -> Result<(), String> {
-    match catch_unwind(AssertUnwindSafe(|| {
-        Scenario::from_toml_str(text, sets)
-            .map(|s| adpsim::setup::load_model(&s).map(|m| adpsim::setup::plant_config(&s, &m)))
-    })) {
-        Ok(_) => Ok(()),
+/// A loader's refusal must say what is wrong: a message with text that
+/// is not a panic's. (`Ok` for an accepted input.)
+fn refusal(e: impl std::fmt::Display) -> Result<(), String> {
+    let msg = e.to_string();
+    if msg.trim().is_empty() || msg.contains("panicked") {
+        Err(format!("refused without a message: {msg:?}"))
+    } else {
+        Ok(())
+    }
+}
+
+/// The scenario's loading: `Err` for a panic or a refusal that says
+/// nothing; `named`, when given, must appear in a refusal of the
+/// scenario itself (the key a `--set` changed).
+fn load_scenario_naming(text: &str, sets: &[String], named: Option<&str>) -> Result<(), String> {
+    let outcome = catch_unwind(AssertUnwindSafe(|| -> Result<(), String> {
+        match Scenario::from_toml_str(text, sets) {
+            Err(e) => {
+                refusal(&e)?;
+                match named {
+                    Some(key) if !e.to_string().contains(key) => {
+                        Err(format!("the refusal does not name `{key}`: {e}"))
+                    }
+                    _ => Ok(()),
+                }
+            }
+            Ok(s) => match adpsim::setup::load_model(&s) {
+                Err(e) => refusal(e),
+                Ok(m) => {
+                    adpsim::setup::plant_config(&s, &m);
+                    Ok(())
+                }
+            },
+        }
+    }));
+    match outcome {
+        Ok(Ok(())) => Ok(()),
+        Ok(Err(e)) => Err(format!("{e} on scenario {text:?} with {sets:?}")),
         Err(_) => Err(format!("panic on scenario {text:?} with {sets:?}")),
     }
 }
 
+fn load_scenario(text: &str, sets: &[String]) -> Result<(), String> {
+    load_scenario_naming(text, sets, None)
+}
+
 fn load_urdf(text: &str) -> Result<(), String> {
     match catch_unwind(AssertUnwindSafe(|| Model::from_urdf_str(text, None))) {
-        Ok(_) => Ok(()),
+        Ok(Ok(_)) => Ok(()),
+        Ok(Err(e)) => refusal(e).map_err(|m| format!("{m} on URDF {text:?}")),
         Err(_) => Err(format!("panic on URDF {text:?}")),
     }
 }
 
 /// Build an accepted scenario's task on both plants and run it a few steps.
-/// `Err` only for a panic or a completed run with a non-finite value.
-fn exercise_scenario(text: &str, sets: &[String]) -> Result<(), String> {
+/// `Err` only for a panic or a completed run with a non-finite value; `Ok`
+/// counts the runs that completed (so that a sample can show the cases
+/// reach the plants at all).
+fn exercise_scenario(text: &str, sets: &[String]) -> Result<usize, String> {
     use adpsim::plant::PlantKind;
     use adpsim::setup::{self, Setup};
     use adpsim::sim::{self, CancelToken};
-    let outcome = catch_unwind(AssertUnwindSafe(|| -> Result<(), String> {
+    let outcome = catch_unwind(AssertUnwindSafe(|| -> Result<usize, String> {
         let Ok(mut s) = Scenario::from_toml_str(text, sets) else {
-            return Ok(());
+            return Ok(0);
         };
         let Ok(model) = setup::load_model(&s) else {
-            return Ok(());
+            return Ok(0);
         };
         s.timing.duration = STEPS * s.timing.control_period;
         let Ok(k) = setup::optimal_gain(&s) else {
-            return Ok(());
+            return Ok(0);
         };
+        let mut completed = 0;
         for kind in [PlantKind::Analytic, PlantKind::Rapier] {
             let Ok(mut run) = Setup::task(&s, kind, &model, k, &CancelToken::new()) else {
                 continue;
@@ -179,11 +219,12 @@ fn exercise_scenario(text: &str, sets: &[String]) -> Result<(), String> {
             if r.completed && r.record.values.iter().any(|v| v.is_nan()) {
                 return Err(format!("{kind:?}: a completed run recorded NaN"));
             }
+            completed += usize::from(r.completed);
         }
-        Ok(())
+        Ok(completed)
     }));
     match outcome {
-        Ok(Ok(())) => Ok(()),
+        Ok(Ok(n)) => Ok(n),
         Ok(Err(e)) => Err(format!("{e} on scenario {text:?} with {sets:?}")),
         Err(_) => Err(format!("panic building or stepping {text:?} with {sets:?}")),
     }
@@ -191,20 +232,21 @@ fn exercise_scenario(text: &str, sets: &[String]) -> Result<(), String> {
 
 /// Build both plants from an accepted URDF and step them with zero torque:
 /// in free space, and with the links' collision shapes against a turned
-/// surface.
-fn exercise_urdf(text: &str) -> Result<(), String> {
+/// surface. `Ok` counts the plants built.
+fn exercise_urdf(text: &str) -> Result<usize, String> {
     use adpsim::plant::{
         AnalyticConfig, AnalyticPlant, Plant, PlantConfig, RapierConfig, RapierPlant, Surface,
     };
     use std::sync::Arc;
-    let outcome = catch_unwind(AssertUnwindSafe(|| -> Result<(), String> {
+    let outcome = catch_unwind(AssertUnwindSafe(|| -> Result<usize, String> {
         // A tree needs its tip (`tool` in the shipped trees); a chain has one.
         let Ok(model) = Model::from_urdf_str(text, None)
             .or_else(|_| Model::from_urdf_str_with_tip(text, None, Some("tool")))
         else {
-            return Ok(());
+            return Ok(0);
         };
         let model = Arc::new(model);
+        let mut built = 0;
         let n = model.dof();
         let turned = Surface {
             point: [0.2, 0.1, 0.0],
@@ -236,6 +278,7 @@ fn exercise_urdf(text: &str) -> Result<(), String> {
             .into_iter()
             .flatten()
             .collect();
+            built += plants.len();
             for mut p in plants {
                 for _ in 0..STEPS as usize {
                     if p.step(&vec![0.0; n]).is_err() {
@@ -248,10 +291,10 @@ fn exercise_urdf(text: &str) -> Result<(), String> {
                 }
             }
         }
-        Ok(())
+        Ok(built)
     }));
     match outcome {
-        Ok(Ok(())) => Ok(()),
+        Ok(Ok(n)) => Ok(n),
         Ok(Err(e)) => Err(format!("{e} on URDF {text:?}")),
         Err(_) => Err(format!("panic building or stepping URDF {text:?}")),
     }
@@ -417,7 +460,11 @@ proptest! {
         let keys = scenario_keys();
         let (sec, key, _) = &keys[i];
         let full = if sec.is_empty() { key.clone() } else { format!("{sec}.{key}") };
-        for set in [format!("{full}={v}"), raw.clone(), format!("{full}{raw}")] {
+        // A refused `key=value` names its key.
+        let named = format!("{full}={v}");
+        let r = load_scenario_naming("", std::slice::from_ref(&named), Some(key.as_str()));
+        prop_assert!(r.is_ok(), "{}", r.unwrap_err());
+        for set in [raw.clone(), format!("{full}{raw}")] {
             let sets = vec![set];
             prop_assert!(load_scenario("", &sets).is_ok(), "{}", load_scenario("", &sets).unwrap_err());
         }
@@ -520,6 +567,25 @@ fn the_fuzzers_reach_the_interesting_cases() {
         with_slide > 20,
         "accepted mutants with a slide on the chain: {with_slide}"
     );
+    // Past the loaders: the deep tests' cases build plants and complete
+    // runs (an `Ok` that never ran anything would pass them all).
+    let runs: usize = (0..100)
+        .map(|_| {
+            let t = scenario_text().new_tree(&mut runner).unwrap().current();
+            exercise_scenario(&t, &[]).unwrap()
+        })
+        .sum();
+    // (Most random scenarios are refused or stop early: at this seed 18
+    // of the 200 runs complete.)
+    assert!(runs > 5, "runs completed from 100 scenarios: {runs}");
+    let plants: usize = (0..100)
+        .map(|_| {
+            let t = urdf_text().new_tree(&mut runner).unwrap().current();
+            exercise_urdf(&t).unwrap()
+        })
+        .sum();
+    // (28 of the 400 plants at this seed.)
+    assert!(plants > 10, "plants built from 100 URDFs: {plants}");
 }
 
 /// Regression: `sensor.noise_std = 1e308` passed validation, the sensed force

@@ -162,8 +162,10 @@ fn the_redundant_planar_arm_holds_the_papers_wall() {
 /// In the paper's joint coordinates the critic loses both arms
 /// (docs/findings.md §13): arm7 diverges, the three-link arm sits at its
 /// bounds and never holds the wall. Whether that arm touches the wall at
-/// all is left to round-off (it did not, then did at 12.7 s once the
-/// frames' arithmetic changed), so the test holds the loss, not the path.
+/// all was once left to round-off (it did not, then did at 12.7 s once the
+/// frames' arithmetic changed); the test holds the loss and the outcome it
+/// now reads, `never_touched`: a change that makes it touch fails here, to
+/// be looked at, rather than passing as "not held".
 #[test]
 fn the_papers_joint_coordinates_lose_the_other_arms() {
     let s = scenario("arm7_table.toml", &["critic.coordinates=\"joint\""]);
@@ -173,7 +175,7 @@ fn the_papers_joint_coordinates_lose_the_other_arms() {
     let s = scenario("three_link_planar.toml", &["critic.coordinates=\"joint\""]);
     let sum = run(&s, PlantKind::Analytic).summary;
     assert!(sum.saturated_fraction > 0.3, "{}", sum.saturated_fraction);
-    assert_ne!(sum.task, TaskOutcome::ContactHeld, "{sum:?}");
+    assert_eq!(sum.task, TaskOutcome::NeverTouched, "{sum:?}");
     assert_eq!(sum.steady_penetration_m, None);
 }
 

@@ -28,6 +28,7 @@ mod link_collisions;
 mod mesh_paths;
 mod model;
 mod model_fixtures;
+mod outcomes;
 #[cfg(feature = "cli")]
 mod paper;
 #[cfg(feature = "cli")]

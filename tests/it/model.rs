@@ -593,3 +593,75 @@ fn gravity_acts_exactly_when_some_axis_is_not_aligned_with_it() {
     .unwrap();
     assert!(model::gravity_acts(&arm7));
 }
+
+/// Nested locked branches, and a branch off a link that sits in its body
+/// at an offset: `jb` (revolute about z, locked at 0.3) carries `jc`
+/// (revolute about y, limits [0.2, 0.5]: locked at 0.2), and `jd`
+/// (revolute about z, locked at −0.4) hangs off `ee_link`, 0.5 m out on
+/// link 2's body. Each locked link must sit where the poses compose:
+/// `lc` at `T_b R_z(0.3) T_c R_y(0.2)`, `ld` at `T(0.5, 0, 0) T_d
+/// R_z(−0.4)`. The reference writes each as one fixed joint straight off
+/// its chain link with that pose worked out here (rpy `(0, 0.2, 0.3)`: URDF's
+/// `R_z(yaw) R_y(pitch) R_x(roll)`), so it folds no nesting and no offset.
+#[test]
+fn nested_branches_and_branches_off_an_offset_link_fold_at_their_composed_poses() {
+    let base = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/urdf/two_link_planar.urdf"
+    ))
+    .unwrap();
+    let heavy = |name: &str| {
+        format!(
+            r#"<link name="{name}"><inertial><origin xyz="0.2 0.03 -0.01"/><mass value="2"/><inertia ixx="0.01" ixy="0.001" ixz="0" iyy="0.02" iyz="0" izz="0.03"/></inertial></link>"#
+        )
+    };
+    let links = format!("{}{}{}", heavy("lb"), heavy("lc"), heavy("ld"));
+    let tree = r#"
+        <joint name="jb" type="revolute"><origin xyz="0.1 0.05 0"/><parent link="link1"/><child link="lb"/><axis xyz="0 0 1"/><limit lower="0.3" upper="1" effort="1" velocity="1"/></joint>
+        <joint name="jc" type="revolute"><origin xyz="0.15 0 0.01"/><parent link="lb"/><child link="lc"/><axis xyz="0 1 0"/><limit lower="0.2" upper="0.5" effort="1" velocity="1"/></joint>
+        <joint name="jd" type="revolute"><origin xyz="0.05 0.02 0"/><parent link="ee_link"/><child link="ld"/><axis xyz="0 0 1"/><limit lower="-1" upper="-0.4" effort="1" velocity="1"/></joint>"#;
+    let (cx, cy) = (0.1 + 0.15 * 0.3f64.cos(), 0.05 + 0.15 * 0.3f64.sin());
+    let flat = format!(
+        r#"
+        <joint name="jb" type="fixed"><origin xyz="0.1 0.05 0" rpy="0 0 0.3"/><parent link="link1"/><child link="lb"/></joint>
+        <joint name="jc" type="fixed"><origin xyz="{cx:?} {cy:?} 0.01" rpy="0 0.2 0.3"/><parent link="link1"/><child link="lc"/></joint>
+        <joint name="jd" type="fixed"><origin xyz="0.55 0.02 0" rpy="0 0 -0.4"/><parent link="link2"/><child link="ld"/></joint>"#
+    );
+    let load = |branches: &str| {
+        let text = base.replace("</robot>", &format!("{links}{branches}</robot>"));
+        Model::from_urdf_str_with_tip(&text, None, Some("ee_link")).unwrap()
+    };
+    let (tree, flat) = (load(tree), load(&flat));
+    let locked: Vec<(String, f64)> = tree
+        .locked
+        .iter()
+        .map(|l| (l.name.clone(), l.value))
+        .collect();
+    assert_eq!(
+        locked,
+        [("jb".into(), 0.3), ("jc".into(), 0.2), ("jd".into(), -0.4)]
+    );
+    // Link 1's 5 kg with lb and lc; link 2's with ld.
+    for (b, mass) in [(0, 9.0), (1, 7.0)] {
+        let (t, f) = (&tree.joints[b].inertia, &flat.joints[b].inertia);
+        assert!((t.mass - mass).abs() < 1e-12, "body {b}: {}", t.mass);
+        assert!(
+            (t.com - f.com).norm() < 1e-12,
+            "body {b}: {} vs {}",
+            t.com,
+            f.com
+        );
+        assert!(
+            (t.inertia - f.inertia).abs().max() < 1e-12,
+            "body {b}: {} vs {}",
+            t.inertia,
+            f.inertia
+        );
+    }
+    let (mut a, mut b) = (Data::new(&tree), Data::new(&flat));
+    for q in [[0.1, 0.7], [-1.2, 2.3]] {
+        let m1 = adpsim::model::crba(&tree, &mut a, &q).clone();
+        let m2 = adpsim::model::crba(&flat, &mut b, &q).clone();
+        assert!((m1 - m2).abs().max() < 1e-12);
+    }
+}

@@ -174,3 +174,53 @@ fn the_rapier_plant_slides_a_prismatic_joint_as_the_model_says() {
     let travel = (a.last().unwrap()[1] - 0.1).abs();
     assert!(travel > 0.01, "slide travel {travel} m");
 }
+
+/// A planar slide against its closed form, through the planar algorithms
+/// (every axis along z or in the plane): a telescoping arm, turning about
+/// z by `θ` (a hub of inertia `I_1` about its axis) and sliding a link of
+/// mass `m_2` (centre `c` past the slide, inertia `I_2`) out along its
+/// turned x by `r`. With `ρ = r + c` and gravity `g = (g_x, g_y, 0)` in the
+/// plane: `M = diag(I_1 + I_2 + m_2 ρ², m_2)`, `C q̇ = (2 m_2 ρ ṙ θ̇, −m_2 ρ
+/// θ̇²)` (the slide's Coriolis and centripetal terms), `G = (m_2 ρ (g_x sin θ
+/// − g_y cos θ), −m_2 (g_x cos θ + g_y sin θ))` (`∂V/∂q` of `V = −Σ m g·p`).
+#[test]
+fn a_planar_telescoping_arm_has_the_closed_form_dynamics() {
+    let (m1, i1, m2, c, i2) = (3.0, 0.1, 1.5, 0.2, 0.02);
+    let urdf = format!(
+        r#"<robot name="telescope">
+  <link name="base"/>
+  <link name="hub"><inertial><mass value="{m1}"/><inertia ixx="0.05" ixy="0" ixz="0" iyy="0.07" iyz="0" izz="{i1}"/></inertial></link>
+  <joint name="turn" type="revolute"><parent link="base"/><child link="hub"/><axis xyz="0 0 1"/>
+    <limit lower="-3" upper="3" effort="10" velocity="1"/></joint>
+  <link name="boom"><inertial><origin xyz="{c} 0 0"/><mass value="{m2}"/><inertia ixx="0.001" ixy="0" ixz="0" iyy="0.02" iyz="0" izz="{i2}"/></inertial></link>
+  <joint name="slide" type="prismatic"><parent link="hub"/><child link="boom"/><axis xyz="1 0 0"/>
+    <limit lower="0" upper="1" effort="10" velocity="1"/></joint>
+  <link name="tip"/>
+  <joint name="t" type="fixed"><origin xyz="0.5 0 0"/><parent link="boom"/><child link="tip"/></joint>
+</robot>"#
+    );
+    let mut m = Model::from_urdf_str(&urdf, None).unwrap();
+    let (gx, gy) = (1.0, -9.81);
+    m.gravity = nalgebra::Vector3::new(gx, gy, 0.0);
+    assert!(model::is_planar(&m));
+    assert!(matches!(m.joints[1].kind, JointKind::Prismatic));
+    let mut d = Data::new(&m);
+    for (q, qd, qdd) in [
+        ([0.7f64, 0.3], [-1.3, 0.5], [0.9, 0.2]),
+        ([-2.2, 0.6], [2.0, -1.0], [0.1, -0.7]),
+    ] {
+        let (th, r) = (q[0], q[1]);
+        let (s, co) = th.sin_cos();
+        let rho = r + c;
+        let mass = DMatrix::from_row_slice(2, 2, &[i1 + i2 + m2 * rho * rho, 0.0, 0.0, m2]);
+        let crba = model::crba(&m, &mut d, &q).clone();
+        assert!((&crba - &mass).amax() < 1e-12, "M {crba} vs {mass}");
+        let bias = DVector::from_row_slice(&[
+            2.0 * m2 * rho * qd[1] * qd[0] + m2 * rho * (gx * s - gy * co),
+            -m2 * rho * qd[0] * qd[0] - m2 * (gx * co + gy * s),
+        ]);
+        let tau = model::rnea(&m, &mut d, &q, &qd, &qdd).clone();
+        let want = &mass * DVector::from_row_slice(&qdd) + &bias;
+        assert!((&tau - &want).amax() < 1e-12, "τ {tau} vs {want}");
+    }
+}

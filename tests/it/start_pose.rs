@@ -142,10 +142,12 @@ fn the_table_task_holds_from_a_solved_start_and_the_run_says_so() {
         // Within 0.2 mm of approach at 18 mm/s of the reference's time.
         let onset = sum.contact_onset_s.unwrap();
         assert!((onset - tc).abs() < 2e-4 / (0.5 * x0), "{onset} vs {tc}");
-        let (steady, law) = (
-            sum.steady_penetration_m.unwrap(),
-            sum.predicted_penetration_m.unwrap(),
-        );
+        // The law's steady state in closed form (x_d → 0: K_e1 x = −G_E (x0
+        // − x)), not the summary's own prediction of it: the penetration
+        // x0 − x = −K_e1 x0 / (G_E − K_e1).
+        let g = s.surface.stiffness;
+        let law = -k[0] * x0 / (g - k[0]);
+        let steady = sum.steady_penetration_m.unwrap();
         assert!((steady - law).abs() <= 0.01 * law, "{steady} vs {law}");
         assert!(sum.orientation_error_max_rad.unwrap() < 0.01);
         let json = serde_json::to_value(&sum).unwrap();

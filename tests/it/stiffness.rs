@@ -70,5 +70,5 @@ fn the_paper_arm_holds_a_hundred_times_stiffer_surface() {
     assert_eq!(sum.workspace_clamped_steps, 0);
     // The paper's literal weights lose it (docs/findings.md).
     let sum = run(&[g, "admittance.r_e_scale=\"none\"".into()]);
-    assert_ne!(sum.task, TaskOutcome::ContactHeld);
+    assert_eq!(sum.task, TaskOutcome::ContactLost);
 }

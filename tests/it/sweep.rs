@@ -141,6 +141,40 @@ fn parallel_sweep_equals_serial_and_shards_merge_to_the_whole() {
     assert_eq!(format!("{:?}", again.rows), format!("{:?}", par.rows));
 }
 
+/// Shards that lack only the first run, 0, are not the sweep: merge names
+/// it and writes nothing (a completeness check from run 1 merged them into
+/// a table without run 0). Likewise for the last run alone. Synthetic
+/// shard folders: merge reads only `plan.json` and `sweep.csv`.
+#[test]
+fn shards_lacking_only_the_first_or_the_last_run_do_not_merge() {
+    let shard = |name: &str, k: usize, runs: &[usize]| {
+        let d = tmp(name);
+        std::fs::create_dir_all(&*d).unwrap();
+        std::fs::write(
+            d.join("plan.json"),
+            format!(r#"{{"name": "small", "total_runs": 4, "shard": [{k}, 2]}}"#),
+        )
+        .unwrap();
+        let rows: String = runs.iter().map(|i| format!("{i},ok\n")).collect();
+        std::fs::write(d.join("sweep.csv"), format!("run,status\n{rows}")).unwrap();
+        d
+    };
+    let merged = tmp("merged_first");
+    for (even, odd, gone) in [(vec![2], vec![1, 3], 0), (vec![0, 2], vec![1], 3)] {
+        let (a, b) = (shard("first_even", 0, &even), shard("first_odd", 1, &odd));
+        let dirs = [a.to_path_buf(), b.to_path_buf()];
+        let e = merge(&dirs, &merged, false).unwrap_err().to_string();
+        assert!(
+            e.contains("1 of 4 runs") && e.contains(&format!("(runs {gone})")),
+            "{e}"
+        );
+        assert!(!merged.join("sweep.csv").exists());
+        let part = merge(&dirs, &merged, true).unwrap();
+        assert_eq!((part.rows, part.missing), (3, vec![gone]));
+        std::fs::remove_dir_all(&*merged).unwrap();
+    }
+}
+
 #[test]
 fn a_bad_value_is_a_row_and_the_sweep_goes_on() {
     let f: SweepFile = toml::from_str(
