@@ -255,13 +255,10 @@ fn attach_ball(
     radius: f64,
 ) -> ColliderHandle {
     world.colliders.insert_with_parent(
-        ColliderBuilder::ball(radius)
-            .translation(to_vec(&model.ee.offset))
-            .density(0.0)
-            .friction(0.0)
-            .restitution(0.0)
-            .collision_groups(only_with(EE_GROUP, PLATE_GROUP))
-            .solver_groups(only_with(EE_GROUP, PLATE_GROUP)),
+        meeting_the_plate(
+            ColliderBuilder::ball(radius).translation(to_vec(&model.ee.offset)),
+            EE_GROUP,
+        ),
         body,
         &mut world.bodies,
     )
@@ -275,12 +272,7 @@ fn attach_tip_shape(
     shape: &LinkShape,
     body: RigidBodyHandle,
 ) -> Result<ColliderHandle, PlantError> {
-    let builder = link_collider(shape)?
-        .density(0.0)
-        .friction(0.0)
-        .restitution(0.0)
-        .collision_groups(only_with(EE_GROUP, PLATE_GROUP))
-        .solver_groups(only_with(EE_GROUP, PLATE_GROUP));
+    let builder = meeting_the_plate(link_collider(shape)?, EE_GROUP);
     Ok(world
         .colliders
         .insert_with_parent(builder, body, &mut world.bodies))
@@ -303,12 +295,7 @@ fn attach_link_shapes(
     })?;
     let mut out = Vec::with_capacity(shapes.len());
     for shape in &shapes {
-        let builder = link_collider(shape)?
-            .density(0.0)
-            .friction(0.0)
-            .restitution(0.0)
-            .collision_groups(only_with(LINK_GROUP, PLATE_GROUP))
-            .solver_groups(only_with(LINK_GROUP, PLATE_GROUP));
+        let builder = meeting_the_plate(link_collider(shape)?, LINK_GROUP);
         let handle =
             world
                 .colliders
@@ -316,6 +303,17 @@ fn attach_link_shapes(
         out.push((handle, shape.body));
     }
     Ok(out)
+}
+
+/// A collider of the arm in group `own`: density 0 (the arm's inertia is the
+/// model's), frictionless, no bounce, meeting only the plate.
+fn meeting_the_plate(builder: ColliderBuilder, own: Group) -> ColliderBuilder {
+    builder
+        .density(0.0)
+        .friction(0.0)
+        .restitution(0.0)
+        .collision_groups(only_with(own, PLATE_GROUP))
+        .solver_groups(only_with(own, PLATE_GROUP))
 }
 
 /// One link shape as a collider posed in its body's frame. URDF cylinders
