@@ -187,15 +187,13 @@ pub fn judge(s: &Summary, cfg: &VerdictConfig) -> Verdict {
     }
     if let (Some(d), Some(law)) = (s.steady_penetration_m, s.predicted_penetration_m) {
         let tol = (cfg.penetration_relative * law.abs()).max(cfg.penetration_floor_m);
-        let mut c = number(
-            "penetration",
+        checks.push(number(
+            "penetration_vs_law",
             (d - law).abs(),
             tol,
             "m",
             "penetration_relative",
-        );
-        c.name = "penetration_vs_law".into();
-        checks.push(c);
+        ));
     }
     if let Some(a) = s.orientation_error_max_rad {
         checks.push(number(

@@ -175,11 +175,14 @@ fn scheme_facts(model: &Model, q: &[f64], qd: &[f64]) -> SchemeFacts {
     let (inner, outer) = model.reach_radii();
     let tip_contact = match (&model.ee.sphere_radius, &model.ee.contact) {
         (Some(r), _) => format!("ball r = {r} m about the tip's origin"),
-        (None, Some(c)) => format!("{:?}", c.geometry)
-            .split([' ', '{', '('])
-            .next()
-            .unwrap_or("shape")
-            .to_lowercase(),
+        (None, Some(c)) => match c.geometry {
+            model::Geometry::Box { .. } => "box",
+            model::Geometry::Cylinder { .. } => "cylinder",
+            model::Geometry::Capsule { .. } => "capsule",
+            model::Geometry::Sphere { .. } => "sphere",
+            model::Geometry::Mesh { .. } => "mesh",
+        }
+        .into(),
         (None, None) => "nothing (a run with a surface needs robot.tip_radius)".into(),
     };
     SchemeFacts {

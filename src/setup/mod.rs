@@ -16,7 +16,8 @@ use crate::control::{ControlError, Controller, HoldPose, SinusoidTorque, Stack, 
 use crate::model::{Model, ModelError};
 use crate::plant::stability::StepChoice;
 use crate::plant::{
-    AnalyticPlant, Imperfect, Plant, PlantConfig, PlantError, PlantKind, RapierPlant,
+    AnalyticConfig, AnalyticPlant, Imperfect, Plant, PlantConfig, PlantError, PlantKind,
+    RapierConfig, RapierPlant,
 };
 use crate::scenario::{ControllerKind, Scenario, TargetKind};
 use crate::sim::{CancelToken, RunOptions};
@@ -253,10 +254,35 @@ pub fn build_plant(
     kind: PlantKind,
     model: &Arc<Model>,
 ) -> Result<Box<dyn Plant + Send>, SetupError> {
+    build_plant_stepped(s, kind, model, None)
+}
+
+/// [`build_plant`] taking `step` ([`plant_step`]'s choice) where given
+/// instead of choosing it again.
+fn build_plant_stepped(
+    s: &Scenario,
+    kind: PlantKind,
+    model: &Arc<Model>,
+    step: Option<&StepChoice>,
+) -> Result<Box<dyn Plant + Send>, SetupError> {
     let cfg = plant_config(s, model);
     let plant: Box<dyn Plant + Send> = match kind {
-        PlantKind::Analytic => Box::new(AnalyticPlant::new(model.clone(), cfg, s.analytic)?),
-        PlantKind::Rapier => Box::new(RapierPlant::new(model.clone(), cfg, s.rapier)?),
+        PlantKind::Analytic => {
+            let acfg = AnalyticConfig {
+                substeps: step.map_or(s.analytic.substeps, |c| Some(c.substeps)),
+                ..s.analytic
+            };
+            Box::new(AnalyticPlant::new(model.clone(), cfg, acfg)?)
+        }
+        PlantKind::Rapier => {
+            let rcfg = RapierConfig {
+                solver_iterations: step.map_or(s.rapier.solver_iterations, |c| {
+                    Some(c.substeps / s.rapier.substeps)
+                }),
+                ..s.rapier
+            };
+            Box::new(RapierPlant::new(model.clone(), cfg, rcfg)?)
+        }
     };
     Ok(if s.sensor.is_ideal() && s.actuator.is_ideal() {
         plant
@@ -519,9 +545,11 @@ impl Setup {
             verdict: s.verdict,
             plant_step: plant_step(s, kind, model)?,
         };
+        // The plant takes the step the summary reports, not a second solve.
+        let plant = build_plant_stepped(s, kind, model, Some(&summary.plant_step))?;
         Ok(Setup {
             model: model.clone(),
-            plant: build_plant(s, kind, model)?,
+            plant,
             controller,
             options: run_options(s, s.timing.duration, cancel),
             summary,

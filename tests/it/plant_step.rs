@@ -10,14 +10,16 @@ use std::path::Path;
 use std::sync::Arc;
 
 /// One revolute joint about world z (gravity does not turn it): inertia
-/// `izz` about the axis, URDF damping `d`.
-fn wheel(izz: f64, d: f64) -> Arc<Model> {
-    let urdf = format!(
+/// `izz` about the axis, URDF damping `d`, `geometry` (URDF elements) on
+/// its link.
+fn wheel_urdf(izz: f64, d: f64, geometry: &str) -> String {
+    format!(
         r#"<robot name="wheel">
   <link name="base"/>
   <link name="disc">
     <inertial><mass value="0.2"/><origin xyz="0 0 0"/>
       <inertia ixx="{izz}" ixy="0" ixz="0" iyy="{izz}" iyz="0" izz="{izz}"/></inertial>
+    {geometry}
   </link>
   <joint name="spin" type="revolute">
     <parent link="base"/><child link="disc"/><axis xyz="0 0 1"/>
@@ -25,8 +27,11 @@ fn wheel(izz: f64, d: f64) -> Arc<Model> {
     <dynamics damping="{d}"/>
   </joint>
 </robot>"#
-    );
-    Arc::new(Model::from_urdf_str(&urdf, None).unwrap())
+    )
+}
+
+fn wheel(izz: f64, d: f64) -> Arc<Model> {
+    Arc::new(Model::from_urdf_str(&wheel_urdf(izz, d, ""), None).unwrap())
 }
 
 fn config(period: f64, qd0: f64) -> PlantConfig {
@@ -164,19 +169,11 @@ fn inspect_reports_what_sets_the_plants_step() {
     let out = crate::common::OutDir::new("plant_step", "inspect");
     std::fs::create_dir_all(&*out).unwrap();
     let urdf = out.join("wheel.urdf");
-    let model_text = r#"<robot name="wheel">
-  <link name="base"/>
-  <link name="disc">
-    <inertial><mass value="0.2"/><origin xyz="0 0 0"/>
-      <inertia ixx="1e-4" ixy="0" ixz="0" iyy="1e-4" iyz="0" izz="1e-4"/></inertial>
-    <collision><geometry><box size="0.1 0.1 0.02"/></geometry></collision>
-  </link>
-  <joint name="spin" type="revolute">
-    <parent link="base"/><child link="disc"/><axis xyz="0 0 1"/>
-    <limit lower="-10" upper="10" effort="5" velocity="100"/>
-    <dynamics damping="0.5"/>
-  </joint>
-</robot>"#;
+    let model_text = wheel_urdf(
+        1e-4,
+        0.5,
+        r#"<collision><geometry><box size="0.1 0.1 0.02"/></geometry></collision>"#,
+    );
     std::fs::write(&urdf, model_text).unwrap();
     let o = std::process::Command::new(env!("CARGO_BIN_EXE_adpsim"))
         .arg("inspect")

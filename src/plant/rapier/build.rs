@@ -56,7 +56,10 @@ impl RapierPlant {
         rcfg.validate().map_err(|e| e.in_section("rapier"))?;
         let tip = TipContact::of(&model, &cfg)?;
         let ee_radius = tip.reach;
-        let iterations = rcfg.step_choice(&model, &cfg)?.substeps / rcfg.substeps;
+        let iterations = match rcfg.solver_iterations {
+            Some(k) => k,
+            None => rcfg.step_choice(&model, &cfg)?.substeps / rcfg.substeps,
+        };
         let mut world = physics_world(&model, &cfg, &rcfg, iterations);
         let arm = build_arm(&mut world, &model, &cfg.q0)?;
         let ee_collider = match &tip.shape {
